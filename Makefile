@@ -1,0 +1,48 @@
+# Rigscope: `make run` opens the window on the sample rig; `make test` runs the suite headless.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+
+# What Qt's xcb platform plugin and VTK's OpenGL need (Debian / Ubuntu names)...
+GUI_PACKAGES := libxcb-cursor0 libxcb-icccm4 libxcb-image0 libxcb-keysyms1 libxcb-randr0 \
+	libxcb-render-util0 libxcb-xinerama0 libxcb-shape0 libxcb-xkb1 libxkbcommon-x11-0 \
+	libegl1 libgl1 libgl1-mesa-dri libfontconfig1 libdbus-1-3
+# ...and the virtual X server the tests run under.
+TEST_PACKAGES := $(GUI_PACKAGES) xvfb xauth
+
+.PHONY: run test bench lint sample clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+
+$(VENV)/.installed-run: pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet -e .
+	touch $@
+
+$(VENV)/.installed-test: pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $@ $(VENV)/.installed-run
+
+run: $(VENV)/.installed-run
+	@scripts/system-packages $(GUI_PACKAGES)
+	$(BIN)/rigscope $(ARGS)
+
+test: $(VENV)/.installed-test
+	@scripts/system-packages $(TEST_PACKAGES)
+	xvfb-run --auto-servernum --server-args="-screen 0 1280x1024x24" \
+		$(BIN)/python -m pytest $(PYTEST_ARGS)
+
+bench: $(VENV)/.installed-test
+	$(BIN)/python -m pip install --quiet -e '.[bench]'
+	$(BIN)/python -m skeleton_core.bench
+
+lint: $(VENV)/.installed-test
+	$(BIN)/ruff check . && $(BIN)/ruff format --check .
+
+sample: $(VENV)/.installed-run
+	$(BIN)/python scripts/make_sample_rig.py
+
+clean:
+	rm -rf $(VENV) .pytest_cache .hypothesis .ruff_cache *.egg-info

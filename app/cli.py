@@ -1,0 +1,128 @@
+"""The ``rigscope`` command: the window, or batch screenshots and exports."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from app.state import DisplayMode
+
+USAGE_ERROR = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one clear line, not the usage block
+        raise UsageError(message)
+
+
+class UsageError(Exception):
+    """Bad flags or a bad file: reported as one line on stderr, exit status 2."""
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        width, height = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"size must look like 1024x768, not {text!r}") from None
+    if not (16 <= width <= 8192 and 16 <= height <= 8192):
+        raise argparse.ArgumentTypeError(f"size {text} outside 16..8192 pixels per side")
+    return width, height
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="rigscope",
+        description="Look inside a skinned character: skeleton, skin and weights (6.837 rigs).",
+        epilog="With --screenshot or --export, nothing is shown: the work is done off-screen "
+        "and rigscope exits (0 on success, 2 on any error).",
+    )
+    parser.add_argument(
+        "model",
+        nargs="?",
+        help="rig to open: base path (path/Model1) or any of its "
+        ".skel/.obj/.attach files (default: the bundled sample)",
+    )
+    parser.add_argument("--pose", metavar="POSE.json", help="pose file to apply")
+    parser.add_argument("--screenshot", metavar="OUT.png", help="render an image and exit")
+    parser.add_argument(
+        "--export", metavar="OUT", help="write the posed mesh (.obj, .ply, .stl or .vtp) and exit"
+    )
+    parser.add_argument(
+        "--size",
+        type=_size,
+        default=(1024, 768),
+        metavar="WxH",
+        help="screenshot size in pixels (default 1024x768)",
+    )
+    parser.add_argument(
+        "--mode", choices=[m.value for m in DisplayMode], help="display mode (default: both)"
+    )
+    parser.add_argument("--joint", metavar="NAME_OR_INDEX", help="joint to select / colour by")
+    parser.add_argument(
+        "--transparent", action="store_true", help="screenshot with a transparent background"
+    )
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args_list = sys.argv[1:] if argv is None else argv
+    parser = build_parser()
+    try:
+        args = parser.parse_args(args_list)
+        if args.screenshot or args.export:
+            return _batch(args)
+    except UsageError as error:
+        print(f"rigscope: error: {error}", file=sys.stderr)
+        return USAGE_ERROR
+    except Exception as error:  # no traceback reaches the user
+        print(f"rigscope: error: {type(error).__name__}: {error}", file=sys.stderr)
+        return USAGE_ERROR
+    from app.gui import run_window  # Qt only when a window is wanted
+
+    return run_window(args)
+
+
+def load_state(args: argparse.Namespace):
+    """The ViewerState the flags describe. Raises UsageError with a one-line reason."""
+    from app.resources import SAMPLE_RIG
+    from app.state import ViewerState, to_radians
+    from skeleton_core import RigFormatError, load_rig, read_pose
+
+    try:
+        rig = load_rig(args.model or SAMPLE_RIG)
+        state = ViewerState()
+        state.set_rig(rig)
+        if args.pose:
+            state.set_pose(to_radians(read_pose(args.pose, rig.skeleton)))
+    except RigFormatError as error:
+        raise UsageError(str(error)) from None
+    if args.joint is not None:
+        try:
+            state.select_joint(rig.skeleton.joint_index(args.joint))
+        except KeyError as error:
+            raise UsageError(f"--joint: {error.args[0]}") from None
+    if args.mode:
+        state.set_display_mode(DisplayMode(args.mode))
+    return state
+
+
+def _batch(args: argparse.Namespace) -> int:
+    # No X server needed: render through EGL, set before VTK's first import.
+    os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+    from app import batch
+
+    if args.export and Path(args.export).suffix.lower() not in batch.EXPORT_SUFFIXES:
+        raise UsageError(f"--export: use one of {', '.join(batch.EXPORT_SUFFIXES)}")
+    if args.screenshot and Path(args.screenshot).suffix.lower() != ".png":
+        raise UsageError("--screenshot: the image must be a .png file")
+    state = load_state(args)
+    try:
+        if args.export:
+            batch.export_posed_mesh(state, args.export)
+        if args.screenshot:
+            batch.render_screenshot(state, args.screenshot, args.size, args.transparent)
+    except OSError as error:
+        raise UsageError(f"cannot write {error.filename or ''}: {error.strerror}") from None
+    return 0

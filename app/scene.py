@@ -1,0 +1,289 @@
+"""The picture of a rig on any pyvista plotter: skin mesh, joint spheres, bone boxes.
+
+One Scene serves both the window's QtInteractor and the batch screenshot's
+off-screen Plotter, so both draw the same picture. It owns three PolyData
+(``mesh``, ``joints``, ``bones``) and one actor for each, and every pose update
+writes the core's output straight into their VTK arrays.
+"""
+
+from __future__ import annotations
+
+import matplotlib
+import numpy as np
+import pyvista as pv
+from vtkmodules.vtkRenderingCore import vtkGlyph3DMapper
+
+from app.state import DisplayMode, ViewerState
+from skeleton_core import Rig
+from skeleton_core.bones import Bones
+
+SKIN_COLOR = (0.87, 0.80, 0.74)
+JOINT_COLOR = np.array([205, 214, 232], dtype=np.uint8)
+BONE_COLOR = np.array([140, 160, 190], dtype=np.uint8)
+HIGHLIGHT_COLOR = np.array([255, 160, 40], dtype=np.uint8)
+ZERO_WEIGHT_COLOR = (0.42, 0.42, 0.45)  # neutral, outside every offered colour map
+BACKGROUND = ("#3b3f46", "#1f2126")  # top, bottom
+TEXT_COLOR = "#d8d8de"
+
+JOINT_RADIUS_FRACTION = 0.025  # of the skeleton's bounding-box diagonal
+BONE_WIDTH_FRACTION = 0.5  # of the joint radius
+HIGHLIGHT_SCALE = 1.35
+TRANSLUCENT_OPACITY = 0.35
+FIT_ZOOM = 1.3  # reset_camera fits the bounding sphere, which leaves a tall figure small
+# Weights mode: the first of this many colour-table entries is the zero-weight
+# colour, so only weights below 1/WEIGHT_TABLE_SIZE (1.5e-5) show as "none".
+WEIGHT_TABLE_SIZE = 65536
+
+
+def configure_plotter(plotter: pv.BasePlotter, anti_aliasing: str = "fxaa") -> None:
+    """The look shared by the window and batch images: background and anti-aliasing
+    (FXAA on screen; off-screen EGL supports only SSAA)."""
+    plotter.set_background(BACKGROUND[1], top=BACKGROUND[0])
+    plotter.enable_anti_aliasing(anti_aliasing)
+
+
+def joint_radius(rig: Rig) -> float:
+    """About 2.5% of the bind-pose skeleton's bounding-box diagonal (mesh's if degenerate)."""
+    joints = rig.skeleton.bind_transforms[:, :3, 3]
+    diagonal = float(np.linalg.norm(np.ptp(joints, axis=0)))
+    if diagonal == 0.0:
+        diagonal = float(np.linalg.norm(np.ptp(rig.mesh.vertices, axis=0)))
+    return JOINT_RADIUS_FRACTION * (diagonal or 1.0)
+
+
+def fill_weight_table(table: pv.LookupTable, colormap: str) -> None:
+    """Weights 0..1 through ``colormap``, with exactly-zero weights in a neutral grey."""
+    colors = matplotlib.colormaps[colormap](np.linspace(0.0, 1.0, WEIGHT_TABLE_SIZE))
+    colors[0, :3] = ZERO_WEIGHT_COLOR
+    table.values = (colors * 255).round().astype(np.uint8)
+    table.scalar_range = (0.0, 1.0)
+
+
+def joint_palette(num_joints: int) -> np.ndarray:
+    """Distinct categorical colours, (J, 3) floats in 0..1 (tab20, then tab20b, cycled)."""
+    base = np.vstack([matplotlib.colormaps["tab20"].colors, matplotlib.colormaps["tab20b"].colors])
+    return np.asarray(base)[np.arange(num_joints) % len(base), :3]
+
+
+def fill_dominant_table(table: pv.LookupTable, num_joints: int, selected: int) -> None:
+    """One colour per joint index; all but ``selected`` are washed out so its region stands out."""
+    colors = joint_palette(num_joints)
+    shown = 0.3 * colors + 0.7 * np.array([0.70, 0.70, 0.72])
+    shown[selected] = colors[selected]
+    table.values = np.column_stack([shown * 255, np.full(num_joints, 255)]).round().astype(np.uint8)
+    table.scalar_range = (-0.5, num_joints - 0.5)  # scalar j falls in entry j
+
+
+def _glyph_actor(
+    points: pv.PolyData, source: pv.PolyData, orient: bool, scale_components: bool
+) -> pv.Actor:
+    """One actor drawing ``source`` at every point, scaled, oriented and coloured per point."""
+    mapper = vtkGlyph3DMapper()
+    mapper.SetInputData(points)
+    mapper.SetSourceData(source)
+    mapper.SetScaleArray("scale")
+    if scale_components:
+        mapper.SetScaleModeToScaleByVectorComponents()
+    else:
+        mapper.SetScaleModeToScaleByMagnitude()
+    mapper.SetOrient(orient)
+    if orient:
+        mapper.SetOrientationArray("orientation")
+        mapper.SetOrientationModeToQuaternion()
+    mapper.SetScalarModeToUsePointFieldData()
+    mapper.SelectColorArray("color")
+    mapper.SetColorModeToDirectScalars()
+    mapper.ScalarVisibilityOn()
+    actor = pv.Actor(mapper=mapper)
+    actor.prop.specular = 0.4
+    actor.prop.specular_power = 30
+    return actor
+
+
+class Scene:
+    """Actors for one rig on ``plotter``. Call ``show_pose`` after every pose change."""
+
+    def __init__(self, plotter: pv.BasePlotter, rig: Rig) -> None:
+        self.plotter = plotter
+        self.rig = rig
+        self.radius = joint_radius(rig)
+        self._bones = Bones(rig.skeleton)
+        self._mode = DisplayMode.BOTH
+        self._selected = 0
+        # One table per colouring, refilled in place: the scalar bar keeps pointing at it.
+        self._weights_table = pv.LookupTable()
+        self._dominant_table = pv.LookupTable()
+        fill_weight_table(self._weights_table, "viridis")
+
+        faces = np.column_stack([np.full(len(rig.mesh.faces), 3), rig.mesh.faces])
+        self.mesh = pv.PolyData(rig.mesh.vertices.astype(np.float32), faces.ravel())
+        self.mesh.point_data["Normals"] = np.zeros((rig.num_vertices, 3), dtype=np.float32)
+        self.mesh.point_data.active_normals_name = "Normals"
+        self.mesh.point_data["weight"] = np.zeros(rig.num_vertices)
+        self.mesh.point_data["dominant"] = rig.dominant_joints.astype(np.int32)
+        # Views of the VTK arrays themselves: the core writes into these.
+        self._points = np.asarray(self.mesh.points)
+        self._normals = np.asarray(self.mesh.point_data["Normals"])
+
+        self.joints = pv.PolyData(rig.skeleton.bind_transforms[:, :3, 3].copy())
+        self.joints.point_data["scale"] = np.full(rig.num_joints, self.radius)
+        self.joints.point_data["color"] = np.tile(JOINT_COLOR, (rig.num_joints, 1))
+
+        count = len(self._bones)
+        self.bones = pv.PolyData(np.zeros((count, 3)))
+        self.bones.point_data["orientation"] = np.tile([1.0, 0.0, 0.0, 0.0], (count, 1))
+        width = BONE_WIDTH_FRACTION * self.radius
+        self.bones.point_data["scale"] = np.column_stack(
+            [self._bones.lengths, np.full(count, width), np.full(count, width)]
+        )
+        self.bones.point_data["color"] = np.tile(BONE_COLOR, (count, 1))
+
+        self.mesh_actor = plotter.add_mesh(
+            self.mesh,
+            color=SKIN_COLOR,
+            specular=0.25,
+            specular_power=20,
+            name="mesh",
+            reset_camera=False,
+        )
+        self.mesh_actor.prop.interpolation = "gouraud"
+        sphere = pv.Sphere(radius=1.0, theta_resolution=24, phi_resolution=16)
+        self.joints_actor = _glyph_actor(self.joints, sphere, orient=False, scale_components=False)
+        self.bones_actor = _glyph_actor(self.bones, pv.Cube(), orient=True, scale_components=True)
+        plotter.add_actor(self.joints_actor, name="joints", reset_camera=False)
+        plotter.add_actor(self.bones_actor, name="bones", reset_camera=False)
+
+        self.mesh_actor.mapper.lookup_table = self._weights_table
+        self.scalar_bar = plotter.add_scalar_bar(
+            title="weight",
+            mapper=self.mesh_actor.mapper,
+            n_labels=6,
+            fmt="%.1f",
+            vertical=True,
+            position_x=0.86,
+            position_y=0.1,
+            height=0.55,
+            width=0.07,
+            title_font_size=16,
+            label_font_size=14,
+            unconstrained_font_size=True,
+            color=TEXT_COLOR,
+        )
+        self.scalar_bar.SetVerticalTitleSeparation(8)
+        self.legend = plotter.add_text(
+            "weight of the selected joint; grey: none",
+            position="upper_right",
+            font_size=10,
+            color=TEXT_COLOR,
+            name="legend",
+        )
+        self.show_pose(np.zeros((rig.num_joints, 3)))
+        self._apply_display()
+
+    # --- updates ---------------------------------------------------------------
+
+    def show_pose(self, pose: np.ndarray) -> None:
+        """Skin the mesh and place joints and bones for a (J, 3) pose, all in place."""
+        self.rig.skin(pose, out=self._points)
+        self.rig.vertex_normals.compute(self._points, out=self._normals)
+        self.mesh.GetPoints().Modified()
+        self.mesh.GetPointData().GetNormals().Modified()
+
+        world = self.rig.skeleton.world_transforms(pose)
+        self.joints.points[:] = world[:, :3, 3]
+        centers, orientations = self._bones.frames(world)
+        if len(centers):
+            self.bones.points[:] = centers
+            self.bones.point_data["orientation"][:] = orientations
+
+    def show_state(self, state: ViewerState) -> None:
+        """Everything the state says: colour map, mode, selection and pose."""
+        fill_weight_table(self._weights_table, state.colormap)
+        self._mode = state.display_mode
+        self._selected = state.selected_joint
+        self._apply_display()
+        self.show_pose(state.pose)
+
+    def set_display_mode(self, mode: DisplayMode) -> None:
+        self._mode = DisplayMode(mode)
+        self._apply_display()
+
+    def set_selected_joint(self, joint: int) -> None:
+        self._selected = joint
+        self._apply_display()
+
+    def set_colormap(self, name: str) -> None:
+        fill_weight_table(self._weights_table, name)
+
+    @property
+    def display_mode(self) -> DisplayMode:
+        return self._mode
+
+    def _apply_display(self) -> None:
+        """Visibility, colouring and highlight for the current mode and selection."""
+        mode, joint = self._mode, self._selected
+        self.joints_actor.visibility = mode.shows_skeleton
+        self.bones_actor.visibility = mode.shows_skeleton
+        self.mesh_actor.visibility = mode.shows_mesh
+        translucent = mode is DisplayMode.BOTH
+        self.mesh_actor.prop.opacity = TRANSLUCENT_OPACITY if translucent else 1.0
+        # Unsorted translucency speckles where the skin overlaps itself; the back
+        # faces are most of that overlap, and culling them is free.
+        self.mesh_actor.prop.backface_culling = translucent
+
+        colors = self.joints.point_data["color"]
+        colors[:] = JOINT_COLOR
+        colors[joint] = HIGHLIGHT_COLOR
+        scale = self.joints.point_data["scale"]
+        scale[:] = self.radius
+        scale[joint] = self.radius * HIGHLIGHT_SCALE
+        self.bones.point_data["color"][:] = BONE_COLOR
+        self.bones.point_data["color"][self._bones.parents == joint] = HIGHLIGHT_COLOR
+
+        mapper = self.mesh_actor.mapper
+        colored = mode in (DisplayMode.WEIGHTS, DisplayMode.DOMINANT)
+        if mode is DisplayMode.WEIGHTS:
+            self.mesh.point_data["weight"][:] = self.rig.weight_column(joint)
+            self.mesh.point_data.active_scalars_name = "weight"
+            mapper.lookup_table = self._weights_table
+            self.scalar_bar.SetTitle(self.rig.skeleton.names[joint])
+        elif mode is DisplayMode.DOMINANT:
+            self.mesh.point_data.active_scalars_name = "dominant"
+            fill_dominant_table(self._dominant_table, self.rig.num_joints, joint)
+            mapper.lookup_table = self._dominant_table
+        if colored:
+            mapper.SetScalarModeToUsePointFieldData()
+            mapper.SelectColorArray(self.mesh.point_data.active_scalars_name)
+            mapper.SetUseLookupTableScalarRange(True)
+            # Colour each vertex, then blend: a colour texture would resample the
+            # table and lose the zero-weight entry and the categorical edges.
+            mapper.SetInterpolateScalarsBeforeMapping(False)
+        mapper.SetScalarVisibility(colored)
+        self.scalar_bar.SetVisibility(mode is DisplayMode.WEIGHTS)
+        self.legend.SetVisibility(mode is DisplayMode.WEIGHTS)
+
+    # --- camera ----------------------------------------------------------------
+
+    def view(self, direction: str) -> None:
+        """Fit the model and look at it from the front, side or top ("reset" keeps the angle)."""
+        plotter = self.plotter
+        if direction == "front":
+            plotter.view_vector((0, 0, 1), viewup=(0, 1, 0))
+        elif direction == "side":
+            plotter.view_vector((1, 0, 0), viewup=(0, 1, 0))
+        elif direction == "top":
+            plotter.view_vector((0, 1, 0), viewup=(0, 0, -1))
+        plotter.reset_camera(bounds=self.bounds())
+        plotter.camera.zoom(FIT_ZOOM)
+
+    def bounds(self) -> tuple[float, ...]:
+        """Bounds of the mesh and skeleton together, padded by a joint radius."""
+        points = np.vstack([self._points, self.joints.points])
+        low, high = points.min(axis=0) - self.radius, points.max(axis=0) + self.radius
+        return (low[0], high[0], low[1], high[1], low[2], high[2])
+
+    def remove(self) -> None:
+        """Take this scene's actors off the plotter."""
+        for name in ("mesh", "joints", "bones", "legend"):
+            self.plotter.remove_actor(name, reset_camera=False, render=False)
+        self.plotter.remove_scalar_bar(render=False)

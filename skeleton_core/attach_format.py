@@ -1,0 +1,88 @@
+"""The 6.837 .attach format: one line per vertex with the weights of joints 1..J-1.
+
+The root joint (0) carries no weight in this format.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+import scipy.sparse
+
+from . import _kernels
+from ._files import atomic_write_text, read_bytes, shown
+from .errors import RigFormatError
+
+
+def read_attach(
+    path: str | os.PathLike, num_joints: int, num_vertices: int | None = None
+) -> np.ndarray:
+    """Read weights for a ``num_joints`` skeleton. Returns (N, J) float64, column 0 zero.
+
+    With ``num_vertices``, a different number of rows is a whole-file error.
+    Blank lines and ``#`` comments are skipped. Rows need not sum to 1.
+    """
+    if num_joints < 2:
+        raise RigFormatError(
+            path, None, "a skinned rig needs at least 2 joints: the root has no weight"
+        )
+    columns = num_joints - 1
+    data = read_bytes(path).removeprefix(b"\xef\xbb\xbf")  # a UTF-8 BOM
+    rows, ok = _kernels.parse_table(np.frombuffer(data, dtype=np.uint8), columns)
+    if not ok:
+        rows = _read_attach_plain(path, data, columns)
+    if num_vertices is not None and len(rows) != num_vertices:
+        raise RigFormatError(
+            path, None, f"{len(rows)} weight rows, but the mesh has {num_vertices} vertices"
+        )
+    weights = np.zeros((len(rows), num_joints))
+    weights[:, 1:] = rows
+    return weights
+
+
+def _read_attach_plain(path, data: bytes, columns: int) -> np.ndarray:
+    """The reference reader: plain Python, exact error locations."""
+    rows: list[list[float]] = []
+    for lineno, raw in enumerate(data.split(b"\n"), start=1):
+        tokens = raw.split(b"#", 1)[0].split()
+        if not tokens:
+            continue
+        if len(tokens) != columns:
+            raise RigFormatError(
+                path,
+                lineno,
+                f"expected {columns} weights (joints 1..{columns}), got {len(tokens)}",
+            )
+        row = []
+        for token in tokens:
+            try:
+                value = float(token)
+            except ValueError:
+                raise RigFormatError(
+                    path, lineno, f"weight {shown(token)} is not a number"
+                ) from None
+            if math.isnan(value):
+                raise RigFormatError(path, lineno, "weight is NaN")
+            if math.isinf(value):
+                raise RigFormatError(path, lineno, f"weight {shown(token)} is infinite")
+            if value < 0:
+                raise RigFormatError(path, lineno, f"weight {shown(token)} is negative")
+            row.append(value)
+        rows.append(row)
+    return np.array(rows, dtype=np.float64).reshape(-1, columns)
+
+
+def write_attach(path: str | os.PathLike, weights) -> None:
+    """Write (N, J) weights (dense or scipy.sparse) as .attach: columns 1..J-1.
+
+    Raises ValueError if the root column holds any weight, which the format cannot store.
+    """
+    dense = weights.toarray() if scipy.sparse.issparse(weights) else np.asarray(weights)
+    if dense.ndim != 2 or dense.shape[1] < 2:
+        raise ValueError(f"weights must have shape (N, J) with J >= 2, got {dense.shape}")
+    if np.any(dense[:, 0] != 0):
+        raise ValueError("the .attach format cannot store weights on the root joint")
+    lines = [" ".join(map(repr, row)) + "\n" for row in dense[:, 1:].astype(float).tolist()]
+    atomic_write_text(path, "".join(lines))

@@ -1,0 +1,57 @@
+"""Area-weighted vertex normals of a deforming triangle mesh."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _kernels
+
+
+class VertexNormals:
+    """Per-vertex normals: the normalised sum of the adjacent faces' area-weighted normals.
+
+    The vertex-to-face adjacency and the face buffer are built once per mesh,
+    so each ``compute`` call allocates nothing when given ``out``.
+
+    faces: (F, 3) int vertex indices; num_vertices: N.
+    """
+
+    def __init__(self, faces: np.ndarray, num_vertices: int) -> None:
+        # Unsigned indices spare the kernels numpy's negative-index wraparound checks.
+        faces = np.ascontiguousarray(faces, dtype=np.uint32).reshape(-1, 3)
+        corners = faces.ravel()
+        self._faces = faces
+        self._incident_faces = (np.argsort(corners, kind="stable") // 3).astype(np.uint32)
+        counts = np.bincount(corners, minlength=num_vertices)
+        self._indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.uint32)
+        self._face_normals = np.empty((len(faces), 3), dtype=np.float32)
+        self.num_vertices = num_vertices
+
+    def compute(self, points: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """Unit normals for (N, 3) float32 ``points``; writes (N, 3) float32 into ``out``.
+
+        A vertex on no face, or only on degenerate ones, gets (0, 0, 0).
+        """
+        if out is None:
+            out = np.empty((self.num_vertices, 3), dtype=np.float32)
+        _check_buffer("points", points, self.num_vertices)
+        _check_buffer("out", out, self.num_vertices, writable=True)
+        _kernels.face_area_normals(points, self._faces, self._face_normals)
+        _kernels.sum_and_normalize(self._face_normals, self._indptr, self._incident_faces, out)
+        return out
+
+
+def _check_buffer(name: str, array: np.ndarray, rows: int, writable: bool = False) -> None:
+    # A read-only output would otherwise reach numba as a typing error, not a ValueError.
+    if (
+        not isinstance(array, np.ndarray)
+        or array.shape != (rows, 3)
+        or array.dtype != np.float32
+        or not array.flags.c_contiguous
+        or (writable and not array.flags.writeable)
+    ):
+        raise ValueError(
+            f"{name} must be a C-contiguous{' writable' if writable else ''} ({rows}, 3) "
+            "float32 array, "
+            f"got {getattr(array, 'shape', None)} {getattr(array, 'dtype', type(array))}"
+        )

@@ -1,0 +1,81 @@
+"""Linear blend skinning: p_i' = sum_j w_ij W_j(pose) B_j^-1 p_i."""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse
+
+from . import _kernels
+from .normals import _check_buffer
+from .skeleton import Skeleton
+
+# Rigs with at most this many influences per vertex (the glTF / game-engine
+# convention) get the padded fixed-width layout and its faster kernel.
+FIXED_WIDTH = 4
+
+
+def skinning_transforms(skeleton: Skeleton, angles: np.ndarray) -> np.ndarray:
+    """M_j = W_j(pose) B_j^-1 without the constant last row. Returns (J, 3, 4) float64."""
+    world = skeleton.world_transforms(angles)
+    return np.ascontiguousarray((world @ skeleton.inverse_bind_transforms)[:, :3, :])
+
+
+class SkinWeights:
+    """(N, J) weights laid out for the kernel, zeros dropped.
+
+    Each influence is a (table offset, weight) pair, the offset being 12 * joint.
+    With at most FIXED_WIDTH influences per vertex the pairs sit in (N, 4)
+    arrays padded with zero weights; otherwise in CSR rows.
+
+    weights: (N, J) dense ndarray or scipy.sparse.
+    """
+
+    def __init__(self, weights) -> None:
+        # A copy: csr_array may share the caller's arrays, which the next calls edit in place.
+        csr = scipy.sparse.csr_array(weights, dtype=np.float64, copy=True)
+        csr.eliminate_zeros()
+        csr.sort_indices()
+        if np.any(np.isfinite(csr.data) & (np.abs(csr.data) > np.finfo(np.float32).max)):
+            # The kernel reads float32 weights: these would become infinite.
+            raise ValueError("weights must lie within float32 range (|w| < 3.4e38)")
+        self.shape: tuple[int, int] = csr.shape
+        self.nnz = csr.nnz
+        counts = np.diff(csr.indptr)
+        self.max_influences = int(counts.max()) if len(counts) else 0
+        self.row_sums = np.bincount(
+            np.repeat(np.arange(csr.shape[0]), counts), weights=csr.data, minlength=csr.shape[0]
+        )
+        offsets = (csr.indices * 12).astype(np.uint32)
+        if self.max_influences <= FIXED_WIDTH:
+            self.layout = "fixed"
+            slot = np.arange(csr.nnz) - np.repeat(csr.indptr[:-1], counts)
+            rows = np.repeat(np.arange(csr.shape[0]), counts)
+            self.offsets = np.zeros((csr.shape[0], FIXED_WIDTH), dtype=np.uint32)
+            self.weights = np.zeros((csr.shape[0], FIXED_WIDTH), dtype=np.float32)
+            self.offsets[rows, slot] = offsets
+            self.weights[rows, slot] = csr.data
+            self.indptr = None
+        else:
+            self.layout = "csr"
+            self.indptr = csr.indptr.astype(np.uint32 if csr.nnz < 2**32 else np.uint64)
+            self.offsets = offsets
+            self.weights = csr.data.astype(np.float32)
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of weights the kernel reads per pose: offsets, weights, row pointers."""
+        extra = self.indptr.nbytes if self.indptr is not None else 0
+        return self.offsets.nbytes + self.weights.nbytes + extra
+
+
+def skin(
+    rest: np.ndarray, weights: SkinWeights, transforms: np.ndarray, out: np.ndarray
+) -> np.ndarray:
+    """Blend (J, 3, 4) ``transforms`` over (N, 3) float32 ``rest`` into (N, 3) float32 ``out``."""
+    _check_buffer("out", out, len(rest), writable=True)
+    table = np.ascontiguousarray(transforms, dtype=np.float64).reshape(-1)
+    if weights.layout == "fixed":
+        _kernels.skin_ell4(rest, weights.offsets, weights.weights, table, out)
+    else:
+        _kernels.skin_csr(rest, weights.indptr, weights.offsets, weights.weights, table, out)
+    return out

@@ -1,0 +1,123 @@
+"""Shared fixtures: where the real 6.837 rigs live, and test-wide settings."""
+
+from __future__ import annotations
+
+import gc
+import os
+import tempfile
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, settings
+
+PROJECT_ROOT = Path(__file__).resolve().parent.parent
+
+# Settings and recovery files go to a throwaway home, never the developer's.
+_SANDBOX = Path(tempfile.mkdtemp(prefix="rigscope-tests-"))
+os.environ["XDG_CONFIG_HOME"] = str(_SANDBOX / "config")
+os.environ["XDG_DATA_HOME"] = str(_SANDBOX / "data")
+os.environ.setdefault("QT_QPA_PLATFORM", "xcb")  # a real X server (Xvfb): VTK needs OpenGL
+MODEL_NAMES = ("Model1", "Model2", "Model3", "Model4")
+
+# The machine is shared and noisy: time limits per example would only flake.
+settings.register_profile(
+    "rigscope", deadline=None, suppress_health_check=[HealthCheck.too_slow], max_examples=60
+)
+settings.load_profile("rigscope")
+
+
+def real_models_dir() -> Path:
+    """RIGSCOPE_DATA if set, else ../shared/data/models beside the project root."""
+    env = os.environ.get("RIGSCOPE_DATA")
+    return Path(env) if env else PROJECT_ROOT.parent / "shared" / "data" / "models"
+
+
+@pytest.fixture(scope="session")
+def models_dir() -> Path:
+    """The folder of the four 6.837 rigs. Missing data fails the test; it never skips."""
+    path = real_models_dir()
+    missing = [n for n in MODEL_NAMES if not (path / f"{n}.skel").is_file()]
+    if missing:
+        pytest.fail(
+            f"the 6.837 rigs are missing from {path} ({', '.join(missing)}): "
+            "set RIGSCOPE_DATA or place them in ../shared/data/models",
+            pytrace=False,
+        )
+    return path
+
+
+@pytest.fixture(params=MODEL_NAMES)
+def model_base(models_dir: Path, request: pytest.FixtureRequest) -> Path:
+    """Base path (no suffix) of each 6.837 rig in turn."""
+    return models_dir / request.param
+
+
+@pytest.fixture(scope="session")
+def sample_base() -> Path:
+    """Base path of the bundled sample rig in resources/."""
+    return PROJECT_ROOT / "resources" / "sample"
+
+
+# --- windows ------------------------------------------------------------------
+
+
+def _live_render_objects() -> list[str]:
+    """QtInteractors and VTK render windows still alive (after a full collection)."""
+    gc.collect()
+    names = []
+    for obj in gc.get_objects():
+        try:
+            cls = type(obj).__name__
+        except ReferenceError:
+            continue
+        if cls == "QtInteractor" or (cls.startswith("vtk") and "RenderWindow" in cls):
+            names.append(cls)
+    return names
+
+
+@pytest.fixture
+def check_render_leaks():
+    """Fail the test if it leaves a QtInteractor or a VTK render window behind,
+    as pyvistaqt's own test suite checks."""
+    before = len(_live_render_objects())
+    yield
+    import pyvista as pv
+
+    pv.close_all()
+    after = _live_render_objects()
+    assert len(after) <= before, f"render objects outlived the test: {after}"
+
+
+@pytest.fixture
+def make_window(qtbot, check_render_leaks, tmp_path):
+    """Build small MainWindows; each is closed (and its plotter with it) at teardown.
+
+    Each window keeps its recovery files in its own folder, and never asks to save.
+    """
+    from app.main_window import MainWindow
+    from app.recovery import Recovery
+
+    windows = []
+
+    def make(model: Path | None = None, size: tuple[int, int] = (520, 380)):
+        recovery = Recovery(tmp_path / f"recovery-{len(windows)}")
+        window = MainWindow(open_sample=False, recovery=recovery)
+        window.ask_before_discarding = False
+        windows.append(window)
+        window.resize(*size)
+        window.show()
+        qtbot.waitExposed(window)
+        window.activateWindow()  # window shortcuts need the active window
+        qtbot.waitUntil(window.isActiveWindow, timeout=2000)
+        if model is not None:
+            assert window.open_rig(model)
+            window.viewport.render_now()
+        return window
+
+    yield make
+    for window in windows:
+        window.ask_before_discarding = False  # a test may have switched the prompt on
+        window.close()
+        window.deleteLater()
+    qtbot.wait(1)
+    windows.clear()

@@ -1,0 +1,223 @@
+"""Poses as documents: saving, the unsaved-changes prompt, and crash recovery."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pytest
+from PySide6 import QtWidgets
+
+from skeleton_core import read_pose, write_pose
+
+Button = QtWidgets.QMessageBox.StandardButton
+
+
+def _spin(window, axis: str) -> QtWidgets.QDoubleSpinBox:
+    return window.findChild(QtWidgets.QDoubleSpinBox, f"rotation{axis}")
+
+
+@pytest.fixture
+def answer(monkeypatch):
+    """Patch the Save/Discard/Cancel (and restore) questions; records what was asked."""
+    asked = []
+
+    def set_answer(button):
+        def question(parent, title, text, *args, **kwargs):
+            asked.append(title)
+            return button
+
+        monkeypatch.setattr(QtWidgets.QMessageBox, "question", question)
+        return asked
+
+    return set_answer
+
+
+def test_title_marks_unsaved_edits_and_saving_clears_it(make_window, models_dir, tmp_path):
+    window = make_window(models_dir / "Model1")
+    assert window.windowTitle().startswith("Model1") and "*" not in window.windowTitle()
+    window.select_joint(13)
+    _spin(window, "X").setValue(30)
+    assert "*" in window.windowTitle()
+    path = tmp_path / "arm.json"
+    assert window.write_pose_file(path)
+    assert "*" not in window.windowTitle() and "arm.json" in window.windowTitle()
+    np.testing.assert_allclose(read_pose(path, window.state.rig.skeleton)[13], [30, 0, 0])
+    window.undo_stack.undo()
+    assert "*" in window.windowTitle()
+
+
+def test_save_pose_writes_to_the_opened_pose_file(make_window, models_dir, tmp_path):
+    window = make_window(models_dir / "Model1")
+    path = tmp_path / "p.json"
+    write_pose(path, window.state.rig.skeleton, np.zeros((18, 3)))
+    assert window.open_pose(path)
+    window.select_joint(6)
+    _spin(window, "X").setValue(-45)
+    assert window.save_pose()
+    np.testing.assert_allclose(read_pose(path, window.state.rig.skeleton)[6], [-45, 0, 0])
+
+
+def test_close_with_unsaved_edits_cancel_keeps_the_window(make_window, models_dir, answer):
+    window = make_window(models_dir / "Model1")
+    window.ask_before_discarding = True
+    window.select_joint(13)
+    _spin(window, "Z").setValue(15)
+    asked = answer(Button.Cancel)
+    window.close()
+    assert asked == ["Unsaved pose"]
+    assert window.isVisible()
+    assert window.state.pose[13, 2] == np.radians(15)
+
+
+def test_close_with_unsaved_edits_discard_closes(make_window, models_dir, answer):
+    window = make_window(models_dir / "Model1")
+    window.ask_before_discarding = True
+    window.select_joint(13)
+    _spin(window, "Z").setValue(15)
+    asked = answer(Button.Discard)
+    window.close()
+    assert asked == ["Unsaved pose"] and not window.isVisible()
+
+
+def test_close_with_unsaved_edits_save_writes_the_pose(make_window, models_dir, answer, tmp_path):
+    window = make_window(models_dir / "Model1")
+    window.ask_before_discarding = True
+    path = tmp_path / "p.json"
+    write_pose(path, window.state.rig.skeleton, np.zeros((18, 3)))
+    window.open_pose(path)
+    window.select_joint(13)
+    _spin(window, "Z").setValue(15)
+    answer(Button.Save)
+    window.close()
+    assert not window.isVisible()
+    np.testing.assert_allclose(read_pose(path, window.state.rig.skeleton)[13], [0, 0, 15])
+
+
+def test_no_prompt_without_edits(make_window, models_dir, answer):
+    window = make_window(models_dir / "Model1")
+    window.ask_before_discarding = True
+    asked = answer(Button.Cancel)
+    assert window.open_rig(models_dir / "Model2")
+    assert asked == []
+
+
+def test_opening_another_model_asks_first_and_cancel_keeps_everything(
+    make_window, models_dir, answer
+):
+    window = make_window(models_dir / "Model1")
+    window.ask_before_discarding = True
+    rig = window.state.rig
+    window.select_joint(13)
+    _spin(window, "Z").setValue(15)
+    asked = answer(Button.Cancel)
+    assert not window.open_rig(models_dir / "Model2")
+    assert asked == ["Unsaved pose"]
+    assert window.state.rig is rig and window.state.pose[13, 2] == np.radians(15)
+
+
+def test_recovery_file_follows_edits_and_a_clean_save_removes_it(
+    make_window, models_dir, tmp_path, qtbot
+):
+    window = make_window(models_dir / "Model1")
+    window.select_joint(13)
+    _spin(window, "X").setValue(20)
+    recovery = window.recovery
+    path = recovery.path_for(window.rig_path)
+    # Debounced: nothing is written at once...
+    recovery.wait()
+    assert not path.exists()
+    # ...but within the 2 s interval it is.
+    qtbot.waitUntil(lambda: (recovery.wait(), path.exists())[1], timeout=5000)
+    np.testing.assert_allclose(read_pose(path, window.state.rig.skeleton)[13], [20, 0, 0])
+    assert window.write_pose_file(tmp_path / "saved.json")
+    recovery.wait()
+    assert not path.exists()
+
+
+CHILD = textwrap.dedent(
+    """
+    import json, sys
+    from PySide6 import QtCore, QtWidgets
+    app = QtWidgets.QApplication([])
+    from app.main_window import MainWindow
+    restore = sys.argv[2] == "restore"
+    if restore:
+        QtWidgets.QMessageBox.question = staticmethod(
+            lambda *a, **k: QtWidgets.QMessageBox.StandardButton.Yes)
+    window = MainWindow(open_sample=False)
+    window.resize(400, 300)
+    window.show()
+    assert window.open_rig(sys.argv[1])
+    if restore:
+        print(json.dumps(window.state.pose_degrees().tolist()), flush=True)
+        sys.exit(0)
+    window.select_joint(5)
+    for name, value in (("X", 33.0), ("Z", -12.5)):
+        window.findChild(QtWidgets.QDoubleSpinBox, "rotation" + name).setValue(value)
+    print("edited", flush=True)
+    app.exec()  # until killed
+    """
+)
+
+
+def test_pose_survives_sigkill(models_dir, tmp_path):
+    env = dict(
+        os.environ, XDG_DATA_HOME=str(tmp_path / "data"), XDG_CONFIG_HOME=str(tmp_path / "config")
+    )
+    model = str(models_dir / "Model1")
+    child = subprocess.Popen(
+        [sys.executable, "-c", CHILD, model, "edit"],
+        env=env,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert child.stdout.readline().strip() == "edited"
+        recovery_dir = tmp_path / "data" / "Rigscope" / "Rigscope" / "recovery"
+        deadline = time.monotonic() + 15
+        while not list(recovery_dir.glob("*.json")) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        time.sleep(0.2)  # let an in-flight atomic rename finish
+    finally:
+        child.send_signal(signal.SIGKILL)
+        child.wait(timeout=10)
+    assert child.returncode == -signal.SIGKILL
+    assert list(recovery_dir.glob("*.json")), "no recovery file was written"
+
+    restored = subprocess.run(
+        [sys.executable, "-c", CHILD, model, "restore"],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert restored.returncode == 0, restored.stderr
+    pose = np.array(json.loads(restored.stdout.strip().splitlines()[-1]))
+    expected = np.zeros((18, 3))
+    expected[5] = [33.0, 0.0, -12.5]
+    np.testing.assert_allclose(pose, expected, atol=1e-9)
+
+
+def test_corrupt_settings_fall_back_to_defaults(make_window, models_dir, tmp_path):
+    from PySide6 import QtCore
+
+    from app.settings import Settings
+    from app.state import DisplayMode
+
+    path = tmp_path / "corrupt.conf"
+    path.write_bytes(
+        b"\\x00\\xff[General]\\nrecent_models=@Invalid(\\x01)\\ndisplay_mode=12\\n" * 5
+    )
+    settings = Settings(QtCore.QSettings(str(path), QtCore.QSettings.Format.IniFormat))
+    assert settings.display_mode(DisplayMode.MESH) is DisplayMode.MESH
+    assert settings.colormap("viridis") == "viridis"
+    assert isinstance(settings.recent_models(), list)
+    settings.add_recent_model("/a/b")  # still writable
+    assert settings.recent_models()[0] == "/a/b"
