@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import numpy as np
 import pyvista as pv
 
 from app.scene import Scene, configure_plotter
@@ -20,22 +21,37 @@ def render_screenshot(
     size: tuple[int, int] = (1024, 768),
     transparent: bool = False,
     camera: pv.Camera | None = None,
+    view: str = "front",
+    camera_aspect: float | None = None,
 ) -> None:
-    """Render the state's rig off-screen to a PNG: from the front, or through ``camera``
-    (the window's, for "the view as shown")."""
+    """Render the state's rig off-screen to a PNG: fitted and seen from ``view``, or
+    through ``camera`` (the window's, for "the view as shown"; give the window's
+    width / height as ``camera_aspect`` so all it showed stays in the picture)."""
     plotter = pv.Plotter(off_screen=True, window_size=size)
     try:
         configure_plotter(plotter, anti_aliasing="ssaa")
         scene = Scene(plotter, state.rig)
         scene.show_state(state)
         if camera is None:
-            scene.view("front")
+            scene.view(view)
         else:
             plotter.camera = camera.copy()
+            plotter.camera_set = True  # or pyvista resets the camera on first render
+            if camera_aspect:
+                _keep_visible(plotter.camera, camera_aspect, size[0] / size[1])
             plotter.reset_camera_clipping_range()
+        if transparent:  # a gradient background is drawn opaque: drop it
+            plotter.renderer.GradientBackgroundOff()
         plotter.screenshot(str(path), transparent_background=transparent)
     finally:
         plotter.close()
+
+
+def _keep_visible(camera: pv.Camera, shown_aspect: float, image_aspect: float) -> None:
+    """Widen the (vertical) view angle so the image holds everything the window showed."""
+    tan_half = np.tan(np.radians(camera.view_angle) / 2)
+    tan_half = max(tan_half, tan_half * shown_aspect / image_aspect)
+    camera.view_angle = float(np.degrees(2 * np.arctan(tan_half)))
 
 
 def export_posed_mesh(state: ViewerState, path: str | os.PathLike) -> None:

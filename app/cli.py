@@ -61,6 +61,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--joint", metavar="NAME_OR_INDEX", help="joint to select / colour by")
     parser.add_argument(
+        "--view",
+        choices=("front", "side", "top", "iso"),
+        default="front",
+        help="screenshot camera direction (default front; iso is a three-quarter view)",
+    )
+    parser.add_argument(
         "--transparent", action="store_true", help="screenshot with a transparent background"
     )
     return parser
@@ -109,8 +115,18 @@ def load_state(args: argparse.Namespace):
 
 
 def _batch(args: argparse.Namespace) -> int:
-    # No X server needed: render through EGL, set before VTK's first import.
+    # No X server needed: VTK makes EGL render windows while this is set. Restored
+    # afterwards, so a caller's own later windows are unaffected.
+    saved = os.environ.get("VTK_DEFAULT_OPENGL_WINDOW")
     os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+    try:
+        return _run_batch(args)
+    finally:
+        if saved is None:
+            os.environ.pop("VTK_DEFAULT_OPENGL_WINDOW", None)
+
+
+def _run_batch(args: argparse.Namespace) -> int:
     from app import batch
 
     if args.export and Path(args.export).suffix.lower() not in batch.EXPORT_SUFFIXES:
@@ -122,7 +138,9 @@ def _batch(args: argparse.Namespace) -> int:
         if args.export:
             batch.export_posed_mesh(state, args.export)
         if args.screenshot:
-            batch.render_screenshot(state, args.screenshot, args.size, args.transparent)
+            batch.render_screenshot(
+                state, args.screenshot, args.size, args.transparent, view=args.view
+            )
     except OSError as error:
         raise UsageError(f"cannot write {error.filename or ''}: {error.strerror}") from None
     return 0

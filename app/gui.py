@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import traceback
 
@@ -47,5 +48,12 @@ def run_window(args: argparse.Namespace) -> int:
     if args.pose:
         window.open_pose(args.pose)
     window.show()
+    if os.environ.get("RIGSCOPE_FIRST_FRAME_EXIT"):  # for app.bench: time to first frame
+        window.viewport.plotter.ren_win.AddObserver("EndEvent", lambda *_: _first_frame(app))
     QtCore.QTimer.singleShot(0, window.viewport.render_now)
     return app.exec()
+
+
+def _first_frame(app: QtWidgets.QApplication) -> None:
+    print("first frame", flush=True)
+    os._exit(0)  # skip teardown: the measurement ends here

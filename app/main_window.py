@@ -184,10 +184,21 @@ class MainWindow(QtWidgets.QMainWindow):
         # Asked only now: a file that fails to load loses nothing.
         if not self.maybe_keep_changes():
             return False
+        state = self.state
+        previous = (state.rig, state.pose.copy(), state.selected_joint)
+        try:
+            state.set_rig(rig)
+        except Exception as error:  # e.g. the scene could not be built: put back what was
+            if previous[0] is not None:
+                state.set_rig(previous[0])
+                state.set_pose(previous[1])
+                state.select_joint(previous[2])
+            QtWidgets.QMessageBox.critical(self, "Cannot show rig", f"{path}: {error}")
+            return False
         self._leave_document()
         self.rig_path = Path(path)
         self.undo_stack.clear()
-        self.state.set_rig(rig)
+        self._update_title()
         self.settings.add_recent_model(str(path))
         report = rig.weights_report()
         self.weights_label.setText(str(report))
@@ -359,8 +370,14 @@ class MainWindow(QtWidgets.QMainWindow):
     def save_image(self, path: str | os.PathLike, size: tuple[int, int], transparent: bool) -> bool:
         """The view as shown (same camera, mode and pose) as a PNG of ``size``."""
         try:
+            view = self.viewport.plotter
             batch.render_screenshot(
-                self.state, path, size, transparent, camera=self.viewport.plotter.camera
+                self.state,
+                path,
+                size,
+                transparent,
+                camera=view.camera,
+                camera_aspect=view.width() / max(view.height(), 1),
             )
         except (OSError, ValueError) as error:
             QtWidgets.QMessageBox.critical(self, "Cannot save image", f"{path}: {error}")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 from PySide6 import QtCore, QtWidgets
 
 from app.state import ViewerState
@@ -77,9 +78,10 @@ class RotationEditor(QtWidgets.QWidget):
         self.setEnabled(True)
         joint = state.selected_joint
         self.title.setText(f"{state.rig.skeleton.names[joint]}  (joint {joint})")
-        for spin, slider, value in zip(
-            self.spin_boxes, self.sliders, state.rotation_degrees(joint), strict=True
-        ):
+        # Shown in -180..180 like the boxes' range: a pose file may hold 270 (= -90).
+        degrees = state.rotation_degrees(joint)
+        shown = np.where(np.abs(degrees) <= 180.0, degrees, (degrees + 180.0) % 360.0 - 180.0)
+        for spin, slider, value in zip(self.spin_boxes, self.sliders, shown, strict=True):
             # Leave a box alone if it already shows this angle: rewriting it
             # would disturb the text the user is typing.
             if round(spin.value(), DECIMALS) != round(value, DECIMALS):

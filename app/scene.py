@@ -21,7 +21,7 @@ SKIN_COLOR = (0.87, 0.80, 0.74)
 JOINT_COLOR = np.array([205, 214, 232], dtype=np.uint8)
 BONE_COLOR = np.array([140, 160, 190], dtype=np.uint8)
 HIGHLIGHT_COLOR = np.array([255, 160, 40], dtype=np.uint8)
-ZERO_WEIGHT_COLOR = (0.42, 0.42, 0.45)  # neutral, outside every offered colour map
+ZERO_WEIGHT_COLOR = (0.75, 0.75, 0.75)  # neutral, 76+ RGB units from every offered map
 BACKGROUND = ("#3b3f46", "#1f2126")  # top, bottom
 TEXT_COLOR = "#d8d8de"
 
@@ -29,7 +29,13 @@ JOINT_RADIUS_FRACTION = 0.025  # of the skeleton's bounding-box diagonal
 BONE_WIDTH_FRACTION = 0.5  # of the joint radius
 HIGHLIGHT_SCALE = 1.35
 TRANSLUCENT_OPACITY = 0.35
-FIT_ZOOM = 1.3  # reset_camera fits the bounding sphere, which leaves a tall figure small
+FIT_MARGIN = 0.92  # the fitted model spans this much of the view's half-width or height
+VIEWS = {  # direction from the model to the camera, and the camera's up
+    "front": ((0, 0, 1), (0, 1, 0)),
+    "side": ((1, 0, 0), (0, 1, 0)),
+    "top": ((0, 1, 0), (0, 0, -1)),
+    "iso": ((1, 0.6, 1.4), (0, 1, 0)),
+}
 # Weights mode: the first of this many colour-table entries is the zero-weight
 # colour, so only weights below 1/WEIGHT_TABLE_SIZE (1.5e-5) show as "none".
 WEIGHT_TABLE_SIZE = 65536
@@ -60,15 +66,25 @@ def fill_weight_table(table: pv.LookupTable, colormap: str) -> None:
 
 
 def joint_palette(num_joints: int) -> np.ndarray:
-    """Distinct categorical colours, (J, 3) floats in 0..1 (tab20, then tab20b, cycled)."""
-    base = np.vstack([matplotlib.colormaps["tab20"].colors, matplotlib.colormaps["tab20b"].colors])
-    return np.asarray(base)[np.arange(num_joints) % len(base), :3]
+    """Distinct saturated categorical colours, (J, 3) floats in 0..1, cycled if needed.
+
+    tab10, Set1 and Dark2 without their greys: pale or grey entries would not stand
+    out when selected.
+    """
+    greys = {"tab10": 7, "Set1": 8, "Dark2": 7}
+    base = np.vstack(
+        [
+            np.delete(np.asarray(matplotlib.colormaps[name].colors), grey, axis=0)
+            for name, grey in greys.items()
+        ]
+    )
+    return base[np.arange(num_joints) % len(base), :3]
 
 
 def fill_dominant_table(table: pv.LookupTable, num_joints: int, selected: int) -> None:
     """One colour per joint index; all but ``selected`` are washed out so its region stands out."""
     colors = joint_palette(num_joints)
-    shown = 0.3 * colors + 0.7 * np.array([0.70, 0.70, 0.72])
+    shown = 0.25 * colors + 0.75 * np.array([0.78, 0.78, 0.80])
     shown[selected] = colors[selected]
     table.values = np.column_stack([shown * 255, np.full(num_joints, 255)]).round().astype(np.uint8)
     table.scalar_range = (-0.5, num_joints - 0.5)  # scalar j falls in entry j
@@ -131,12 +147,13 @@ class Scene:
 
         count = len(self._bones)
         self.bones = pv.PolyData(np.zeros((count, 3)))
-        self.bones.point_data["orientation"] = np.tile([1.0, 0.0, 0.0, 0.0], (count, 1))
-        width = BONE_WIDTH_FRACTION * self.radius
-        self.bones.point_data["scale"] = np.column_stack(
-            [self._bones.lengths, np.full(count, width), np.full(count, width)]
-        )
-        self.bones.point_data["color"] = np.tile(BONE_COLOR, (count, 1))
+        if count:  # pyvista refuses empty arrays; a rig of zero-length bones has none
+            self.bones.point_data["orientation"] = np.tile([1.0, 0.0, 0.0, 0.0], (count, 1))
+            width = BONE_WIDTH_FRACTION * self.radius
+            self.bones.point_data["scale"] = np.column_stack(
+                [self._bones.lengths, np.full(count, width), np.full(count, width)]
+            )
+            self.bones.point_data["color"] = np.tile(BONE_COLOR, (count, 1))
 
         self.mesh_actor = plotter.add_mesh(
             self.mesh,
@@ -237,8 +254,10 @@ class Scene:
         scale = self.joints.point_data["scale"]
         scale[:] = self.radius
         scale[joint] = self.radius * HIGHLIGHT_SCALE
-        self.bones.point_data["color"][:] = BONE_COLOR
-        self.bones.point_data["color"][self._bones.parents == joint] = HIGHLIGHT_COLOR
+        if len(self._bones):
+            bone_colors = self.bones.point_data["color"]
+            bone_colors[:] = BONE_COLOR
+            bone_colors[self._bones.parents == joint] = HIGHLIGHT_COLOR
 
         mapper = self.mesh_actor.mapper
         colored = mode in (DisplayMode.WEIGHTS, DisplayMode.DOMINANT)
@@ -265,16 +284,23 @@ class Scene:
     # --- camera ----------------------------------------------------------------
 
     def view(self, direction: str) -> None:
-        """Fit the model and look at it from the front, side or top ("reset" keeps the angle)."""
-        plotter = self.plotter
-        if direction == "front":
-            plotter.view_vector((0, 0, 1), viewup=(0, 1, 0))
-        elif direction == "side":
-            plotter.view_vector((1, 0, 0), viewup=(0, 1, 0))
-        elif direction == "top":
-            plotter.view_vector((0, 1, 0), viewup=(0, 0, -1))
-        plotter.reset_camera(bounds=self.bounds())
-        plotter.camera.zoom(FIT_ZOOM)
+        """Look from the "front", "side", "top" or "iso" (three-quarter) direction, or keep
+        the angle ("reset"), and fit the model to the window."""
+        renderer = self.plotter.renderer
+        # The renderer's own methods: the plotter's would each draw a frame.
+        if direction in VIEWS:
+            renderer.view_vector(*VIEWS[direction], render=False)
+        renderer.reset_camera(render=False, bounds=self.bounds())
+        # reset_camera fits the bounding sphere, which leaves a tall figure small:
+        # zoom until the box's projected corners reach FIT_MARGIN of the view.
+        x0, x1, y0, y1, z0, z1 = self.bounds()
+        reach = 0.0
+        for corner in np.array(np.meshgrid([x0, x1], [y0, y1], [z0, z1])).reshape(3, -1).T:
+            renderer.SetWorldPoint(*corner, 1.0)
+            renderer.WorldToView()
+            reach = max(reach, *np.abs(renderer.GetViewPoint()[:2]))
+        if reach > 0:
+            renderer.camera.zoom(FIT_MARGIN / reach)
 
     def bounds(self) -> tuple[float, ...]:
         """Bounds of the mesh and skeleton together, padded by a joint radius."""

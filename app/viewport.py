@@ -39,10 +39,7 @@ class Viewport(QtWidgets.QWidget):
         # would fight them.
         self.plotter.installEventFilter(self)
         self.plotter.ren_win.AddObserver("EndEvent", self._count_render)
-        interactor = self.plotter.iren.interactor
-        interactor.AddObserver("LeftButtonPressEvent", self._on_press)
-        interactor.AddObserver("LeftButtonReleaseEvent", self._on_release)
-        self._press_position: tuple[int, int] | None = None
+        self._press_position: QtCore.QPointF | None = None
 
         self._picker = vtkCellPicker()
         self._picker.SetTolerance(0.0005)
@@ -127,23 +124,29 @@ class Viewport(QtWidgets.QWidget):
             self.request_render()
 
     def eventFilter(self, watched: QtCore.QObject, event: QtCore.QEvent) -> bool:
-        if watched is self.plotter and event.type() in (
-            QtCore.QEvent.Type.KeyPress,
-            QtCore.QEvent.Type.KeyRelease,
-        ):
+        """Swallow keys (Qt's actions own them); spot clicks among the mouse events,
+        which still go on to VTK's trackball."""
+        if watched is not self.plotter:
+            return super().eventFilter(watched, event)
+        kind = event.type()
+        if kind in (QtCore.QEvent.Type.KeyPress, QtCore.QEvent.Type.KeyRelease):
             return True
-        return super().eventFilter(watched, event)
+        left = QtCore.Qt.MouseButton.LeftButton
+        if kind == QtCore.QEvent.Type.MouseButtonPress and event.button() == left:
+            self._press_position = event.position()
+        elif kind == QtCore.QEvent.Type.MouseButtonRelease and event.button() == left:
+            start, self._press_position = self._press_position, None
+            moved = event.position() - start if start is not None else None
+            if moved is not None and moved.manhattanLength() <= CLICK_TOLERANCE_PX:
+                # VTK flips y as height - y - 1, in device pixels (QVTKRenderWindowInteractor).
+                ratio = self.plotter.devicePixelRatioF()
+                self.pick(
+                    event.position().x() * ratio,
+                    self.plotter.height() * ratio - event.position().y() * ratio - 1,
+                )
+        return False
 
     # --- picking ---------------------------------------------------------------
-
-    def _on_press(self, interactor, _event) -> None:
-        self._press_position = interactor.GetEventPosition()
-
-    def _on_release(self, interactor, _event) -> None:
-        start, self._press_position = self._press_position, None
-        x, y = interactor.GetEventPosition()
-        if start is not None and max(abs(x - start[0]), abs(y - start[1])) <= CLICK_TOLERANCE_PX:
-            self.pick(x, y)
 
     def pick(self, x: int, y: int) -> None:
         """A click at display position (x, y), origin bottom-left as in VTK: select the

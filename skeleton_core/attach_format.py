@@ -9,10 +9,10 @@ import math
 import os
 
 import numpy as np
-import scipy.sparse
 
 from . import _kernels
 from ._files import atomic_write_text, read_bytes, shown
+from ._sparse import issparse
 from .errors import RigFormatError
 
 
@@ -79,7 +79,7 @@ def write_attach(path: str | os.PathLike, weights) -> None:
 
     Raises ValueError if the root column holds any weight, which the format cannot store.
     """
-    dense = weights.toarray() if scipy.sparse.issparse(weights) else np.asarray(weights)
+    dense = weights.toarray() if issparse(weights) else np.asarray(weights)
     if dense.ndim != 2 or dense.shape[1] < 2:
         raise ValueError(f"weights must have shape (N, J) with J >= 2, got {dense.shape}")
     if np.any(dense[:, 0] != 0):

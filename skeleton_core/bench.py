@@ -517,16 +517,20 @@ def find_app_bench() -> importlib.machinery.ModuleSpec | None:
 
 
 def parse_app_rows(stdout: str) -> list[Row]:
-    """Rows from ``app.bench --json``: a JSON list of {section, case, ms, baseline, note}."""
+    """Rows from ``app.bench --json``: a JSON list of {section, case, ms, baseline, note},
+    optionally with target (text) and passed (bool)."""
     rows = []
     for item in json.loads(stdout):
         baseline = item.get("baseline")
+        passed = item.get("passed")
         rows.append(
             Row(
                 f"(e) {item['section']}",
                 str(item["case"]),
-                float(item["ms"]) / 1e3,
+                None if item.get("ms") is None else float(item["ms"]) / 1e3,
                 None if baseline is None else str(baseline),
+                target=str(item.get("target", "")),
+                passed=None if passed is None else bool(passed),
                 note=str(item.get("note", "")),
             )
         )

@@ -7,7 +7,6 @@ rotation is R_p(world) times a fixed rotation taking +x onto the offset t_c.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .skeleton import Skeleton
 
@@ -66,5 +65,30 @@ class Bones:
         rotations = world[self.parents, :3, :3] @ self._align
         if len(rotations) == 0:
             return (start + end) / 2, np.zeros((0, 4))
-        quaternions = Rotation.from_matrix(rotations).as_quat(scalar_first=True)
-        return (start + end) / 2, quaternions
+        return (start + end) / 2, rotation_quaternions(rotations)
+
+
+def rotation_quaternions(rotations: np.ndarray) -> np.ndarray:
+    """Unit quaternions (w, x, y, z) of rotation matrices, (B, 3, 3) -> (B, 4).
+
+    A = 4 q q^T is built from the matrix entries; its row with the largest diagonal
+    gives q without cancellation (Shepperd's method). Written here rather than taken
+    from scipy.spatial, whose import alone costs a fifth of a second at start-up.
+    """
+    m = rotations
+    trace = np.einsum("bii->b", m)
+    a = np.empty((len(m), 4, 4))
+    a[:, 0, 0] = 1 + trace
+    a[:, 1, 1] = 1 + 2 * m[:, 0, 0] - trace
+    a[:, 2, 2] = 1 + 2 * m[:, 1, 1] - trace
+    a[:, 3, 3] = 1 + 2 * m[:, 2, 2] - trace
+    a[:, 0, 1] = a[:, 1, 0] = m[:, 2, 1] - m[:, 1, 2]
+    a[:, 0, 2] = a[:, 2, 0] = m[:, 0, 2] - m[:, 2, 0]
+    a[:, 0, 3] = a[:, 3, 0] = m[:, 1, 0] - m[:, 0, 1]
+    a[:, 1, 2] = a[:, 2, 1] = m[:, 0, 1] + m[:, 1, 0]
+    a[:, 1, 3] = a[:, 3, 1] = m[:, 0, 2] + m[:, 2, 0]
+    a[:, 2, 3] = a[:, 3, 2] = m[:, 1, 2] + m[:, 2, 1]
+    k = np.argmax(np.einsum("bii->bi", a), axis=1)
+    rows = a[np.arange(len(m)), k]  # 4 q_k q
+    q = rows / (2 * np.sqrt(rows[np.arange(len(m)), k]))[:, None]
+    return q * np.where(q[:, :1] < 0, -1.0, 1.0)  # w >= 0, one of the two equal answers

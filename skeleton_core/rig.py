@@ -8,8 +8,8 @@ from functools import cached_property
 from pathlib import Path
 
 import numpy as np
-import scipy.sparse
 
+from ._sparse import issparse
 from .attach_format import read_attach
 from .errors import RigFormatError
 from .mesh import Mesh
@@ -55,7 +55,7 @@ class Rig:
     """
 
     def __init__(self, skeleton: Skeleton, mesh: Mesh, weights, name: str | None = None) -> None:
-        if not scipy.sparse.issparse(weights):
+        if not issparse(weights):
             weights = np.asarray(weights, dtype=np.float64)
         shape = (mesh.num_vertices, skeleton.num_joints)
         if weights.shape != shape:
@@ -100,20 +100,22 @@ class Rig:
 
     def weight_column(self, joint: int) -> np.ndarray:
         """Joint ``joint``'s weight on every vertex, (N,) float64."""
-        if scipy.sparse.issparse(self.weights):
+        if issparse(self.weights):
             return self.weights[:, [joint]].toarray().ravel().astype(np.float64)
         return np.asarray(self.weights[:, joint], dtype=np.float64)
 
     @cached_property
     def dominant_joints(self) -> np.ndarray:
         """Each vertex's largest-weight joint, (N,) int; ties go to the lower index."""
-        if scipy.sparse.issparse(self.weights):
+        if issparse(self.weights):
+            import scipy.sparse
+
             return np.asarray(scipy.sparse.csr_array(self.weights).argmax(axis=1)).ravel()
         return np.argmax(np.asarray(self.weights), axis=1)
 
     def weight_row(self, vertex: int) -> np.ndarray:
         """Every joint's weight on vertex ``vertex``, (J,) float64."""
-        if scipy.sparse.issparse(self.weights):
+        if issparse(self.weights):
             return self.weights[[vertex]].toarray().ravel().astype(np.float64)
         return np.asarray(self.weights[vertex], dtype=np.float64)
 
@@ -139,7 +141,9 @@ class Rig:
         """A copy whose weight rows sum to 1 (rows with no weight stay empty)."""
         sums = self._skin_weights.row_sums
         scale = np.divide(1.0, sums, out=np.zeros_like(sums), where=sums > 0)
-        if scipy.sparse.issparse(self.weights):
+        if issparse(self.weights):
+            import scipy.sparse
+
             weights = scipy.sparse.csr_array(scipy.sparse.diags_array(scale) @ self.weights)
         else:
             weights = np.asarray(self.weights, dtype=np.float64) * scale[:, None]

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse
 
 from . import _kernels
+from ._sparse import csr_parts
 from .normals import _check_buffer
 from .skeleton import Skeleton
 
@@ -31,35 +31,30 @@ class SkinWeights:
     """
 
     def __init__(self, weights) -> None:
-        # A copy: csr_array may share the caller's arrays, which the next calls edit in place.
-        csr = scipy.sparse.csr_array(weights, dtype=np.float64, copy=True)
-        csr.eliminate_zeros()
-        csr.sort_indices()
-        if np.any(np.isfinite(csr.data) & (np.abs(csr.data) > np.finfo(np.float32).max)):
+        indptr, indices, data, shape = csr_parts(weights)
+        if np.any(np.isfinite(data) & (np.abs(data) > np.finfo(np.float32).max)):
             # The kernel reads float32 weights: these would become infinite.
             raise ValueError("weights must lie within float32 range (|w| < 3.4e38)")
-        self.shape: tuple[int, int] = csr.shape
-        self.nnz = csr.nnz
-        counts = np.diff(csr.indptr)
+        self.shape: tuple[int, int] = shape
+        self.nnz = len(data)
+        counts = np.diff(indptr)
+        rows = np.repeat(np.arange(shape[0]), counts)
         self.max_influences = int(counts.max()) if len(counts) else 0
-        self.row_sums = np.bincount(
-            np.repeat(np.arange(csr.shape[0]), counts), weights=csr.data, minlength=csr.shape[0]
-        )
-        offsets = (csr.indices * 12).astype(np.uint32)
+        self.row_sums = np.bincount(rows, weights=data, minlength=shape[0])
+        offsets = (indices * 12).astype(np.uint32)
         if self.max_influences <= FIXED_WIDTH:
             self.layout = "fixed"
-            slot = np.arange(csr.nnz) - np.repeat(csr.indptr[:-1], counts)
-            rows = np.repeat(np.arange(csr.shape[0]), counts)
-            self.offsets = np.zeros((csr.shape[0], FIXED_WIDTH), dtype=np.uint32)
-            self.weights = np.zeros((csr.shape[0], FIXED_WIDTH), dtype=np.float32)
+            slot = np.arange(self.nnz) - np.repeat(indptr[:-1], counts)
+            self.offsets = np.zeros((shape[0], FIXED_WIDTH), dtype=np.uint32)
+            self.weights = np.zeros((shape[0], FIXED_WIDTH), dtype=np.float32)
             self.offsets[rows, slot] = offsets
-            self.weights[rows, slot] = csr.data
+            self.weights[rows, slot] = data
             self.indptr = None
         else:
             self.layout = "csr"
-            self.indptr = csr.indptr.astype(np.uint32 if csr.nnz < 2**32 else np.uint64)
+            self.indptr = indptr.astype(np.uint32 if self.nnz < 2**32 else np.uint64)
             self.offsets = offsets
-            self.weights = csr.data.astype(np.float32)
+            self.weights = data.astype(np.float32)
 
     @property
     def nbytes(self) -> int:

@@ -1,0 +1,205 @@
+"""The app's own timings, for ``python -m skeleton_core.bench`` (which runs this in a
+subprocess, keeping Qt and VTK out of the core): ``python -m app.bench [--json]``.
+
+Needs a display (Xvfb will do). It measures, in a real window:
+- a pose edit's app time (state -> core -> VTK arrays, no draw) and its draw time,
+  on a 6.837 rig and on a 1,000,000-vertex rig;
+- how many frames a burst of 100 spin-box changes draws;
+- launch to first frame of ``rigscope`` on the sample, with a warm cache.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse
+
+from skeleton_core import Mesh, Rig, Skeleton, load_rig
+
+PROJECT_ROOT = Path(__file__).resolve().parent.parent
+WINDOW_SIZE = (1024, 768)
+BIG_VERTICES = 1_000_000
+
+
+def models_dir() -> Path:
+    env = os.environ.get("RIGSCOPE_DATA")
+    return Path(env) if env else PROJECT_ROOT.parent / "shared" / "data" / "models"
+
+
+def big_rig(side: int = 1000, joints: int = 64, seed: int = 0) -> Rig:
+    """A (side x side)-vertex tube (1,000,000 by default) skinned to a 64-joint chain,
+    4 influences per vertex: big enough to show how the window scales."""
+    rng = np.random.default_rng(seed)
+    around, along = np.meshgrid(
+        np.linspace(0, 2 * np.pi, side, endpoint=False), np.linspace(0.0, 1.0, side), indexing="xy"
+    )
+    vertices = np.stack([0.1 * np.cos(around), along, 0.1 * np.sin(around)], -1).reshape(-1, 3)
+    i, j = np.meshgrid(np.arange(side - 1), np.arange(side), indexing="ij")
+    a = (i * side + j).ravel()
+    b = (i * side + (j + 1) % side).ravel()
+    c, d = a + side, b + side
+    # Two triangles per quad, quad by quad: the face order a mesher would write.
+    faces = np.stack([np.stack([a, c, b], 1), np.stack([b, c, d], 1)], 1).reshape(-1, 3)
+    offsets = np.zeros((joints, 3))
+    offsets[1:, 1] = 1.0 / (joints - 1)
+    skeleton = Skeleton(offsets, np.arange(joints) - 1)
+    nearest = np.clip((vertices[:, 1] * (joints - 1)).astype(int), 1, joints - 4)
+    columns = nearest[:, None] + np.arange(-1, 3)[None, :]
+    values = rng.random((len(vertices), 4)) + 0.1
+    values /= values.sum(axis=1, keepdims=True)
+    rows = np.repeat(np.arange(len(vertices)), 4)
+    weights = scipy.sparse.csr_array(
+        (values.ravel(), (rows, np.clip(columns, 1, joints - 1).ravel())),
+        shape=(len(vertices), joints),
+    )
+    return Rig(skeleton, Mesh(vertices, faces), weights, name="synthetic 1M")
+
+
+def _median_ms(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return 1e3 * statistics.median(times)
+
+
+def measure_window(rows: list[dict]) -> None:
+    from PySide6 import QtWidgets
+
+    from app.main_window import MainWindow
+    from app.recovery import Recovery
+
+    app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([])
+    recovery = Recovery(Path(os.environ.get("TMPDIR", "/tmp")) / "rigscope-bench-recovery")
+    window = MainWindow(open_sample=False, recovery=recovery)
+    window.ask_before_discarding = False
+    window.resize(*WINDOW_SIZE)
+    window.show()
+    app.processEvents()
+    viewport = window.viewport
+    width, height = viewport.plotter.width(), viewport.plotter.height()
+
+    for label, rig, target_ms in (
+        ("Model1", load_rig(models_dir() / "Model1"), 2.0),
+        (f"{BIG_VERTICES:,}-vertex rig", big_rig(), 50.0),
+    ):
+        window.state.set_rig(rig)
+        viewport.render_now()
+        joint = rig.skeleton.children[rig.skeleton.root][0]
+        angles = iter(np.linspace(-1.0, 1.0, 10_000))
+        repeats = 40 if rig.num_vertices < 100_000 else 8
+
+        def edit(joint=joint, angles=angles):
+            window.state.set_rotation(joint, np.array([next(angles), 0.3, -0.2]))
+
+        def edit_and_draw(edit=edit):
+            edit()
+            viewport.render_now()
+
+        edit()
+        viewport.render_now()
+        app_ms = _median_ms(edit, repeats)
+        total_ms = _median_ms(edit_and_draw, max(4, repeats // 4))
+        rows.append(
+            {
+                "section": "app",
+                "case": f"pose edit, {label}: app time (FK, skin, normals, "
+                "joints, bones into the VTK arrays; no draw)",
+                "ms": app_ms,
+                "target": f"≤ {target_ms:g} ms",
+                "passed": app_ms <= target_ms,
+                "note": "state.set_rotation through the window's observers",
+            }
+        )
+        rows.append(
+            {
+                "section": "app",
+                "case": f"pose edit, {label}: draw time (one frame, {width}x{height}, software GL)",
+                "ms": max(total_ms - app_ms, 0.0),
+                "note": "render_now() after an edit, minus the app time",
+            }
+        )
+        app.processEvents()
+
+    window.state.set_rig(load_rig(models_dir() / "Model1"))
+    viewport.render_now()
+    window.select_joint(13)
+    spin = window.rotation_editor.spin_boxes[0]
+    before = viewport.renders
+    for step in range(100):
+        spin.setValue(float(step))
+    app.processEvents()
+    app.processEvents()
+    frames = viewport.renders - before
+    rows.append(
+        {
+            "section": "app",
+            "case": "burst of 100 spin-box setValue calls: frames drawn",
+            "ms": None,
+            "baseline": str(frames),
+            "target": "a few, not 100",
+            "passed": frames <= 3,
+            "note": f"{frames} frame(s); the mesh ends at the last value",
+        }
+    )
+    window.close()
+    recovery.close()
+
+
+def measure_launch(rows: list[dict]) -> None:
+    """Wall time from starting ``python -m app`` (sample rig) to its first drawn frame."""
+    env = dict(os.environ, RIGSCOPE_FIRST_FRAME_EXIT="1")
+    times = []
+    for _ in range(3):  # the first run warms the caches; report the later ones
+        start = time.perf_counter()
+        done = subprocess.run(
+            [sys.executable, "-m", "app"],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=60,
+            cwd=PROJECT_ROOT,
+        )
+        if done.returncode != 0 or "first frame" not in done.stdout:
+            raise RuntimeError(f"rigscope did not draw a frame: {done.stderr.strip()[-200:]}")
+        times.append(1e3 * (time.perf_counter() - start))
+    launch = statistics.median(times[1:])
+    rows.append(
+        {
+            "section": "app",
+            "case": "launch to first frame, sample rig, warm cache",
+            "ms": launch,
+            "target": "< 2000 ms",
+            "passed": launch < 2000,
+            "note": "`python -m app`, whole process",
+        }
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m app.bench", description=__doc__)
+    parser.add_argument("--json", action="store_true", help="print the rows as JSON")
+    args = parser.parse_args(argv)
+    rows: list[dict] = []
+    measure_window(rows)
+    measure_launch(rows)
+    if args.json:
+        print(json.dumps(rows))
+    else:
+        for row in rows:
+            value = "" if row.get("ms") is None else f"{row['ms']:.2f} ms"
+            print(f"{row['case']}: {value} {row.get('baseline') or ''} {row.get('target', '')}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

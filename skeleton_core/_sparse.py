@@ -1,0 +1,30 @@
+"""scipy.sparse on demand: most rigs are dense, and its import costs start-up time."""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+
+def issparse(weights) -> bool:
+    """True for scipy.sparse input; if scipy.sparse was never imported, nothing can be."""
+    sparse = sys.modules.get("scipy.sparse")
+    return sparse is not None and sparse.issparse(weights)
+
+
+def csr_parts(weights) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[int, int]]:
+    """(indptr (N+1,), indices (nnz,), data (nnz,) float64, shape) of (N, J) weights,
+    without explicit zeros, columns sorted within each row. Never shares the input."""
+    if issparse(weights):
+        import scipy.sparse
+
+        csr = scipy.sparse.csr_array(weights, dtype=np.float64, copy=True)
+        csr.eliminate_zeros()
+        csr.sort_indices()
+        return csr.indptr, csr.indices, csr.data, csr.shape
+    dense = np.asarray(weights, dtype=np.float64)
+    rows, columns = np.nonzero(dense)  # row-major: sorted by row, then column
+    counts = np.bincount(rows, minlength=dense.shape[0])
+    indptr = np.concatenate([[0], np.cumsum(counts)])
+    return indptr, columns, dense[rows, columns], dense.shape

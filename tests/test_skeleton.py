@@ -1,0 +1,235 @@
+"""Skeleton: tree validation, attributes, the Euler convention and forward kinematics."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import reference as ref
+from hypothesis import given
+from hypothesis import strategies as st
+
+from skeleton_core import Skeleton
+
+
+@st.composite
+def shuffled_trees(draw, min_joints: int = 1, max_joints: int = 12):
+    """(offsets, parents, angles) of a random tree whose parents may follow their children."""
+    count = draw(st.integers(min_joints, max_joints))
+    choices = draw(st.lists(st.integers(0, 10**6), min_size=count - 1, max_size=count - 1))
+    permutation = draw(st.permutations(range(count)))
+    parents = ref.random_tree_parents(choices, permutation)
+    coordinate = st.floats(-3, 3, allow_nan=False)
+    offsets = np.array(
+        draw(
+            st.lists(st.tuples(coordinate, coordinate, coordinate), min_size=count, max_size=count)
+        )
+    )
+    angle = st.floats(-2 * math.pi, 2 * math.pi, allow_nan=False)
+    angles = np.array(
+        draw(st.lists(st.tuples(angle, angle, angle), min_size=count, max_size=count))
+    )
+    return offsets.reshape(count, 3), parents, angles.reshape(count, 3)
+
+
+# --- construction and attributes --------------------------------------------
+
+
+def test_attributes_of_a_tree_listed_child_first():
+    # Joint 2 is the root; joint 0's parent (3) is listed after it.
+    offsets = np.arange(12, dtype=float).reshape(4, 3)
+    parents = [3, 2, -1, 2]
+    skel = Skeleton(offsets, parents, names=["a", "b", "c", "d"])
+    assert skel.root == 2
+    np.testing.assert_array_equal(skel.offsets, offsets)
+    np.testing.assert_array_equal(skel.parents, parents)
+    assert skel.names == ("a", "b", "c", "d")
+    assert isinstance(skel.children, tuple)
+    assert all(isinstance(c, tuple) for c in skel.children)
+    assert [sorted(c) for c in skel.children] == [[], [], [1, 3], [0]]
+
+
+def test_default_names_are_joint_index():
+    skel = Skeleton(np.zeros((3, 3)), [-1, 0, 1])
+    assert tuple(skel.names) == ("joint 0", "joint 1", "joint 2")
+
+
+@given(shuffled_trees())
+def test_children_are_the_inverse_of_parents(tree):
+    offsets, parents, _ = tree
+    skel = Skeleton(offsets, parents)
+    assert skel.root == parents.index(-1)
+    assert len(skel.children) == len(parents)
+    for joint, kids in enumerate(skel.children):
+        assert sorted(kids) == [k for k, p in enumerate(parents) if p == joint]
+
+
+@pytest.mark.parametrize(
+    ("parents", "case"),
+    [
+        ([0], "own parent (single joint)"),
+        ([1, 2, 0], "no root: a 3-cycle"),
+        ([1, 0], "no root: a 2-cycle"),
+        ([-1, -1, 0], "two roots"),
+        ([-1, 0, -1, 2], "two roots, two trees"),
+        ([-1, 2, 3, 1], "a cycle beside the root"),
+        ([-1, 0, 2], "joint 2 is its own parent"),
+        ([-1, 0, 3], "parent index == J"),
+        ([-1, 0, 7], "parent index > J"),
+        ([-1, -2, 0], "parent index < -1"),
+        ([-1, 0, 10**20], "parent index beyond int64"),
+        ([-1, 0, 2**63], "parent index 2**63"),
+    ],
+)
+def test_invalid_trees_are_rejected(parents, case):
+    with pytest.raises(ValueError):
+        Skeleton(np.zeros((len(parents), 3)), parents)
+
+
+def test_fractional_parent_is_rejected():
+    with pytest.raises(ValueError):
+        Skeleton(np.zeros((2, 3)), np.array([-1.0, 0.5]))
+
+
+@given(shuffled_trees(min_joints=2), st.data())
+def test_a_parent_pointing_into_its_own_subtree_is_rejected(tree, data):
+    offsets, parents, _ = tree
+    joint = data.draw(st.sampled_from([j for j, p in enumerate(parents) if p != -1]))
+    # Every descendant of `joint` (itself included) would close a cycle.
+    descendants = {joint}
+    changed = True
+    while changed:
+        changed = False
+        for j, p in enumerate(parents):
+            if p in descendants and j not in descendants:
+                descendants.add(j)
+                changed = True
+    broken = list(parents)
+    broken[joint] = data.draw(st.sampled_from(sorted(descendants)))
+    with pytest.raises(ValueError):
+        Skeleton(offsets, broken)
+
+
+@given(shuffled_trees(min_joints=2), st.data())
+def test_a_second_root_is_rejected(tree, data):
+    offsets, parents, _ = tree
+    joint = data.draw(st.sampled_from([j for j, p in enumerate(parents) if p != -1]))
+    broken = list(parents)
+    broken[joint] = -1
+    with pytest.raises(ValueError):
+        Skeleton(offsets, broken)
+
+
+# --- the Euler convention ---------------------------------------------------
+
+
+@given(st.tuples(*[st.floats(-7, 7, allow_nan=False)] * 3))
+def test_rotation_is_rx_ry_rz_on_column_vectors(angles):
+    skel = Skeleton(np.zeros((1, 3)), [-1])
+    world = skel.world_transforms(np.array([angles]))
+    expected = ref.rot_x(angles[0]) @ ref.rot_y(angles[1]) @ ref.rot_z(angles[2])
+    np.testing.assert_allclose(world[0, :3, :3], expected, atol=1e-12)
+    np.testing.assert_array_equal(world[0, 3], [0, 0, 0, 1])
+    np.testing.assert_array_equal(world[0, :3, 3], [0, 0, 0])
+
+
+def test_rotation_about_z_moves_x_toward_plus_y():
+    skel = Skeleton(np.zeros((1, 3)), [-1])
+    theta = 0.3
+    moved = skel.world_transforms(np.array([[0.0, 0.0, theta]]))[0] @ [1.0, 0.0, 0.0, 1.0]
+    np.testing.assert_allclose(moved, [math.cos(theta), math.sin(theta), 0.0, 1.0], atol=1e-15)
+    assert moved[1] > 0
+
+
+def test_rotations_about_x_and_y_are_right_handed():
+    skel = Skeleton(np.zeros((1, 3)), [-1])
+    about_x = skel.world_transforms(np.array([[math.pi / 2, 0.0, 0.0]]))[0]
+    np.testing.assert_allclose(about_x @ [0, 1, 0, 1], [0, 0, 1, 1], atol=1e-15)  # y -> z
+    about_y = skel.world_transforms(np.array([[0.0, math.pi / 2, 0.0]]))[0]
+    np.testing.assert_allclose(about_y @ [0, 0, 1, 1], [1, 0, 0, 1], atol=1e-15)  # z -> x
+
+
+def test_rz_is_applied_first():
+    skel = Skeleton(np.zeros((1, 3)), [-1])
+    half = math.pi / 2
+    world = skel.world_transforms(np.array([[half, half, half]]))[0]
+    x_axis = np.array([1.0, 0, 0, 1])
+    # Rz: x -> y; Ry: y -> y; Rx: y -> z.
+    np.testing.assert_allclose(world @ x_axis, [0, 0, 1, 1], atol=1e-15)
+    # The reverse order Rz Ry Rx sends x to -z instead.
+    reverse = ref.rot_z(half) @ ref.rot_y(half) @ ref.rot_x(half)
+    assert not np.allclose(world[:3, :3], reverse)
+
+
+def test_translation_comes_after_rotation_in_the_local_transform():
+    # L = T R: the joint's own rotation does not move its own origin.
+    skel = Skeleton(np.array([[1.0, 2.0, 3.0], [1.0, 0.0, 0.0]]), [-1, 0])
+    world = skel.world_transforms(np.array([[0.0, 0.0, math.pi / 2], [0.0, 0.0, 0.0]]))
+    np.testing.assert_allclose(world[0, :3, 3], [1, 2, 3], atol=1e-15)
+    # The child's offset (1, 0, 0) is rotated by the parent's rotation: it lands on +y.
+    np.testing.assert_allclose(world[1, :3, 3], [1, 3, 3], atol=1e-15)
+
+
+# --- forward kinematics -----------------------------------------------------
+
+
+@given(shuffled_trees())
+def test_world_transforms_match_the_reference(tree):
+    offsets, parents, angles = tree
+    world = Skeleton(offsets, parents).world_transforms(angles)
+    assert world.shape == (len(parents), 4, 4)
+    assert world.dtype == np.float64
+    np.testing.assert_allclose(world, ref.world_transforms(offsets, parents, angles), atol=1e-10)
+
+
+@given(shuffled_trees())
+def test_zero_pose_world_transforms_are_pure_translations(tree):
+    offsets, parents, _ = tree
+    skel = Skeleton(offsets, parents)
+    world = skel.world_transforms(np.zeros((len(parents), 3)))
+    for joint in range(len(parents)):
+        expected = np.zeros(3)
+        current = joint
+        while current != -1:
+            expected += offsets[current]
+            current = parents[current]
+        np.testing.assert_allclose(world[joint, :3, 3], expected, atol=1e-12)
+        np.testing.assert_array_equal(world[joint, :3, :3], np.eye(3))
+
+
+def test_world_transforms_accepts_a_nested_list_pose():
+    skel = Skeleton([[0, 0, 0], [1, 0, 0]], [-1, 0])
+    world = skel.world_transforms([[0, 0, 0], [0, 0, 0]])
+    np.testing.assert_allclose(world[1, :3, 3], [1, 0, 0])
+
+
+@pytest.mark.parametrize("shape", [(3,), (2, 3), (4, 3), (3, 2), (3, 4), (3, 3, 1), (1, 3, 3)])
+def test_world_transforms_rejects_a_wrongly_shaped_pose(shape):
+    skel = Skeleton(np.zeros((3, 3)), [-1, 0, 1])
+    with pytest.raises(ValueError):
+        skel.world_transforms(np.zeros(shape))
+
+
+def test_world_transforms_is_deterministic_and_does_not_change_its_input():
+    skel = Skeleton(np.ones((3, 3)), [1, -1, 1])
+    angles = np.full((3, 3), 0.25)
+    before = angles.copy()
+    first = skel.world_transforms(angles)
+    second = skel.world_transforms(angles)
+    np.testing.assert_array_equal(first, second)
+    np.testing.assert_array_equal(angles, before)
+    assert first is not second
+
+
+def test_world_transforms_out_buffer_is_filled_and_checked():
+    skel = Skeleton(np.ones((3, 3)), [-1, 0, 1])
+    angles = np.full((3, 3), 0.5)
+    out = np.full((3, 4, 4), np.nan)
+    assert skel.world_transforms(angles, out=out) is out
+    np.testing.assert_allclose(out, ref.world_transforms(skel.offsets, [-1, 0, 1], angles))
+    read_only = np.zeros((3, 4, 4))
+    read_only.flags.writeable = False
+    for bad in (np.zeros((2, 4, 4)), np.zeros((3, 4, 4), np.float32), read_only, [[0.0]]):
+        with pytest.raises(ValueError):
+            skel.world_transforms(angles, out=bad)

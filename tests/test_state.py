@@ -1,0 +1,198 @@
+"""ViewerState: the Qt-free model of what is shown (rig, pose in radians, selection, mode)."""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from app.state import COLORMAPS, DisplayMode, ViewerState, to_degrees, to_radians
+from skeleton_core import Rig, load_rig
+
+
+@functools.cache
+def _load(path: str) -> Rig:
+    return load_rig(path)
+
+
+@pytest.fixture
+def rig(models_dir: Path) -> Rig:
+    return _load(str(models_dir / "Model1"))
+
+
+class Recorder:
+    """Counts every emission of the state's signals, with their arguments."""
+
+    def __init__(self, state: ViewerState) -> None:
+        self.calls: list[tuple[str, tuple]] = []
+        for name in (
+            "rig_changed",
+            "pose_changed",
+            "selection_changed",
+            "display_mode_changed",
+            "colormap_changed",
+        ):
+            getattr(state, name).connect(functools.partial(self._record, name))
+
+    def _record(self, name: str, *args) -> None:
+        self.calls.append((name, args))
+
+    def names(self) -> list[str]:
+        return [name for name, _ in self.calls]
+
+    def clear(self) -> None:
+        self.calls.clear()
+
+
+@pytest.fixture
+def state(rig: Rig) -> ViewerState:
+    state = ViewerState()
+    state.set_rig(rig)
+    return state
+
+
+def test_a_new_state_has_no_rig_and_shows_both():
+    state = ViewerState()
+    assert state.rig is None
+    assert state.pose.shape == (0, 3)
+    assert state.display_mode is DisplayMode.BOTH
+    assert state.colormap in COLORMAPS
+
+
+def test_set_rig_starts_in_bind_pose_with_the_roots_first_child_selected(model_base):
+    rig = _load(str(model_base))
+    state = ViewerState()
+    recorder = Recorder(state)
+    state.set_rig(rig)
+    assert state.rig is rig
+    np.testing.assert_array_equal(state.pose, np.zeros((rig.num_joints, 3)))
+    root = int(np.flatnonzero(rig.skeleton.parents == -1)[0])
+    first_child = min(np.flatnonzero(rig.skeleton.parents == root))
+    assert state.selected_joint == first_child
+    assert recorder.names() == ["rig_changed", "selection_changed"]
+    assert recorder.calls[1][1] == (first_child,)
+
+
+def test_pose_is_a_read_only_radian_array(state, rig):
+    pose = state.pose
+    assert pose.shape == (rig.num_joints, 3)
+    assert pose.dtype == np.float64
+    with pytest.raises(ValueError):
+        pose[0, 0] = 1.0
+
+
+def test_set_rotation_degrees_converts_once_to_radians(state):
+    recorder = Recorder(state)
+    state.set_rotation_degrees(13, [90.0, -45.0, 180.0])
+    np.testing.assert_allclose(state.pose[13], [np.pi / 2, -np.pi / 4, np.pi])
+    np.testing.assert_allclose(state.rotation_degrees(13), [90.0, -45.0, 180.0])
+    assert np.count_nonzero(state.pose) == 3
+    assert recorder.names() == ["pose_changed"]
+    np.testing.assert_allclose(state.pose_degrees()[13], [90.0, -45.0, 180.0])
+
+
+def test_earlier_pose_views_keep_the_old_pose(state):
+    before = state.pose
+    state.set_rotation(5, [0.1, 0.2, 0.3])
+    np.testing.assert_array_equal(before, np.zeros_like(before))
+    np.testing.assert_array_equal(state.pose[5], [0.1, 0.2, 0.3])
+
+
+def test_unchanged_values_emit_nothing(state):
+    state.set_rotation(5, [0.1, 0.2, 0.3])
+    recorder = Recorder(state)
+    state.set_rotation(5, [0.1, 0.2, 0.3])
+    state.set_pose(state.pose.copy())
+    state.select_joint(state.selected_joint)
+    state.set_display_mode(state.display_mode)
+    state.set_colormap(state.colormap)
+    assert recorder.calls == []
+
+
+def test_set_pose_validates_shape_and_finiteness(state, rig):
+    recorder = Recorder(state)
+    with pytest.raises(ValueError):
+        state.set_pose(np.zeros((rig.num_joints + 1, 3)))
+    bad = np.zeros((rig.num_joints, 3))
+    bad[3, 1] = np.nan
+    with pytest.raises(ValueError):
+        state.set_pose(bad)
+    with pytest.raises(ValueError):
+        state.set_rotation(3, [0.0, np.inf, 0.0])
+    np.testing.assert_array_equal(state.pose, np.zeros((rig.num_joints, 3)))
+    assert recorder.calls == []
+    pose = np.random.default_rng(0).uniform(-1, 1, (rig.num_joints, 3))
+    state.set_pose(pose)
+    np.testing.assert_array_equal(state.pose, pose)
+    assert recorder.names() == ["pose_changed"]
+    pose[0, 0] = 9.0  # the state keeps its own copy
+    assert state.pose[0, 0] != 9.0
+
+
+def test_select_joint_checks_the_range_and_emits_the_index(state, rig):
+    recorder = Recorder(state)
+    state.select_joint(rig.num_joints - 1)
+    assert state.selected_joint == rig.num_joints - 1
+    assert recorder.calls == [("selection_changed", (rig.num_joints - 1,))]
+    for bad in (-1, rig.num_joints):
+        with pytest.raises(IndexError):
+            state.select_joint(bad)
+    assert state.selected_joint == rig.num_joints - 1
+
+
+def test_display_mode_accepts_members_and_values(state):
+    recorder = Recorder(state)
+    state.set_display_mode("weights")
+    assert state.display_mode is DisplayMode.WEIGHTS
+    state.set_display_mode(DisplayMode.DOMINANT)
+    assert state.display_mode is DisplayMode.DOMINANT
+    with pytest.raises(ValueError):
+        state.set_display_mode("nope")
+    assert recorder.calls == [
+        ("display_mode_changed", (DisplayMode.WEIGHTS,)),
+        ("display_mode_changed", (DisplayMode.DOMINANT,)),
+    ]
+
+
+def test_display_modes_say_what_they_show():
+    shows = {mode: (mode.shows_skeleton, mode.shows_mesh) for mode in DisplayMode}
+    assert shows == {
+        DisplayMode.SKELETON: (True, False),
+        DisplayMode.MESH: (False, True),
+        DisplayMode.BOTH: (True, True),
+        DisplayMode.WEIGHTS: (False, True),
+        DisplayMode.DOMINANT: (False, True),
+    }
+    labels = [mode.label for mode in DisplayMode]
+    assert labels == ["Skeleton", "Mesh", "Mesh + skeleton", "Weights", "Dominant joint"]
+
+
+def test_colormaps_are_checked(state):
+    assert COLORMAPS[0] == "viridis", "a perceptually uniform map by default"
+    recorder = Recorder(state)
+    state.set_colormap("magma")
+    assert state.colormap == "magma"
+    with pytest.raises(ValueError):
+        state.set_colormap("jet")
+    assert state.colormap == "magma"
+    assert recorder.calls == [("colormap_changed", ("magma",))]
+
+
+def test_degree_radian_conversions_round_trip():
+    degrees = np.array([[-180.0, -90.0, 0.0], [45.0, 90.0, 180.0]])
+    np.testing.assert_allclose(to_radians(degrees), degrees * np.pi / 180.0)
+    np.testing.assert_allclose(to_degrees(to_radians(degrees)), degrees)
+    assert to_radians(30).dtype == np.float64
+
+
+def test_a_second_rig_resets_pose_and_selection(state, models_dir):
+    state.set_rotation(13, [0.3, 0.2, 0.1])
+    state.select_joint(16)
+    other = _load(str(models_dir / "Model2"))
+    state.set_rig(other)
+    assert state.rig is other
+    np.testing.assert_array_equal(state.pose, np.zeros((other.num_joints, 3)))
+    root = int(np.flatnonzero(other.skeleton.parents == -1)[0])
+    assert state.selected_joint == min(np.flatnonzero(other.skeleton.parents == root))
