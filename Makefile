@@ -36,7 +36,8 @@ test: $(VENV)/.installed-test
 
 bench: $(VENV)/.installed-test
 	$(BIN)/python -m pip install --quiet -e '.[bench]'
-	$(BIN)/python -m skeleton_core.bench
+	xvfb-run --auto-servernum --server-args="-screen 0 1280x1024x24" \
+		$(BIN)/python -m skeleton_core.bench
 
 lint: $(VENV)/.installed-test
 	$(BIN)/ruff check . && $(BIN)/ruff format --check .
