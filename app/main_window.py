@@ -86,6 +86,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def _build_dock(self) -> None:
         panel = QtWidgets.QWidget()
+        panel.setMinimumWidth(290)  # room for nested joint names and their indices
         form = QtWidgets.QFormLayout()
         form.addRow("Display", self.display_mode)
         form.addRow("Colour map", self.colormap)

@@ -193,6 +193,24 @@ def _token_ends(buf, pos, end):  # pragma: no cover - jitted
     return pos >= end or _is_space(buf[pos]) or buf[pos] == 10
 
 
+@nb.njit(inline="always", **_JIT)
+def _digits(buf, pos, end, mantissa, digits):  # pragma: no cover - jitted
+    """Read decimal digits into ``mantissa``, counting significant ones in ``digits``.
+
+    Returns (pos, mantissa, digits, digits read, ok); not ok past 18 significant
+    digits, where the int64 mantissa would overflow.
+    """
+    start = pos
+    while pos < end and 48 <= buf[pos] <= 57:
+        if mantissa > 0 or buf[pos] != 48:
+            digits += 1
+            if digits > 18:
+                return pos, mantissa, digits, pos - start, False
+            mantissa = mantissa * 10 + (buf[pos] - 48)
+        pos += 1
+    return pos, mantissa, digits, pos - start, True
+
+
 @nb.njit(**_JIT)
 def _parse_float(buf, pos, end):  # pragma: no cover - jitted
     """Parse [+-]digits[.digits][(e|E)[+-]digits] exactly; returns (value, pos, ok).
@@ -204,31 +222,17 @@ def _parse_float(buf, pos, end):  # pragma: no cover - jitted
     if pos < end and (buf[pos] == 43 or buf[pos] == 45):
         negative = buf[pos] == 45
         pos += 1
-    mantissa = 0
-    digits = 0  # significant digits accumulated into the mantissa
-    seen_digit = False
-    exponent = 0
-    while pos < end and 48 <= buf[pos] <= 57:
-        seen_digit = True
-        if mantissa > 0 or buf[pos] != 48:
-            digits += 1
-            if digits > 18:
-                return 0.0, pos, False
-            mantissa = mantissa * 10 + (buf[pos] - 48)
-        pos += 1
-    if pos < end and buf[pos] == 46:  # '.'
-        pos += 1
-        while pos < end and 48 <= buf[pos] <= 57:
-            seen_digit = True
-            if mantissa > 0 or buf[pos] != 48:
-                digits += 1
-                if digits > 18:
-                    return 0.0, pos, False
-                mantissa = mantissa * 10 + (buf[pos] - 48)
-            exponent -= 1
-            pos += 1
-    if not seen_digit:
+    pos, mantissa, digits, whole, ok = _digits(buf, pos, end, 0, 0)
+    if not ok:
         return 0.0, pos, False
+    fraction = 0
+    if pos < end and buf[pos] == 46:  # '.'
+        pos, mantissa, digits, fraction, ok = _digits(buf, pos + 1, end, mantissa, digits)
+        if not ok:
+            return 0.0, pos, False
+    if whole + fraction == 0:
+        return 0.0, pos, False
+    exponent = -fraction
     if pos < end and (buf[pos] == 101 or buf[pos] == 69):  # 'e' / 'E'
         pos += 1
         exp_negative = False

@@ -267,6 +267,12 @@ def torch_baseline(rig: Rig, settings: Settings) -> tuple[Callable[[], None] | N
     weights, rest = torch_lbs_inputs(rig)
     pose = random_poses(rig.num_joints, 1, seed=1)[0]
     matrices = torch.from_numpy(skinning_matrices(rig, pose).astype(np.float32))
+    # A baseline is only worth timing if it computes the same skin: check every run.
+    with torch.no_grad():
+        theirs = torch_lbs(weights, matrices, rest).numpy()
+    error = float(np.abs(theirs - rig.skin(pose)).max())
+    if not error <= 1e-5 * max(1.0, float(np.abs(rig._rest).max())):
+        raise RuntimeError(f"the torch baseline disagrees with rig.skin by {error:.3g}")
 
     def call() -> None:
         with torch.no_grad():

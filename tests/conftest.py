@@ -121,3 +121,26 @@ def make_window(qtbot, check_render_leaks, tmp_path):
         window.deleteLater()
     qtbot.wait(1)
     windows.clear()
+
+
+@pytest.fixture
+def dialogs(monkeypatch):
+    """No modal dialog may block the run: record them instead (and answer No). A test that
+    expects a dialog checks and clears the list; any other dialog fails the test."""
+    shown: list[tuple[str, str, str]] = []
+
+    def record(kind, answer=None):
+        def show(parent, title, text, *args, **kwargs):
+            shown.append((kind, title, text))
+            return answer
+
+        return show
+
+    from PySide6 import QtWidgets
+
+    box = QtWidgets.QMessageBox
+    monkeypatch.setattr(box, "critical", record("critical", box.StandardButton.Ok))
+    monkeypatch.setattr(box, "question", record("question", box.StandardButton.No))
+    monkeypatch.setattr(box, "information", record("information", box.StandardButton.Ok))
+    yield shown
+    assert not shown, f"unexpected dialogs: {shown}"

@@ -93,18 +93,6 @@ def test_python_loop_matches_rig_skin(rig_name: str, request: pytest.FixtureRequ
     np.testing.assert_allclose(ours, rig.skin(pose)[vertices], rtol=0, atol=1e-5)
 
 
-@pytest.mark.parametrize("rig_name", ["model1", "synthetic"])
-def test_torch_lbs_matches_rig_skin(rig_name: str, request: pytest.FixtureRequest) -> None:
-    torch = pytest.importorskip("torch")
-    rig = request.getfixturevalue(rig_name)
-    pose = bench.random_poses(rig.num_joints, 1, seed=4)[0]
-    weights, rest = bench.torch_lbs_inputs(rig)
-    matrices = torch.from_numpy(bench.skinning_matrices(rig, pose).astype(np.float32))
-    with torch.no_grad():
-        skinned = bench.torch_lbs(weights, matrices, rest).numpy()
-    np.testing.assert_allclose(skinned, rig.skin(pose), rtol=0, atol=1e-5)
-
-
 def test_synthetic_rig_is_deterministic_with_four_distinct_normalised_influences() -> None:
     rig = bench.synthetic_rig(5_000, num_joints=64, seed=7)
     weights = scipy.sparse.csr_array(rig.weights)

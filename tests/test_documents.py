@@ -221,3 +221,24 @@ def test_corrupt_settings_fall_back_to_defaults(make_window, models_dir, tmp_pat
     assert isinstance(settings.recent_models(), list)
     settings.add_recent_model("/a/b")  # still writable
     assert settings.recent_models()[0] == "/a/b"
+
+
+@pytest.mark.parametrize(
+    "text", ["not json", '{"rotations_deg": [[0, 0, 0]]}', '{"rotations_deg": [[NaN, 0, 0]]}']
+)
+def test_a_bad_pose_file_leaves_the_pose_untouched(
+    make_window, models_dir, tmp_path, dialogs, text
+):
+    window = make_window(models_dir / "Model1")
+    window.select_joint(13)
+    _spin(window, "X").setValue(12)
+    before, steps = window.state.pose.copy(), window.undo_stack.count()
+    path = tmp_path / "bad.json"
+    path.write_text(text)
+    assert not window.open_pose(path)
+    assert [kind for kind, _, message in dialogs] == ["critical"]
+    assert str(path) in dialogs[0][2]
+    dialogs.clear()
+    np.testing.assert_array_equal(window.state.pose, before)
+    assert window.undo_stack.count() == steps
+    np.testing.assert_array_equal(window.viewport.mesh.points, window.state.rig.skin(before))

@@ -6,32 +6,14 @@ import re
 
 import numpy as np
 import pytest
-from PySide6 import QtCore, QtWidgets
+from PySide6 import QtCore
 
 from app.state import DisplayMode
 
 Qt = QtCore.Qt
 
 
-@pytest.fixture(autouse=True)
-def dialogs(monkeypatch):
-    """No modal dialog may block the run: record them instead (and answer No). A test that
-    expects a dialog checks and clears the list; any other dialog fails the test."""
-    shown: list[tuple[str, str]] = []
-
-    def record(kind, answer=None):
-        def show(parent, title, text, *args, **kwargs):
-            shown.append((kind, text))
-            return answer
-
-        return show
-
-    box = QtWidgets.QMessageBox
-    monkeypatch.setattr(box, "critical", record("critical", box.StandardButton.Ok))
-    monkeypatch.setattr(box, "question", record("question", box.StandardButton.No))
-    monkeypatch.setattr(box, "information", record("information", box.StandardButton.Ok))
-    yield shown
-    assert not shown, f"unexpected dialogs: {shown}"
+pytestmark = pytest.mark.usefixtures("dialogs")
 
 
 def shown_window(make_window, model, mode=DisplayMode.BOTH):
