@@ -155,32 +155,57 @@ def measure_window(rows: list[dict]) -> None:
     recovery.close()
 
 
-def measure_launch(rows: list[dict]) -> None:
-    """Wall time from starting ``python -m app`` (sample rig) to its first drawn frame."""
-    env = dict(os.environ, RIGSCOPE_FIRST_FRAME_EXIT="1")
+BARE_WINDOW = """
+from PySide6 import QtWidgets
+import pyvista as pv
+from pyvistaqt import QtInteractor
+app = QtWidgets.QApplication([])
+window = QtWidgets.QMainWindow()
+plotter = QtInteractor(window, auto_update=False)
+window.setCentralWidget(plotter)
+plotter.add_mesh(pv.Sphere())
+window.resize(1100, 720)
+def done(*_):
+    import os
+    print("first frame", flush=True)
+    os._exit(0)
+plotter.ren_win.AddObserver("EndEvent", done)
+window.show()
+app.exec()
+"""
+
+
+def _launch_ms(command: list[str], env: dict) -> float:
+    """Median wall time from starting ``command`` to its "first frame" line (3rd-5th runs:
+    the first two warm the caches)."""
     times = []
-    for _ in range(3):  # the first run warms the caches; report the later ones
+    for _ in range(5):
         start = time.perf_counter()
         done = subprocess.run(
-            [sys.executable, "-m", "app"],
-            env=env,
-            capture_output=True,
-            text=True,
-            timeout=60,
-            cwd=PROJECT_ROOT,
+            command, env=env, capture_output=True, text=True, timeout=60, cwd=PROJECT_ROOT
         )
         if done.returncode != 0 or "first frame" not in done.stdout:
-            raise RuntimeError(f"rigscope did not draw a frame: {done.stderr.strip()[-200:]}")
+            raise RuntimeError(f"no frame drawn by {command}: {done.stderr.strip()[-200:]}")
         times.append(1e3 * (time.perf_counter() - start))
-    launch = statistics.median(times[1:])
+    return statistics.median(times[2:])
+
+
+def measure_launch(rows: list[dict]) -> None:
+    """Wall time from starting ``python -m app`` (sample rig) to its first drawn frame,
+    beside a bare pyvistaqt window drawing one sphere: the floor of the stack itself."""
+    env = dict(os.environ, RIGSCOPE_FIRST_FRAME_EXIT="1")
+    ours = _launch_ms([sys.executable, "-m", "app"], env)
+    bare = _launch_ms([sys.executable, "-c", BARE_WINDOW], env)
     rows.append(
         {
             "section": "app",
-            "case": "launch to first frame, sample rig, warm cache",
-            "ms": launch,
+            "case": "launch to first frame, sample rig, warm cache "
+            "vs a bare pyvistaqt window with one sphere",
+            "ms": ours,
+            "baseline": bare / 1e3,
             "target": "< 2000 ms",
-            "passed": launch < 2000,
-            "note": "`python -m app`, whole process",
+            "passed": ours < 2000,
+            "note": "whole processes: `python -m app` vs PySide6 + pyvista + pyvistaqt alone",
         }
     )
 

@@ -528,13 +528,15 @@ def parse_app_rows(stdout: str) -> list[Row]:
     rows = []
     for item in json.loads(stdout):
         baseline = item.get("baseline")
+        if isinstance(baseline, int | float):  # seconds, like our times
+            baseline = float(baseline)
         passed = item.get("passed")
         rows.append(
             Row(
                 f"(e) {item['section']}",
                 str(item["case"]),
                 None if item.get("ms") is None else float(item["ms"]) / 1e3,
-                None if baseline is None else str(baseline),
+                baseline if baseline is None or isinstance(baseline, float) else str(baseline),
                 target=str(item.get("target", "")),
                 passed=None if passed is None else bool(passed),
                 note=str(item.get("note", "")),
