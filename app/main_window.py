@@ -41,6 +41,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self.rig_path: Path | None = None
         self.pose_path: Path | None = None  # the pose file "Save" writes to
         self.ask_before_discarding = True  # tests switch the Save/Discard/Cancel prompt off
+        self._mode_before_weights = DisplayMode.MESH  # where W goes back to
 
         self.viewport = Viewport(self.state, self)
         self.setCentralWidget(self.viewport)
@@ -62,7 +63,8 @@ class MainWindow(QtWidgets.QMainWindow):
             lambda i: self.state.set_display_mode(self.display_mode.itemData(i))
         )
         self.colormap.currentTextChanged.connect(self.state.set_colormap)
-        self.colormap.currentTextChanged.connect(self.settings.set_colormap)
+        self.state.colormap_changed.connect(self._show_colormap)
+        self.state.colormap_changed.connect(self.settings.set_colormap)
         self.rotation_editor.rotation_edited.connect(self._edit_axis)
         self.rotation_editor.editing_finished.connect(self._end_gesture)
         self.rotation_editor.reset_requested.connect(self.reset_joint)
@@ -424,6 +426,10 @@ class MainWindow(QtWidgets.QMainWindow):
         self.display_mode.setCurrentIndex(self.display_mode.findData(mode))
         self.settings.set_display_mode(mode)
 
+    def _show_colormap(self, name: str) -> None:
+        # A bound method, not a lambda: psygnal holds methods weakly, so the window can go.
+        self.colormap.setCurrentText(name)
+
     def toggle_skeleton(self) -> None:
         """S, as in the 6.837 program: skeleton alone, or the skinned mesh."""
         showing_skeleton = self.state.display_mode is DisplayMode.SKELETON
@@ -436,8 +442,6 @@ class MainWindow(QtWidgets.QMainWindow):
         else:
             self._mode_before_weights = self.state.display_mode
             self.state.set_display_mode(DisplayMode.WEIGHTS)
-
-    _mode_before_weights = DisplayMode.MESH
 
     def _update_title(self, *_) -> None:
         name = self.state.rig.name if self.state.rig else "no rig"

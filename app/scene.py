@@ -131,8 +131,9 @@ class Scene:
         self._dominant_table = pv.LookupTable()
         fill_weight_table(self._weights_table, "viridis")
 
-        faces = np.column_stack([np.full(len(rig.mesh.faces), 3), rig.mesh.faces])
-        self.mesh = pv.PolyData(rig.mesh.vertices.astype(np.float32), faces.ravel())
+        self.mesh = pv.PolyData.from_regular_faces(
+            rig.mesh.vertices.astype(np.float32), rig.mesh.faces
+        )
         self.mesh.point_data["Normals"] = np.zeros((rig.num_vertices, 3), dtype=np.float32)
         self.mesh.point_data.active_normals_name = "Normals"
         self.mesh.point_data["weight"] = np.zeros(rig.num_vertices)
@@ -201,12 +202,12 @@ class Scene:
 
     def show_pose(self, pose: np.ndarray) -> None:
         """Skin the mesh and place joints and bones for a (J, 3) pose, all in place."""
-        self.rig.skin(pose, out=self._points)
+        world = self.rig.skeleton.world_transforms(pose)
+        self.rig.skin_world(world, out=self._points)
         self.rig.vertex_normals.compute(self._points, out=self._normals)
         self.mesh.GetPoints().Modified()
         self.mesh.GetPointData().GetNormals().Modified()
 
-        world = self.rig.skeleton.world_transforms(pose)
         self.joints.points[:] = world[:, :3, 3]
         centers, orientations = self._bones.frames(world)
         if len(centers):

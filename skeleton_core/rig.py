@@ -17,7 +17,7 @@ from .normals import VertexNormals
 from .obj_format import read_obj
 from .skel_format import read_skel
 from .skeleton import Skeleton
-from .skinning import SkinWeights, skin, skinning_transforms
+from .skinning import SkinWeights, skin, world_to_skinning
 
 RIG_SUFFIXES = (".skel", ".obj", ".attach")
 
@@ -89,9 +89,14 @@ class Rig:
         Writes into ``out`` (C-contiguous (N, 3) float32) when given, allocating
         nothing of size N.
         """
+        return self.skin_world(self.skeleton.world_transforms(angles), out)
+
+    def skin_world(self, world: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """``skin`` from the pose's (J, 4, 4) world transforms, for callers that need
+        them too (the viewer places joints with them): FK runs once."""
         if out is None:
             out = np.empty((self.num_vertices, 3), dtype=np.float32)
-        return skin(self._rest, self._skin_weights, skinning_transforms(self.skeleton, angles), out)
+        return skin(self._rest, self._skin_weights, world_to_skinning(self.skeleton, world), out)
 
     @cached_property
     def vertex_normals(self) -> VertexNormals:

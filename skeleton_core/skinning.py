@@ -14,9 +14,8 @@ from .skeleton import Skeleton
 FIXED_WIDTH = 4
 
 
-def skinning_transforms(skeleton: Skeleton, angles: np.ndarray) -> np.ndarray:
-    """M_j = W_j(pose) B_j^-1 without the constant last row. Returns (J, 3, 4) float64."""
-    world = skeleton.world_transforms(angles)
+def world_to_skinning(skeleton: Skeleton, world: np.ndarray) -> np.ndarray:
+    """(J, 4, 4) world transforms W_j -> (J, 3, 4) M_j = W_j B_j^-1 without the last row."""
     return np.ascontiguousarray((world @ skeleton.inverse_bind_transforms)[:, :3, :])
 
 
