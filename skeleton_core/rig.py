@@ -67,9 +67,8 @@ class Rig:
         self.weights = weights
         self.name = name
         self._skin_weights = SkinWeights(weights)
-        values = self._skin_weights.weights
-        if not np.all(np.isfinite(values)) or np.any(values < 0):
-            raise ValueError("weights must be finite and non-negative")
+        if np.any(np.abs(mesh.vertices) > np.finfo(np.float32).max):
+            raise ValueError("vertex coordinates must lie within float32 range (|x| < 3.4e38)")
         self._rest = np.ascontiguousarray(mesh.vertices, dtype=np.float32)
 
     def __repr__(self) -> str:
@@ -166,8 +165,19 @@ def rig_paths(path: str | os.PathLike) -> tuple[Path, Path, Path]:
             raise RigFormatError(path, None, f"the folder holds {found}; open one of its files")
         path = skels[0]
     base = path.with_suffix("") if path.suffix.lower() in RIG_SUFFIXES else path
-    skel, obj, attach = (Path(f"{base}{suffix}") for suffix in RIG_SUFFIXES)
+    skel, obj, attach = (_sibling(base, suffix) for suffix in RIG_SUFFIXES)
     return skel, obj, attach
+
+
+def _sibling(base: Path, suffix: str) -> Path:
+    """``base`` + ``suffix``, or the one file beside it that matches ignoring case
+    (``Model1.OBJ``): rigs come from systems where case does not matter."""
+    exact = Path(f"{base}{suffix}")
+    if exact.is_file() or not base.parent.is_dir():
+        return exact
+    wanted = exact.name.lower()
+    matches = [p for p in base.parent.iterdir() if p.name.lower() == wanted and p.is_file()]
+    return matches[0] if len(matches) == 1 else exact
 
 
 def load_rig(path: str | os.PathLike) -> Rig:
@@ -185,5 +195,6 @@ def load_rig(path: str | os.PathLike) -> Rig:
     weights = read_attach(attach_path, skeleton.num_joints, mesh.num_vertices)
     try:
         return Rig(skeleton, mesh, weights, name=skel_path.stem)
-    except ValueError as error:  # weights the kernel cannot hold (beyond float32 range)
-        raise RigFormatError(attach_path, None, str(error)) from None
+    except ValueError as error:  # values the float32 kernels cannot hold
+        where = obj_path if "vertex" in str(error) else attach_path
+        raise RigFormatError(where, None, str(error)) from None

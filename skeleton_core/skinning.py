@@ -31,7 +31,10 @@ class SkinWeights:
 
     def __init__(self, weights) -> None:
         indptr, indices, data, shape = csr_parts(weights)
-        if np.any(np.isfinite(data) & (np.abs(data) > np.finfo(np.float32).max)):
+        # Checked in float64, before the float32 copy could turn -1e-50 into -0.0.
+        if not np.all(np.isfinite(data)) or np.any(data < 0):
+            raise ValueError("weights must be finite and non-negative")
+        if np.any(data > np.finfo(np.float32).max):
             # The kernel reads float32 weights: these would become infinite.
             raise ValueError("weights must lie within float32 range (|w| < 3.4e38)")
         self.shape: tuple[int, int] = shape

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import scipy.sparse
 
-from skeleton_core import Mesh, Rig, RigFormatError, Skeleton, load_rig
+from skeleton_core import Mesh, Rig, RigFormatError, Skeleton, load_rig, read_obj, read_skel
 
 SUFFIXES = (".skel", ".obj", ".attach")
 
@@ -252,3 +252,29 @@ def test_rig_format_error_survives_pickling(tmp_path):
     error = RigFormatError(tmp_path / "x.obj", 3, "why")
     back = pickle.loads(pickle.dumps(error))
     assert (back.path, back.line, str(back)) == (str(tmp_path / "x.obj"), 3, str(error))
+
+
+def test_sibling_files_are_found_whatever_their_case(tmp_path, models_dir):
+    for suffix, stored in ((".skel", ".SKEL"), (".obj", ".Obj"), (".attach", ".ATTACH")):
+        shutil.copy(models_dir / f"Model1{suffix}", tmp_path / f"Model1{stored}")
+    rig = load_rig(tmp_path / "Model1.SKEL")
+    assert rig.num_vertices == 13336 and rig.num_joints == 18
+
+
+def test_coordinates_beyond_float32_are_a_format_error(tmp_path):
+    (tmp_path / "r.skel").write_text("0 0 0 -1\n0 1 0 0\n")
+    (tmp_path / "r.obj").write_text("v 1e39 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\n")
+    (tmp_path / "r.attach").write_text("1\n1\n1\n")
+    with pytest.raises(RigFormatError) as caught:
+        load_rig(tmp_path / "r")
+    assert caught.value.path.endswith("r.obj") and "float32" in caught.value.reason
+
+
+def test_a_tiny_negative_weight_is_refused(tmp_path):
+    (tmp_path / "r.skel").write_text("0 0 0 -1\n0 1 0 0\n")
+    (tmp_path / "r.obj").write_text("v 0 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\n")
+    weights = np.array([[0.0, 1.0], [0.0, 1.0], [0.0, 1.0]])
+    weights[1, 1] = -1e-50  # float32 would round it to -0.0
+    skeleton = read_skel(tmp_path / "r.skel")
+    with pytest.raises(ValueError, match="non-negative"):
+        Rig(skeleton, read_obj(tmp_path / "r.obj"), weights)
