@@ -63,6 +63,17 @@ def big_rig(side: int = 1000, joints: int = 64, seed: int = 0) -> Rig:
     return Rig(skeleton, Mesh(vertices, faces), weights, name="synthetic 1M")
 
 
+def _subtree_mask(rig: Rig, joint: int) -> np.ndarray:
+    """(J,) bool: ``joint`` and everything below it, the joints one edit moves."""
+    mask = np.zeros(rig.num_joints, dtype=bool)
+    stack = [joint]
+    while stack:
+        j = stack.pop()
+        mask[j] = True
+        stack.extend(rig.skeleton.children[j])
+    return mask
+
+
 def _median_ms(fn, repeats: int) -> float:
     times = []
     for _ in range(repeats):
@@ -88,13 +99,22 @@ def measure_window(rows: list[dict]) -> None:
     viewport = window.viewport
     width, height = viewport.plotter.width(), viewport.plotter.height()
 
-    for label, rig, target_ms in (
-        ("Model1", load_rig(models_dir() / "Model1"), 2.0),
-        (f"{BIG_VERTICES:,}-vertex rig", big_rig(), 50.0),
+    model1, big = load_rig(models_dir() / "Model1"), big_rig()
+    first_child = 1  # the pelvis-like joint: in both rigs it moves nearly every vertex
+    for label, rig, joint, target_ms, draw in (
+        ("Model1, a hip", model1, 8, 2.0, True),
+        (f"{BIG_VERTICES:,}-vertex rig, its first joint", big, first_child, 50.0, True),
+        (
+            f"{BIG_VERTICES:,}-vertex rig, a joint near the tip",
+            big,
+            big.num_joints - 4,
+            50.0,
+            False,
+        ),
     ):
-        window.state.set_rig(rig)
-        viewport.render_now()
-        joint = rig.skeleton.children[rig.skeleton.root][0]
+        if window.state.rig is not rig:
+            window.state.set_rig(rig)
+            viewport.render_now()
         angles = iter(np.linspace(-1.0, 1.0, 10_000))
         repeats = 40 if rig.num_vertices < 100_000 else 8
 
@@ -105,10 +125,10 @@ def measure_window(rows: list[dict]) -> None:
             edit()
             viewport.render_now()
 
-        edit()
+        edit()  # the first edit of a joint finds the vertices it moves; time the next ones
         viewport.render_now()
         app_ms = _median_ms(edit, repeats)
-        total_ms = _median_ms(edit_and_draw, max(4, repeats // 4))
+        moved = (rig._skin_weights.rows_using(_subtree_mask(rig, joint))).mean()
         rows.append(
             {
                 "section": "app",
@@ -117,17 +137,20 @@ def measure_window(rows: list[dict]) -> None:
                 "ms": app_ms,
                 "target": f"≤ {target_ms:g} ms",
                 "passed": app_ms <= target_ms,
-                "note": "state.set_rotation through the window's observers",
+                "note": f"state.set_rotation through the window; {moved:.0%} of vertices move",
             }
         )
-        rows.append(
-            {
-                "section": "app",
-                "case": f"pose edit, {label}: draw time (one frame, {width}x{height}, software GL)",
-                "ms": max(total_ms - app_ms, 0.0),
-                "note": "render_now() after an edit, minus the app time",
-            }
-        )
+        if draw:
+            total_ms = _median_ms(edit_and_draw, max(4, repeats // 4))
+            rows.append(
+                {
+                    "section": "app",
+                    "case": f"pose edit, {label}: draw time (one frame, {width}x{height}, "
+                    "software GL)",
+                    "ms": max(total_ms - app_ms, 0.0),
+                    "note": "render_now() after an edit, minus the app time",
+                }
+            )
         app.processEvents()
 
     window.state.set_rig(load_rig(models_dir() / "Model1"))

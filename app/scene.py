@@ -14,7 +14,7 @@ import pyvista as pv
 from vtkmodules.vtkRenderingCore import vtkGlyph3DMapper
 
 from app.state import DisplayMode, ViewerState
-from skeleton_core import Rig
+from skeleton_core import PosedMesh, Rig
 from skeleton_core.bones import Bones
 
 SKIN_COLOR = (0.87, 0.80, 0.74)
@@ -138,9 +138,11 @@ class Scene:
         self.mesh.point_data.active_normals_name = "Normals"
         self.mesh.point_data["weight"] = np.zeros(rig.num_vertices)
         self.mesh.point_data["dominant"] = rig.dominant_joints.astype(np.int32)
-        # Views of the VTK arrays themselves: the core writes into these.
+        # Views of the VTK arrays themselves: the core writes into these, and only
+        # where a pose change moved the skin.
         self._points = np.asarray(self.mesh.points)
         self._normals = np.asarray(self.mesh.point_data["Normals"])
+        self._posed = PosedMesh(rig, self._points, self._normals)
 
         self.joints = pv.PolyData(rig.skeleton.bind_transforms[:, :3, 3].copy())
         self.joints.point_data["scale"] = np.full(rig.num_joints, self.radius)
@@ -201,12 +203,12 @@ class Scene:
     # --- updates ---------------------------------------------------------------
 
     def show_pose(self, pose: np.ndarray) -> None:
-        """Skin the mesh and place joints and bones for a (J, 3) pose, all in place."""
+        """Skin the mesh and place joints and bones for a (J, 3) pose, all in place;
+        the skin only where the pose change moved it."""
         world = self.rig.skeleton.world_transforms(pose)
-        self.rig.skin_world(world, out=self._points)
-        self.rig.vertex_normals.compute(self._points, out=self._normals)
-        self.mesh.GetPoints().Modified()
-        self.mesh.GetPointData().GetNormals().Modified()
+        if self._posed.update(world):
+            self.mesh.GetPoints().Modified()
+            self.mesh.GetPointData().GetNormals().Modified()
 
         self.joints.points[:] = world[:, :3, 3]
         centers, orientations = self._bones.frames(world)

@@ -35,8 +35,8 @@ class Viewport(QtWidgets.QWidget):
         self.plotter = QtInteractor(self, auto_update=False)
         configure_plotter(self.plotter)
         self.plotter.enable_trackball_style()
-        # Keys belong to Qt's actions; VTK's own bindings ('q' quits, 'w' wireframes...)
-        # would fight them.
+        # The filter keeps keys for Qt's actions (VTK's own bindings, 'q' quits, 'w'
+        # wireframes, would fight them) and spots clicks for picking.
         self.plotter.installEventFilter(self)
         self.plotter.ren_win.AddObserver("EndEvent", self._count_render)
         self._press_position: QtCore.QPointF | None = None

@@ -10,6 +10,7 @@ from .mesh import Mesh
 from .normals import VertexNormals
 from .obj_format import read_obj, write_obj
 from .pose_file import read_pose, write_pose
+from .posed_mesh import PosedMesh
 from .rig import Rig, WeightsReport, load_rig, rig_paths
 from .skel_format import read_skel, write_skel
 from .skeleton import Skeleton, SkeletonError
@@ -18,6 +19,7 @@ from .transforms import euler_xyz_to_matrix
 __all__ = [
     "MatrixStack",
     "Mesh",
+    "PosedMesh",
     "Rig",
     "RigFormatError",
     "Skeleton",

@@ -75,6 +75,39 @@ def _influence(table, offset, weight, x, y, z, row):  # pragma: no cover - jitte
     return weight * (table[o] * x + table[o + 1] * y + table[o + 2] * z + table[o + 3])
 
 
+@nb.njit(inline="always", fastmath={"contract"}, **_JIT)
+def _skin_csr_vertex(i, rest, indptr, offsets, weights, table, out):  # pragma: no cover
+    x = np.float64(rest[i, 0])
+    y = np.float64(rest[i, 1])
+    z = np.float64(rest[i, 2])
+    ox = 0.0
+    oy = 0.0
+    oz = 0.0
+    for k in range(indptr[i], indptr[i + 1]):
+        o = offsets[k]
+        w = np.float64(weights[k])
+        ox += _influence(table, o, w, x, y, z, 0)
+        oy += _influence(table, o, w, x, y, z, 1)
+        oz += _influence(table, o, w, x, y, z, 2)
+    out[i, 0] = ox
+    out[i, 1] = oy
+    out[i, 2] = oz
+
+
+@nb.njit(inline="always", fastmath={"contract"}, **_JIT)
+def _skin_ell4_vertex(i, rest, offsets, weights, table, out):  # pragma: no cover
+    x = np.float64(rest[i, 0])
+    y = np.float64(rest[i, 1])
+    z = np.float64(rest[i, 2])
+    o0, o1, o2, o3 = offsets[i, 0], offsets[i, 1], offsets[i, 2], offsets[i, 3]
+    w0, w1 = np.float64(weights[i, 0]), np.float64(weights[i, 1])
+    w2, w3 = np.float64(weights[i, 2]), np.float64(weights[i, 3])
+    for row in range(3):
+        out[i, row] = (
+            _influence(table, o0, w0, x, y, z, row) + _influence(table, o1, w1, x, y, z, row)
+        ) + (_influence(table, o2, w2, x, y, z, row) + _influence(table, o3, w3, x, y, z, row))
+
+
 @nb.njit(parallel=True, fastmath={"contract"}, **_JIT)
 def skin_csr(rest, indptr, offsets, weights, table, out):  # pragma: no cover - jitted
     """p_i' = sum_k w_k M_{j_k} p_i over one CSR row of influences per vertex.
@@ -83,21 +116,7 @@ def skin_csr(rest, indptr, offsets, weights, table, out):  # pragma: no cover - 
     weights: (nnz,) float32; table: (J * 12,) float64; out: (N, 3) float32.
     """
     for i in nb.prange(rest.shape[0]):
-        x = np.float64(rest[i, 0])
-        y = np.float64(rest[i, 1])
-        z = np.float64(rest[i, 2])
-        ox = 0.0
-        oy = 0.0
-        oz = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            o = offsets[k]
-            w = np.float64(weights[k])
-            ox += _influence(table, o, w, x, y, z, 0)
-            oy += _influence(table, o, w, x, y, z, 1)
-            oz += _influence(table, o, w, x, y, z, 2)
-        out[i, 0] = ox
-        out[i, 1] = oy
-        out[i, 2] = oz
+        _skin_csr_vertex(i, rest, indptr, offsets, weights, table, out)
 
 
 @nb.njit(parallel=True, fastmath={"contract"}, **_JIT)
@@ -108,19 +127,57 @@ def skin_ell4(rest, offsets, weights, table, out):  # pragma: no cover - jitted
     offsets: (N, 4) uint32; weights: (N, 4) float32 (padding has weight 0).
     """
     for i in nb.prange(rest.shape[0]):
-        x = np.float64(rest[i, 0])
-        y = np.float64(rest[i, 1])
-        z = np.float64(rest[i, 2])
-        o0, o1, o2, o3 = offsets[i, 0], offsets[i, 1], offsets[i, 2], offsets[i, 3]
-        w0, w1 = np.float64(weights[i, 0]), np.float64(weights[i, 1])
-        w2, w3 = np.float64(weights[i, 2]), np.float64(weights[i, 3])
-        for row in range(3):
-            out[i, row] = (
-                _influence(table, o0, w0, x, y, z, row) + _influence(table, o1, w1, x, y, z, row)
-            ) + (_influence(table, o2, w2, x, y, z, row) + _influence(table, o3, w3, x, y, z, row))
+        _skin_ell4_vertex(i, rest, offsets, weights, table, out)
+
+
+@nb.njit(parallel=True, fastmath={"contract"}, **_JIT)
+def skin_csr_rows(rows, rest, indptr, offsets, weights, table, out):  # pragma: no cover
+    """skin_csr for the vertices listed in ``rows`` (int64) only; the others keep their value."""
+    for k in nb.prange(rows.shape[0]):
+        _skin_csr_vertex(rows[k], rest, indptr, offsets, weights, table, out)
+
+
+@nb.njit(parallel=True, fastmath={"contract"}, **_JIT)
+def skin_ell4_rows(rows, rest, offsets, weights, table, out):  # pragma: no cover
+    """skin_ell4 for the vertices listed in ``rows`` (int64) only."""
+    for k in nb.prange(rows.shape[0]):
+        _skin_ell4_vertex(rows[k], rest, offsets, weights, table, out)
 
 
 # --- vertex normals ----------------------------------------------------------
+
+
+@nb.njit(inline="always", **_JIT)
+def _face_normal(f, points, faces, out):  # pragma: no cover - jitted
+    a = faces[f, 0]
+    b = faces[f, 1]
+    c = faces[f, 2]
+    ux = points[b, 0] - points[a, 0]
+    uy = points[b, 1] - points[a, 1]
+    uz = points[b, 2] - points[a, 2]
+    vx = points[c, 0] - points[a, 0]
+    vy = points[c, 1] - points[a, 1]
+    vz = points[c, 2] - points[a, 2]
+    out[f, 0] = uy * vz - uz * vy
+    out[f, 1] = uz * vx - ux * vz
+    out[f, 2] = ux * vy - uy * vx
+
+
+@nb.njit(inline="always", **_JIT)
+def _vertex_normal(i, face_normals, indptr, incident_faces, out):  # pragma: no cover - jitted
+    nx = 0.0
+    ny = 0.0
+    nz = 0.0
+    for k in range(indptr[i], indptr[i + 1]):
+        f = incident_faces[k]
+        nx += face_normals[f, 0]
+        ny += face_normals[f, 1]
+        nz += face_normals[f, 2]
+    length = np.sqrt(nx * nx + ny * ny + nz * nz)
+    scale = 1.0 / length if length > 0.0 else 0.0
+    out[i, 0] = nx * scale
+    out[i, 1] = ny * scale
+    out[i, 2] = nz * scale
 
 
 @nb.njit(parallel=True, **_JIT)
@@ -130,18 +187,7 @@ def face_area_normals(points, faces, out):  # pragma: no cover - jitted
     points: (N, 3) float32, faces: (F, 3) uint32, out: (F, 3) float32.
     """
     for f in nb.prange(faces.shape[0]):
-        a = faces[f, 0]
-        b = faces[f, 1]
-        c = faces[f, 2]
-        ux = points[b, 0] - points[a, 0]
-        uy = points[b, 1] - points[a, 1]
-        uz = points[b, 2] - points[a, 2]
-        vx = points[c, 0] - points[a, 0]
-        vy = points[c, 1] - points[a, 1]
-        vz = points[c, 2] - points[a, 2]
-        out[f, 0] = uy * vz - uz * vy
-        out[f, 1] = uz * vx - ux * vz
-        out[f, 2] = ux * vy - uy * vx
+        _face_normal(f, points, faces, out)
 
 
 @nb.njit(parallel=True, **_JIT)
@@ -152,19 +198,21 @@ def sum_and_normalize(face_normals, indptr, incident_faces, out):  # pragma: no 
     face_normals: (F, 3) float32; indptr: (N+1,), incident_faces: (3F,) uint32; out: (N, 3).
     """
     for i in nb.prange(out.shape[0]):
-        nx = 0.0
-        ny = 0.0
-        nz = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            f = incident_faces[k]
-            nx += face_normals[f, 0]
-            ny += face_normals[f, 1]
-            nz += face_normals[f, 2]
-        length = np.sqrt(nx * nx + ny * ny + nz * nz)
-        scale = 1.0 / length if length > 0.0 else 0.0
-        out[i, 0] = nx * scale
-        out[i, 1] = ny * scale
-        out[i, 2] = nz * scale
+        _vertex_normal(i, face_normals, indptr, incident_faces, out)
+
+
+@nb.njit(parallel=True, **_JIT)
+def face_area_normals_rows(rows, points, faces, out):  # pragma: no cover - jitted
+    """face_area_normals for the faces listed in ``rows`` (int64) only."""
+    for k in nb.prange(rows.shape[0]):
+        _face_normal(rows[k], points, faces, out)
+
+
+@nb.njit(parallel=True, **_JIT)
+def sum_and_normalize_rows(rows, face_normals, indptr, incident_faces, out):  # pragma: no cover
+    """sum_and_normalize for the vertices listed in ``rows`` (int64) only."""
+    for k in nb.prange(rows.shape[0]):
+        _vertex_normal(rows[k], face_normals, indptr, incident_faces, out)
 
 
 # --- text parsing fast paths -------------------------------------------------
@@ -172,7 +220,6 @@ def sum_and_normalize(face_normals, indptr, incident_faces, out):  # pragma: no 
 # caller then falls back to the plain Python reader, which either accepts the
 # unusual syntax or raises RigFormatError with the file and line.
 
-_SPACE = (32, 9, 13, 11, 12)  # space, tab, CR, VT, FF (LF ends a line)
 _POW10 = np.array([10.0**k for k in range(23)])
 
 

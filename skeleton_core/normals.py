@@ -27,18 +27,51 @@ class VertexNormals:
         self._face_normals = np.empty((len(faces), 3), dtype=np.float32)
         self.num_vertices = num_vertices
 
-    def compute(self, points: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    def compute(
+        self,
+        points: np.ndarray,
+        out: np.ndarray | None = None,
+        face_normals: np.ndarray | None = None,
+    ) -> np.ndarray:
         """Unit normals for (N, 3) float32 ``points``; writes (N, 3) float32 into ``out``.
 
         A vertex on no face, or only on degenerate ones, gets (0, 0, 0).
+        ``face_normals``: an (F, 3) float32 scratch buffer of the caller's (for
+        ``update`` later); by default one shared by all callers.
         """
         if out is None:
             out = np.empty((self.num_vertices, 3), dtype=np.float32)
+        face_normals = self._face_normals if face_normals is None else face_normals
         _check_buffer("points", points, self.num_vertices)
         _check_buffer("out", out, self.num_vertices, writable=True)
-        _kernels.face_area_normals(points, self._faces, self._face_normals)
-        _kernels.sum_and_normalize(self._face_normals, self._indptr, self._incident_faces, out)
+        _kernels.face_area_normals(points, self._faces, face_normals)
+        _kernels.sum_and_normalize(face_normals, self._indptr, self._incident_faces, out)
         return out
+
+    def update(
+        self,
+        points: np.ndarray,
+        out: np.ndarray,
+        face_normals: np.ndarray,
+        faces: np.ndarray,
+        vertices: np.ndarray,
+    ) -> None:
+        """Recompute the area normals of ``faces`` and the unit normals of ``vertices``
+        (int64 indices) only; the rest of ``face_normals`` and ``out`` must be current."""
+        _kernels.face_area_normals_rows(faces, points, self._faces, face_normals)
+        _kernels.sum_and_normalize_rows(
+            vertices, face_normals, self._indptr, self._incident_faces, out
+        )
+
+    def faces_around(self, vertices: np.ndarray) -> np.ndarray:
+        """Indices (int64) of the faces that touch any vertex of the (N,) bool mask."""
+        return np.flatnonzero(vertices[self._faces].any(axis=1))
+
+    def corners_of(self, faces: np.ndarray) -> np.ndarray:
+        """Indices (int64) of the vertices of ``faces``, each once, ascending."""
+        used = np.zeros(self.num_vertices, dtype=bool)
+        used[self._faces[faces].ravel()] = True
+        return np.flatnonzero(used)
 
 
 def _check_buffer(name: str, array: np.ndarray, rows: int, writable: bool = False) -> None:

@@ -88,13 +88,9 @@ class Rig:
         Writes into ``out`` (C-contiguous (N, 3) float32) when given, allocating
         nothing of size N.
         """
-        return self.skin_world(self.skeleton.world_transforms(angles), out)
-
-    def skin_world(self, world: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """``skin`` from the pose's (J, 4, 4) world transforms, for callers that need
-        them too (the viewer places joints with them): FK runs once."""
         if out is None:
             out = np.empty((self.num_vertices, 3), dtype=np.float32)
+        world = self.skeleton.world_transforms(angles)
         return skin(self._rest, self._skin_weights, world_to_skinning(self.skeleton, world), out)
 
     @cached_property

@@ -58,6 +58,14 @@ class SkinWeights:
             self.offsets = offsets
             self.weights = data.astype(np.float32)
 
+    def rows_using(self, joints: np.ndarray) -> np.ndarray:
+        """(N,) bool: the vertices with non-zero weight on any of the (J,) bool ``joints``."""
+        used = joints[self.offsets // 12] & (self.weights > 0)
+        if self.layout == "fixed":
+            return used.any(axis=1)
+        rows = np.repeat(np.arange(self.shape[0]), np.diff(self.indptr.astype(np.int64)))
+        return np.bincount(rows[used], minlength=self.shape[0]) > 0
+
     @property
     def nbytes(self) -> int:
         """Bytes of weights the kernel reads per pose: offsets, weights, row pointers."""
@@ -66,13 +74,23 @@ class SkinWeights:
 
 
 def skin(
-    rest: np.ndarray, weights: SkinWeights, transforms: np.ndarray, out: np.ndarray
+    rest: np.ndarray,
+    weights: SkinWeights,
+    transforms: np.ndarray,
+    out: np.ndarray,
+    rows: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Blend (J, 3, 4) ``transforms`` over (N, 3) float32 ``rest`` into (N, 3) float32 ``out``."""
+    """Blend (J, 3, 4) ``transforms`` over (N, 3) float32 ``rest`` into (N, 3) float32 ``out``;
+    only the vertices listed in ``rows`` (int64) when given."""
     _check_buffer("out", out, len(rest), writable=True)
     table = np.ascontiguousarray(transforms, dtype=np.float64).reshape(-1)
-    if weights.layout == "fixed":
-        _kernels.skin_ell4(rest, weights.offsets, weights.weights, table, out)
+    w = weights
+    if rows is None and w.layout == "fixed":
+        _kernels.skin_ell4(rest, w.offsets, w.weights, table, out)
+    elif rows is None:
+        _kernels.skin_csr(rest, w.indptr, w.offsets, w.weights, table, out)
+    elif w.layout == "fixed":
+        _kernels.skin_ell4_rows(rows, rest, w.offsets, w.weights, table, out)
     else:
-        _kernels.skin_csr(rest, weights.indptr, weights.offsets, weights.weights, table, out)
+        _kernels.skin_csr_rows(rows, rest, w.indptr, w.offsets, w.weights, table, out)
     return out

@@ -1,0 +1,76 @@
+"""A rig's skin kept posed: points and normals recomputed only where a pose change moved them."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .normals import _check_buffer
+from .rig import Rig
+from .skinning import skin, world_to_skinning
+
+# Past this share of moved vertices one full pass beats gathering the rows.
+FULL_PASS_FRACTION = 0.5
+
+
+class PosedMesh:
+    """Writes a rig's skinned points and normals into caller-owned buffers, pose after pose.
+
+    ``update(world)`` compares the (J, 4, 4) world transforms with the last ones. Only
+    vertices weighted to a joint that moved are skinned again, then only the faces
+    around them and those faces' vertex normals: editing a wrist leaves the rest of
+    a million-vertex body untouched. The region for a set of moved joints is kept, as
+    the next edit (holding an arrow key) usually moves the same joints.
+
+    points, normals: (N, 3) float32 C-contiguous buffers (the arrays on screen).
+    """
+
+    def __init__(self, rig: Rig, points: np.ndarray, normals: np.ndarray) -> None:
+        _check_buffer("points", points, rig.num_vertices, writable=True)
+        _check_buffer("normals", normals, rig.num_vertices, writable=True)
+        self.rig = rig
+        self.points = points
+        self.normals = normals
+        self._normals_of = rig.vertex_normals
+        self._face_normals = np.empty((len(rig.mesh.faces), 3), dtype=np.float32)
+        self._world: np.ndarray | None = None
+        self._region_key: bytes | None = None
+        self._region: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def update(self, world: np.ndarray) -> int:
+        """Pose the skin for (J, 4, 4) ``world``; returns how many vertices were skinned."""
+        world = np.array(world, dtype=np.float64)
+        moved = None if self._world is None else np.any(world != self._world, axis=(1, 2))
+        if moved is not None and not moved.any():
+            return 0
+        region = None if moved is None else self._region_for(moved)
+        table = world_to_skinning(self.rig.skeleton, world)
+        rig, normals_of = self.rig, self._normals_of
+        if region is None:
+            skin(rig._rest, rig._skin_weights, table, self.points)
+            normals_of.compute(self.points, self.normals, self._face_normals)
+            skinned = rig.num_vertices
+        else:
+            vertices, faces, shaded = region
+            skin(rig._rest, rig._skin_weights, table, self.points, rows=vertices)
+            normals_of.update(self.points, self.normals, self._face_normals, faces, shaded)
+            skinned = len(vertices)
+        self._world = world
+        return skinned
+
+    def _region_for(self, moved: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """(vertices to skin, faces to re-normal, vertices to re-shade) for the (J,) bool
+        ``moved`` joints, or None when a full pass is cheaper."""
+        key = moved.tobytes()
+        if key != self._region_key:
+            weighted = self.rig._skin_weights.rows_using(moved)
+            if weighted.sum() > FULL_PASS_FRACTION * self.rig.num_vertices:
+                self._region = None
+            else:
+                faces = self._normals_of.faces_around(weighted)
+                self._region = (
+                    np.flatnonzero(weighted),
+                    faces,
+                    self._normals_of.corners_of(faces),
+                )
+            self._region_key = key
+        return self._region

@@ -1,0 +1,136 @@
+"""PosedMesh: incremental skinning must equal a full recomputation, and touch only what moved."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from skeleton_core import Mesh, PosedMesh, Rig, Skeleton, VertexNormals, load_rig
+
+
+def _buffers(rig: Rig) -> tuple[np.ndarray, np.ndarray]:
+    return (
+        np.empty((rig.num_vertices, 3), dtype=np.float32),
+        np.empty((rig.num_vertices, 3), dtype=np.float32),
+    )
+
+
+def _reference(rig: Rig, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A full, fresh skin and normals: what every incremental update must reproduce."""
+    points = rig.skin(pose)
+    return points, VertexNormals(rig.mesh.faces, rig.num_vertices).compute(points)
+
+
+def _chain_rig(num_joints: int = 12, side: int = 24, influences: int = 4) -> Rig:
+    """A tube around a joint chain with ``influences`` joints per vertex (both layouts)."""
+    around, along = np.meshgrid(
+        np.linspace(0, 2 * np.pi, side, endpoint=False), np.linspace(0, 1, side)
+    )
+    vertices = np.stack([0.1 * np.cos(around), along, 0.1 * np.sin(around)], -1).reshape(-1, 3)
+    i, j = np.meshgrid(np.arange(side - 1), np.arange(side), indexing="ij")
+    a, b = (i * side + j).ravel(), (i * side + (j + 1) % side).ravel()
+    faces = np.stack([np.stack([a, a + side, b], 1), np.stack([b, a + side, b + side], 1)], 1)
+    offsets = np.zeros((num_joints, 3))
+    offsets[1:, 1] = 1.0 / (num_joints - 1)
+    skeleton = Skeleton(offsets, np.arange(num_joints) - 1)
+    nearest = np.clip((vertices[:, 1] * (num_joints - 1)).astype(int), 1, num_joints - influences)
+    columns = nearest[:, None] + np.arange(influences)[None, :]
+    values = np.random.default_rng(5).random((len(vertices), influences)) + 0.1
+    rows = np.repeat(np.arange(len(vertices)), influences)
+    weights = scipy.sparse.csr_array(
+        (values.ravel(), (rows, columns.ravel())), shape=(len(vertices), num_joints)
+    )
+    return Rig(skeleton, Mesh(vertices, faces.reshape(-1, 3)), weights)
+
+
+RIGS = {"fixed": _chain_rig(influences=4), "csr": _chain_rig(influences=6)}
+
+
+@pytest.mark.parametrize("layout", sorted(RIGS))
+@settings(max_examples=25)
+@given(
+    edits=st.lists(
+        st.tuples(st.integers(0, 11), st.integers(0, 2), st.floats(-3.0, 3.0)),
+        min_size=1,
+        max_size=8,
+    )
+)
+def test_any_edit_sequence_matches_a_full_recomputation(layout, edits):
+    rig = RIGS[layout]
+    assert rig._skin_weights.layout == layout
+    points, normals = _buffers(rig)
+    posed = PosedMesh(rig, points, normals)
+    pose = np.zeros((rig.num_joints, 3))
+    posed.update(rig.skeleton.world_transforms(pose))
+    for joint, axis, angle in edits:
+        pose[joint, axis] = angle
+        posed.update(rig.skeleton.world_transforms(pose))
+        expected_points, expected_normals = _reference(rig, pose)
+        np.testing.assert_array_equal(points, expected_points)
+        np.testing.assert_array_equal(normals, expected_normals)
+
+
+@pytest.mark.parametrize("poisoned", ["points", "normals"])
+def test_a_leaf_edit_writes_only_the_vertices_and_normals_it_moves(models_dir, poisoned):
+    rig = load_rig(models_dir / "Model1")
+    points, normals = _buffers(rig)
+    posed = PosedMesh(rig, points, normals)
+    pose = np.zeros((18, 3))
+    posed.update(rig.skeleton.world_transforms(pose))
+    leaf = 14  # a hand: no children
+    assert rig.skeleton.children[leaf] == ()
+    weighted = rig.weight_column(leaf) > 0
+    faces_around = np.flatnonzero(weighted[rig.mesh.faces].any(axis=1))
+    shaded = np.zeros(rig.num_vertices, dtype=bool)
+    shaded[rig.mesh.faces[faces_around].ravel()] = True
+    assert 0 < weighted.sum() < rig.num_vertices // 4  # the test means something
+
+    # Poison what the edit must not touch (one buffer at a time: faces read the
+    # unmoved corners' points, so poisoned points would spread into normals).
+    untouched = {"points": (points, ~weighted), "normals": (normals, ~shaded)}[poisoned]
+    untouched[0][untouched[1]] = np.nan
+    pose[leaf] = [0.4, -0.3, 0.8]
+    assert posed.update(rig.skeleton.world_transforms(pose)) == weighted.sum()
+    expected_points, expected_normals = _reference(rig, pose)
+    if poisoned == "points":
+        np.testing.assert_array_equal(points[weighted], expected_points[weighted])
+    else:
+        np.testing.assert_array_equal(points, expected_points)
+        np.testing.assert_array_equal(normals[shaded], expected_normals[shaded])
+    assert np.isnan(untouched[0][untouched[1]]).all()
+
+
+def test_an_unchanged_pose_writes_nothing(models_dir):
+    rig = load_rig(models_dir / "Model3")
+    points, normals = _buffers(rig)
+    posed = PosedMesh(rig, points, normals)
+    world = rig.skeleton.world_transforms(np.zeros((18, 3)))
+    assert posed.update(world) == rig.num_vertices
+    points[:] = np.nan
+    assert posed.update(world.copy()) == 0
+    assert np.isnan(points).all()
+
+
+def test_moving_the_root_is_one_full_pass(models_dir):
+    rig = load_rig(models_dir / "Model2")
+    points, normals = _buffers(rig)
+    posed = PosedMesh(rig, points, normals)
+    pose = np.zeros((18, 3))
+    posed.update(rig.skeleton.world_transforms(pose))
+    pose[rig.skeleton.root] = [0.1, 0.2, 0.3]
+    assert posed.update(rig.skeleton.world_transforms(pose)) == rig.num_vertices
+    expected_points, expected_normals = _reference(rig, pose)
+    np.testing.assert_array_equal(points, expected_points)
+    np.testing.assert_array_equal(normals, expected_normals)
+
+
+def test_wrong_buffers_are_refused(models_dir):
+    rig = load_rig(models_dir / "Model1")
+    good = np.empty((rig.num_vertices, 3), dtype=np.float32)
+    with pytest.raises(ValueError):
+        PosedMesh(rig, np.empty((rig.num_vertices, 3)), good)  # float64
+    with pytest.raises(ValueError):
+        PosedMesh(rig, good, np.empty((rig.num_vertices - 1, 3), dtype=np.float32))
