@@ -233,3 +233,16 @@ def test_world_transforms_out_buffer_is_filled_and_checked():
     for bad in (np.zeros((2, 4, 4)), np.zeros((3, 4, 4), np.float32), read_only, [[0.0]]):
         with pytest.raises(ValueError):
             skel.world_transforms(angles, out=bad)
+
+
+@given(shuffled_trees())
+def test_vectorised_local_transforms_match_the_plain_formula(tree):
+    """Skeleton.local_transforms and euler_xyz_to_matrix: the numpy statement of L_j."""
+    from skeleton_core import euler_xyz_to_matrix
+
+    offsets, parents, angles = tree
+    local = Skeleton(offsets, parents).local_transforms(angles)
+    rotations = euler_xyz_to_matrix(angles)
+    for j in range(len(offsets)):
+        np.testing.assert_allclose(local[j], ref.local_transform(offsets[j], angles[j]), atol=1e-12)
+        np.testing.assert_allclose(rotations[j], ref.euler_xyz(*angles[j]), atol=1e-12)
