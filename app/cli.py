@@ -57,7 +57,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="screenshot size in pixels (default 1024x768)",
     )
     parser.add_argument(
-        "--mode", choices=[m.value for m in DisplayMode], help="display mode (default: both)"
+        "--mode",
+        choices=[m.value for m in DisplayMode],
+        help="display mode (default: both; the window remembers the last one used)",
     )
     parser.add_argument("--joint", metavar="NAME_OR_INDEX", help="joint to select / colour by")
     parser.add_argument(
