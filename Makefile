@@ -8,6 +8,8 @@ BIN := $(VENV)/bin
 GUI_PACKAGES := libxcb-cursor0 libxcb-icccm4 libxcb-image0 libxcb-keysyms1 libxcb-randr0 \
 	libxcb-render-util0 libxcb-xinerama0 libxcb-shape0 libxcb-xkb1 libxkbcommon-x11-0 \
 	libegl1 libgl1 libgl1-mesa-dri libfontconfig1 libdbus-1-3
+# ...the C compiler that builds skeleton_core's kernels at install...
+BUILD_PACKAGES := gcc libc6-dev
 # ...and the virtual X server the tests run under.
 TEST_PACKAGES := $(GUI_PACKAGES) xvfb xauth
 
@@ -17,11 +19,16 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
-$(VENV)/.installed-run: pyproject.toml | $(BIN)/python
+# Editing the C kernels rebuilds them: the editable install compiles them in place.
+KERNELS := setup.py skeleton_core/_ckernels.c
+
+$(VENV)/.installed-run: pyproject.toml $(KERNELS) | $(BIN)/python
+	@scripts/system-packages $(BUILD_PACKAGES)
 	$(BIN)/python -m pip install --quiet -e .
 	touch $@
 
-$(VENV)/.installed-test: pyproject.toml | $(BIN)/python
+$(VENV)/.installed-test: pyproject.toml $(KERNELS) | $(BIN)/python
+	@scripts/system-packages $(BUILD_PACKAGES)
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $@ $(VENV)/.installed-run
 
@@ -46,4 +53,4 @@ sample: $(VENV)/.installed-run
 	$(BIN)/python scripts/make_sample_rig.py
 
 clean:
-	rm -rf $(VENV) .pytest_cache .hypothesis .ruff_cache *.egg-info
+	rm -rf $(VENV) .pytest_cache .hypothesis .ruff_cache *.egg-info build skeleton_core/*.so

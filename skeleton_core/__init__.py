@@ -1,6 +1,6 @@
 """Rigscope's engine: rig formats, forward kinematics and linear blend skinning.
 
-Pure numpy (with scipy and numba kernels): no Qt, no VTK.
+Pure numpy (with scipy and compiled C kernels): no Qt, no VTK.
 """
 
 from .attach_format import read_attach, write_attach

@@ -8,7 +8,7 @@ GitHub markdown table, measured in one run on the same data:
     memory floor (``np.copyto`` of as many bytes as skinning reads and writes);
 (b) the same comparisons on a synthetic rig of 1,000,000 vertices and 64 joints;
 (c) loading Model1 against ``trimesh.load`` of its .obj alone;
-(d) start-up in a fresh process with the numba cache warm;
+(d) start-up in a fresh process: what importing skeleton_core adds;
 (e) rows from ``python -m app.bench --json``, when that module exists.
 
 Times are medians of repeated runs after warm-up. Ratio = baseline time / our
@@ -35,10 +35,10 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-import numba
 import numpy as np
 import scipy.sparse
 
+from . import _kernels
 from .mesh import Mesh
 from .rig import Rig, load_rig
 from .skeleton import Skeleton
@@ -410,25 +410,17 @@ def load_rows(base: Path, settings: Settings) -> list[Row]:
 _STARTUP_SCRIPT = r"""
 import json, sys, time
 t0 = time.perf_counter()
-import numpy, scipy, scipy.sparse
+import numpy
 t1 = time.perf_counter()
-import numba
-t2 = time.perf_counter()
 import skeleton_core
-t3 = time.perf_counter()
-try:  # numba's one-off set-up of its CPU target, else paid inside the first kernel call
-    from numba.core.registry import cpu_target
-    cpu_target.target_context.refresh()
-except Exception:
-    pass
-t3b = time.perf_counter()
+t2 = time.perf_counter()
 rig = skeleton_core.load_rig(sys.argv[1])
-t4 = time.perf_counter()
+t3 = time.perf_counter()
 pose = numpy.full((rig.num_joints, 3), 0.1)
 points = rig.skin(pose)
-t5 = time.perf_counter()
+t4 = time.perf_counter()
 rig.vertex_normals.compute(points)
-t6 = time.perf_counter()
+t5 = time.perf_counter()
 
 def steady(fn, repeats=5):
     times = []
@@ -438,16 +430,12 @@ def steady(fn, repeats=5):
         times.append(time.perf_counter() - start)
     return sorted(times)[repeats // 2]
 
-from skeleton_core import _kernels
-stats = [f.stats for f in vars(_kernels).values() if hasattr(f, "stats")]
 print(json.dumps({
-    "numpy_scipy": t1 - t0, "numba": t2 - t1, "skeleton_core": t3 - t2, "target": t3b - t3,
-    "load": t4 - t3b, "skin": t5 - t4, "normals": t6 - t5, "total": t6 - t0,
+    "numpy": t1 - t0, "skeleton_core": t2 - t1,
+    "load": t3 - t2, "skin": t4 - t3, "normals": t5 - t4, "total": t5 - t0,
     "load_steady": steady(lambda: skeleton_core.load_rig(sys.argv[1])),
     "skin_steady": steady(lambda: rig.skin(pose, points)),
     "normals_steady": steady(lambda: rig.vertex_normals.compute(points)),
-    "cache_hits": sum(sum(s.cache_hits.values()) for s in stats),
-    "cache_misses": sum(sum(s.cache_misses.values()) for s in stats),
 }))
 """
 
@@ -467,40 +455,38 @@ def startup_run(base: Path) -> dict[str, float]:
 
 
 def startup_rows(base: Path, settings: Settings) -> list[Row]:
-    """(d): a fresh process importing, loading, skinning and computing normals, cache warm."""
+    """(d): a fresh process importing, loading, skinning and computing normals."""
     section = "(d) start-up"
     if settings.quick:
         return [Row(section, "fresh-process start-up", note="skipped (--quick)")]
     try:
-        first = startup_run(base)  # compiles and fills the cache if it was cold
+        startup_run(base)  # fills the OS file cache
         run = startup_run(base)
     except (subprocess.SubprocessError, ValueError, KeyError) as error:
         return [Row(section, "fresh-process start-up", note=f"failed: {_one_line(error)}")]
     first_calls = sum(run[k] - run[f"{k}_steady"] for k in ("load", "skin", "normals"))
-    jit = run["numba"] + run["skeleton_core"] + run["target"] + first_calls
+    added = run["skeleton_core"] + first_calls
     return [
         Row(
             section,
-            "`import skeleton_core` vs `import numpy, scipy.sparse` alone",
-            run["numpy_scipy"] + run["numba"] + run["skeleton_core"],
-            run["numpy_scipy"],
+            "`import skeleton_core` vs `import numpy` alone",
+            run["numpy"] + run["skeleton_core"],
+            run["numpy"],
         ),
         Row(
             section,
             f"import + `load_rig({base.name})` + first skin + first normals",
             run["total"],
-            note=f"whole process {run['wall']:.2f} s; first run {first['total']:.2f} s",
+            note=f"whole process {run['wall']:.2f} s",
         ),
         Row(
             section,
-            "added by numba: its import and set-up, our modules, first-call overhead",
-            jit,
+            "added by skeleton_core: its import, and first calls beyond steady ones",
+            added,
             target="< 0.3 s",
-            passed=jit < 0.3,
-            note=f"import numba {_ms(run['numba'])}, numba CPU target set-up "
-            f"{_ms(run['target'])}, our modules {_ms(run['skeleton_core'])}, "
-            f"first calls (cache loads) {_ms(first_calls)}; "
-            f"cache {run['cache_hits']} hits, {run['cache_misses']} misses",
+            passed=added < 0.3,
+            note=f"our modules and the compiled kernels {_ms(run['skeleton_core'])}, "
+            f"first-call overhead {_ms(first_calls)}; nothing is compiled at run time",
         ),
     ]
 
@@ -577,7 +563,7 @@ def app_rows(settings: Settings) -> list[Row]:
 
 
 def machine_line(settings: Settings, load_at_start: float | None) -> str:
-    """One line: date, CPU model, cores, load, numba threads and layer, library versions.
+    """One line: date, CPU model, cores, load, kernel threads, library versions.
 
     The 1-minute load average at the start and end of the run tells whether other
     work shared the cores: parallel kernels suffer most from that.
@@ -590,15 +576,10 @@ def machine_line(settings: Settings, load_at_start: float | None) -> str:
                 break
     except OSError:
         pass
-    try:
-        layer = numba.threading_layer()
-    except ValueError:  # no parallel kernel has run yet
-        layer = "?"
     torch = sys.modules.get("torch")  # only if a baseline imported it
     versions = [
         f"numpy {np.__version__}",
         f"scipy {scipy.__version__}",
-        f"numba {numba.__version__}",
     ]
     versions.append(
         f"torch {torch.__version__} ({torch.get_num_threads()} threads)" if torch else "no torch"
@@ -608,7 +589,7 @@ def machine_line(settings: Settings, load_at_start: float | None) -> str:
     mode = " · `--quick`" if settings.quick else ""
     return (
         f"**skeleton_core bench** · {date} · {cpu}, {os.cpu_count()} cores, load {load} · "
-        f"numba {numba.get_num_threads()} threads ({layer}) · "
+        f"kernels: C, {_kernels.threads()} OpenMP threads · "
         f"Python {platform.python_version()} · {', '.join(versions)}{mode}"
     )
 

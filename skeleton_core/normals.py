@@ -18,7 +18,12 @@ class VertexNormals:
 
     def __init__(self, faces: np.ndarray, num_vertices: int) -> None:
         # Unsigned indices spare the kernels numpy's negative-index wraparound checks.
-        faces = np.ascontiguousarray(faces, dtype=np.uint32).reshape(-1, 3)
+        faces = np.asarray(faces).reshape(-1, 3)
+        # The kernels trust these indices (checked here once, not on every pose).
+        if faces.size and (faces.min() < 0 or faces.max() >= num_vertices):
+            raise ValueError(f"faces must index the {num_vertices} vertices")
+        faces = np.ascontiguousarray(faces, dtype=np.uint32)
+        faces.flags.writeable = False
         corners = faces.ravel()
         self._faces = faces
         self._incident_faces = (np.argsort(corners, kind="stable") // 3).astype(np.uint32)
@@ -58,10 +63,10 @@ class VertexNormals:
     ) -> None:
         """Recompute the area normals of ``faces`` and the unit normals of ``vertices``
         (int64 indices) only; the rest of ``face_normals`` and ``out`` must be current."""
-        _kernels.face_area_normals_rows(faces, points, self._faces, face_normals)
-        _kernels.sum_and_normalize_rows(
-            vertices, face_normals, self._indptr, self._incident_faces, out
-        )
+        _check_buffer("points", points, self.num_vertices)
+        _check_buffer("out", out, self.num_vertices, writable=True)
+        _kernels.face_area_normals(points, self._faces, face_normals, faces)
+        _kernels.sum_and_normalize(face_normals, self._indptr, self._incident_faces, out, vertices)
 
     def faces_around(self, vertices: np.ndarray) -> np.ndarray:
         """Indices (int64) of the faces that touch any vertex of the (N,) bool mask."""
@@ -75,7 +80,7 @@ class VertexNormals:
 
 
 def _check_buffer(name: str, array: np.ndarray, rows: int, writable: bool = False) -> None:
-    # A read-only output would otherwise reach numba as a typing error, not a ValueError.
+    # The kernels check sizes, not shapes: say plainly what was expected.
     if (
         not isinstance(array, np.ndarray)
         or array.shape != (rows, 3)

@@ -14,15 +14,20 @@ from .skeleton import Skeleton
 FIXED_WIDTH = 4
 
 
+# The kernel's table holds each M_j transposed, one 16-double block per joint.
+TABLE_STRIDE = 16
+
+
 def world_to_skinning(skeleton: Skeleton, world: np.ndarray) -> np.ndarray:
-    """(J, 4, 4) world transforms W_j -> (J, 3, 4) M_j = W_j B_j^-1 without the last row."""
-    return np.ascontiguousarray((world @ skeleton.inverse_bind_transforms)[:, :3, :])
+    """(J, 4, 4) world transforms W_j -> (J, 4, 4) skinning matrices M_j = W_j B_j^-1."""
+    return world @ skeleton.inverse_bind_transforms
 
 
 class SkinWeights:
     """(N, J) weights laid out for the kernel, zeros dropped.
 
-    Each influence is a (table offset, weight) pair, the offset being 12 * joint.
+    Each influence is a (table offset, weight) pair, the offset being
+    TABLE_STRIDE * joint.
     With at most FIXED_WIDTH influences per vertex the pairs sit in (N, 4)
     arrays padded with zero weights; otherwise in CSR rows.
 
@@ -43,7 +48,7 @@ class SkinWeights:
         rows = np.repeat(np.arange(shape[0]), counts)
         self.max_influences = int(counts.max()) if len(counts) else 0
         self.row_sums = np.bincount(rows, weights=data, minlength=shape[0])
-        offsets = (indices * 12).astype(np.uint32)
+        offsets = (indices * TABLE_STRIDE).astype(np.uint32)
         if self.max_influences <= FIXED_WIDTH:
             self.layout = "fixed"
             slot = np.arange(self.nnz) - np.repeat(indptr[:-1], counts)
@@ -54,16 +59,21 @@ class SkinWeights:
             self.indptr = None
         else:
             self.layout = "csr"
-            self.indptr = indptr.astype(np.uint32 if self.nnz < 2**32 else np.uint64)
+            self.indptr = indptr.astype(np.int64)
             self.offsets = offsets
             self.weights = data.astype(np.float32)
+        # The kernel trusts these indices (csr_parts' come checked, offsets < 16 J),
+        # so nothing may change them afterwards.
+        for array in (self.offsets, self.weights, self.indptr):
+            if array is not None:
+                array.flags.writeable = False
 
     def rows_using(self, joints: np.ndarray) -> np.ndarray:
         """(N,) bool: the vertices with non-zero weight on any of the (J,) bool ``joints``."""
-        used = joints[self.offsets // 12] & (self.weights > 0)
+        used = joints[self.offsets // TABLE_STRIDE] & (self.weights > 0)
         if self.layout == "fixed":
             return used.any(axis=1)
-        rows = np.repeat(np.arange(self.shape[0]), np.diff(self.indptr.astype(np.int64)))
+        rows = np.repeat(np.arange(self.shape[0]), np.diff(self.indptr))
         return np.bincount(rows[used], minlength=self.shape[0]) > 0
 
     @property
@@ -80,17 +90,16 @@ def skin(
     out: np.ndarray,
     rows: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Blend (J, 3, 4) ``transforms`` over (N, 3) float32 ``rest`` into (N, 3) float32 ``out``;
-    only the vertices listed in ``rows`` (int64) when given."""
-    _check_buffer("out", out, len(rest), writable=True)
-    table = np.ascontiguousarray(transforms, dtype=np.float64).reshape(-1)
+    """Blend (J, 4, 4) skinning matrices ``transforms`` over (N, 3) float32 ``rest`` into
+    (N, 3) float32 ``out``; only the vertices listed in ``rows`` (int64) when given."""
     w = weights
-    if rows is None and w.layout == "fixed":
-        _kernels.skin_ell4(rest, w.offsets, w.weights, table, out)
-    elif rows is None:
-        _kernels.skin_csr(rest, w.indptr, w.offsets, w.weights, table, out)
-    elif w.layout == "fixed":
-        _kernels.skin_ell4_rows(rows, rest, w.offsets, w.weights, table, out)
+    _check_buffer("rest", rest, w.shape[0])
+    _check_buffer("out", out, w.shape[0], writable=True)
+    if np.shape(transforms) != (w.shape[1], 4, 4):  # the offsets address J table blocks
+        raise ValueError(f"transforms must be ({w.shape[1]}, 4, 4), got {np.shape(transforms)}")
+    table = np.ascontiguousarray(np.swapaxes(transforms, 1, 2), dtype=np.float64)
+    if w.layout == "fixed":
+        _kernels.skin_ell4(rest, w.offsets, w.weights, table, out, rows)
     else:
-        _kernels.skin_csr_rows(rows, rest, w.indptr, w.offsets, w.weights, table, out)
+        _kernels.skin_csr(rest, w.indptr, w.offsets, w.weights, table, out, rows)
     return out
