@@ -192,8 +192,8 @@ def done(*_):
     import os
     print("first frame", flush=True)
     os._exit(0)
-plotter.ren_win.AddObserver("EndEvent", done)
 window.show()
+plotter.ren_win.AddObserver("EndEvent", done)  # as app.gui does: the first frame after show
 app.exec()
 """
 
@@ -228,7 +228,8 @@ def measure_launch(rows: list[dict]) -> None:
             "baseline": bare / 1e3,
             "target": "< 2000 ms",
             "passed": ours < 2000,
-            "note": "whole processes: `python -m app` vs PySide6 + pyvista + pyvistaqt alone",
+            "note": "whole processes: `python -m app` vs PySide6 + pyvista + pyvistaqt alone "
+            "(ours defers the pyplot import pyvista makes; the bare window does not)",
         }
     )
 

@@ -3,14 +3,42 @@
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import sys
 import traceback
+import types
 
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from app.resources import ICON, SAMPLE_RIG
 from app.state import DisplayMode
+
+
+class _DeferredModule(types.ModuleType):
+    """A module whose code runs at the first read of an attribute it does not have yet.
+
+    The stdlib LazyLoader recipe, except that it survives an ``import`` statement:
+    on Python 3.11 the import machinery reads ``__spec__`` of a module it finds in
+    sys.modules, and a LazyLoader module then runs at once (cpython#127036).
+    """
+
+    def __getattr__(self, name: str):
+        self.__class__ = types.ModuleType  # once: the module becomes an ordinary one
+        self.__spec__.loader.exec_module(self)
+        return getattr(self, name)
+
+
+def _defer_import(name: str) -> None:
+    """Register ``name`` (a submodule) in sys.modules without running it yet."""
+    if name in sys.modules:
+        return
+    spec = importlib.util.find_spec(name)  # imports the parent package
+    module = importlib.util.module_from_spec(spec)
+    module.__class__ = _DeferredModule
+    sys.modules[name] = module
+    parent, _, child = name.rpartition(".")
+    setattr(sys.modules[parent], child, module)
 
 
 def _install_excepthook() -> None:
@@ -29,13 +57,21 @@ def _install_excepthook() -> None:
 
 
 def run_window(args: argparse.Namespace) -> int:
-    from app.main_window import MainWindow  # after QApplication exists (fonts, styles)
+    # pyvista imports pyplot (~250 ms) but reads it only for matplotlib's colour cycle
+    # and ChartMPL, which the window never uses; our colour maps need only matplotlib.
+    _defer_import("matplotlib.pyplot")
+    from app.main_window import MainWindow
 
     app = QtWidgets.QApplication.instance() or QtWidgets.QApplication(sys.argv[:1])
     if ICON.exists():
         app.setWindowIcon(QtGui.QIcon(str(ICON)))
     _install_excepthook()
     window = MainWindow(open_sample=False)
+    # Shown before the rig opens (~40 ms sooner to the first frame): the paint inside
+    # show() then draws an empty scene, not the rig it would draw again on expose,
+    # and the rig is fitted to the real window size, not a 0x0 one. The screen gets
+    # its first frame from the event loop, after the rig is in.
+    window.show()
     if not (args.model and window.open_rig(args.model)):
         window.open_rig(SAMPLE_RIG)
     if args.mode:
@@ -47,7 +83,6 @@ def run_window(args: argparse.Namespace) -> int:
             window.statusBar().showMessage(f"--joint: {error.args[0]}", 8000)
     if args.pose:
         window.open_pose(args.pose)
-    window.show()
     if os.environ.get("RIGSCOPE_FIRST_FRAME_EXIT"):  # for app.bench: time to first frame
         window.viewport.plotter.ren_win.AddObserver("EndEvent", lambda *_: _first_frame(app))
     QtCore.QTimer.singleShot(0, window.viewport.render_now)

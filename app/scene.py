@@ -41,11 +41,23 @@ VIEWS = {  # direction from the model to the camera, and the camera's up
 WEIGHT_TABLE_SIZE = 65536
 
 
-def configure_plotter(plotter: pv.BasePlotter, anti_aliasing: str = "fxaa") -> None:
+def configure_plotter(
+    plotter: pv.BasePlotter, anti_aliasing: str = "fxaa", egl: bool | None = None
+) -> None:
     """The look shared by the window and batch images: background and anti-aliasing
-    (FXAA on screen; off-screen EGL supports only SSAA)."""
+    (FXAA on screen; off-screen EGL supports only SSAA).
+
+    ``egl``: whether the plotter draws through EGL, if the caller knows. Left None,
+    pyvista finds out for FXAA by making and dropping a render window (~50 ms).
+    """
     plotter.set_background(BACKGROUND[1], top=BACKGROUND[0])
-    plotter.enable_anti_aliasing(anti_aliasing)
+    if anti_aliasing == "fxaa" and egl is False:
+        # What enable_anti_aliasing("fxaa") does once its EGL check says no.
+        plotter.render_window.SetMultiSamples(0)
+        for renderer in plotter.renderers:
+            renderer.SetUseFXAA(True)
+    else:
+        plotter.enable_anti_aliasing(anti_aliasing)
 
 
 def joint_radius(rig: Rig) -> float:
@@ -158,6 +170,8 @@ class Scene:
             )
             self.bones.point_data["color"] = np.tile(BONE_COLOR, (count, 1))
 
+        # render=False throughout: in a shown window each add would draw a frame
+        # (5 frames, ~0.5 s, per rig opened); the viewport draws once, when idle.
         self.mesh_actor = plotter.add_mesh(
             self.mesh,
             color=SKIN_COLOR,
@@ -165,13 +179,14 @@ class Scene:
             specular_power=20,
             name="mesh",
             reset_camera=False,
+            render=False,
         )
         self.mesh_actor.prop.interpolation = "gouraud"
         sphere = pv.Sphere(radius=1.0, theta_resolution=24, phi_resolution=16)
         self.joints_actor = _glyph_actor(self.joints, sphere, orient=False, scale_components=False)
         self.bones_actor = _glyph_actor(self.bones, pv.Cube(), orient=True, scale_components=True)
-        plotter.add_actor(self.joints_actor, name="joints", reset_camera=False)
-        plotter.add_actor(self.bones_actor, name="bones", reset_camera=False)
+        plotter.add_actor(self.joints_actor, name="joints", reset_camera=False, render=False)
+        plotter.add_actor(self.bones_actor, name="bones", reset_camera=False, render=False)
 
         self.mesh_actor.mapper.lookup_table = self._weights_table
         self.scalar_bar = plotter.add_scalar_bar(
@@ -188,6 +203,7 @@ class Scene:
             label_font_size=14,
             unconstrained_font_size=True,
             color=TEXT_COLOR,
+            render=False,
         )
         self.scalar_bar.SetVerticalTitleSeparation(8)
         self.legend = plotter.add_text(
@@ -196,6 +212,7 @@ class Scene:
             font_size=10,
             color=TEXT_COLOR,
             name="legend",
+            render=False,
         )
         self.show_pose(np.zeros((rig.num_joints, 3)))
         self._apply_display()

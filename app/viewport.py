@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pyvista as pv
-from PySide6 import QtCore, QtWidgets
+from PySide6 import QtCore, QtGui, QtWidgets
 from pyvistaqt import QtInteractor
 from vtkmodules.vtkRenderingCore import vtkCellPicker
 
@@ -33,7 +33,9 @@ class Viewport(QtWidgets.QWidget):
         self.renders = 0  # frames actually drawn, for tests and the benchmark
 
         self.plotter = QtInteractor(self, auto_update=False)
-        configure_plotter(self.plotter)
+        # The widget draws in Qt's GL context: EGL on Wayland, else GLX (pyvista's rule).
+        egl = QtGui.QGuiApplication.platformName().startswith("wayland")
+        configure_plotter(self.plotter, egl=egl)
         self.plotter.enable_trackball_style()
         # The filter keeps keys for Qt's actions (VTK's own bindings, 'q' quits, 'w'
         # wireframes, would fight them) and spots clicks for picking.

@@ -444,3 +444,22 @@ def test_vtk_key_bindings_do_not_fire(qtbot, make_window, models_dir):
         before = viewport.renders
         viewport.render_now()
         assert viewport.renders == before + 1, "the view still draws"
+
+
+def test_opening_a_rig_in_a_shown_window_draws_nothing_until_idle(qtbot, make_window, models_dir):
+    """Each pyvista add_* would otherwise draw a frame of its own: five per rig opened."""
+    window = make_window()
+    frames = []
+    observer = window.viewport.plotter.ren_win.AddObserver("EndEvent", lambda *_: frames.append(1))
+    try:
+        assert window.open_rig(models_dir / "Model1")
+        assert frames == []
+        qtbot.waitUntil(lambda: len(frames) > 0, timeout=3000)
+    finally:
+        window.viewport.plotter.ren_win.RemoveObserver(observer)
+
+
+def test_the_window_draws_with_fxaa(make_window):
+    viewport = make_window().viewport
+    assert viewport.plotter.renderer.GetUseFXAA()
+    assert viewport.plotter.ren_win.GetMultiSamples() == 0
