@@ -80,6 +80,13 @@ static int check_rows(const int64_t *rows, Py_ssize_t count, Py_ssize_t limit) {
     return 0;
 }
 
+/* This thread's share [*begin, *end) of `count` items, inside a parallel region. */
+static void thread_share(Py_ssize_t count, Py_ssize_t *begin, Py_ssize_t *end) {
+    Py_ssize_t threads = omp_get_num_threads(), me = omp_get_thread_num();
+    *begin = count * me / threads;
+    *end = count * (me + 1) / threads;
+}
+
 /* --- forward kinematics ----------------------------------------------------- */
 
 static PyObject *forward_kinematics(PyObject *self, PyObject *tuple) {
@@ -198,13 +205,6 @@ static void skin_ell4_range(Py_ssize_t begin, Py_ssize_t end, const int64_t *row
     }
 }
 
-/* This thread's share [*begin, *end) of `count` items, inside a parallel region. */
-static void my_share(Py_ssize_t count, Py_ssize_t *begin, Py_ssize_t *end) {
-    Py_ssize_t threads = omp_get_num_threads(), me = omp_get_thread_num();
-    *begin = count * me / threads;
-    *end = count * (me + 1) / threads;
-}
-
 /* skin_csr(rest, indptr, offsets, weights, table, out[, rows]) */
 static PyObject *skin_csr(PyObject *self, PyObject *tuple) {
     static const char *names[] = {"rest", "indptr", "offsets", "weights", "table", "out", "rows"};
@@ -226,7 +226,7 @@ static PyObject *skin_csr(PyObject *self, PyObject *tuple) {
 #pragma omp parallel if (K > PARALLEL_MIN)
     {
         Py_ssize_t begin, end;
-        my_share(K, &begin, &end);
+        thread_share(K, &begin, &end);
         skin_csr_range(begin, end, rows, a[0].view.buf, indptr, a[2].view.buf, a[3].view.buf,
                        a[4].view.buf, a[5].view.buf);
     }
@@ -255,7 +255,7 @@ static PyObject *skin_ell4(PyObject *self, PyObject *tuple) {
 #pragma omp parallel if (K > PARALLEL_MIN)
     {
         Py_ssize_t begin, end;
-        my_share(K, &begin, &end);
+        thread_share(K, &begin, &end);
         skin_ell4_range(begin, end, rows, a[0].view.buf, a[1].view.buf, a[2].view.buf,
                         a[3].view.buf, a[4].view.buf);
     }
@@ -269,55 +269,59 @@ fail:
 
 /* --- vertex normals --------------------------------------------------------- */
 
-static inline void face_normal(int64_t f, const float *p, const uint32_t *faces, float *out) {
-    const float *a = p + 3 * faces[3 * f], *b = p + 3 * faces[3 * f + 1],
-                *c = p + 3 * faces[3 * f + 2];
-    float ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
-    float vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
-    out[3 * f] = uy * vz - uz * vy;
-    out[3 * f + 1] = uz * vx - ux * vz;
-    out[3 * f + 2] = ux * vy - uy * vx;
-}
-
-static inline void vertex_normal(int64_t i, const float *face_normals, const uint32_t *indptr,
-                                 const uint32_t *incident_faces, float *out) {
-    double nx = 0.0, ny = 0.0, nz = 0.0;
-    for (uint32_t k = indptr[i]; k < indptr[i + 1]; k++) {
-        const float *n = face_normals + 3 * (int64_t)incident_faces[k];
-        nx += n[0], ny += n[1], nz += n[2];
+/* Faces rows[begin..end), or begin..end when rows is NULL: (b - a) x (c - a). */
+static void face_normals_range(Py_ssize_t begin, Py_ssize_t end, const int64_t *rows,
+                               const float *p, const uint32_t *faces, float *out) {
+    for (Py_ssize_t k = begin; k < end; k++) {
+        int64_t f = rows ? rows[k] : k;
+        const float *a = p + 3 * faces[3 * f], *b = p + 3 * faces[3 * f + 1],
+                    *c = p + 3 * faces[3 * f + 2];
+        float ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
+        float vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
+        out[3 * f] = uy * vz - uz * vy;
+        out[3 * f + 1] = uz * vx - ux * vz;
+        out[3 * f + 2] = ux * vy - uy * vx;
     }
-    double length = sqrt(nx * nx + ny * ny + nz * nz);
-    double scale = length > 0.0 ? 1.0 / length : 0.0;
-    out[3 * i] = (float)(nx * scale), out[3 * i + 1] = (float)(ny * scale);
-    out[3 * i + 2] = (float)(nz * scale);
 }
 
-/* face_area_normals(points, faces, out[, rows]): (b - a) x (c - a) per face. */
+/* Vertices rows[begin..end), or begin..end: the normalised sum of the normals of the
+ * faces around each. Gathering per vertex (not scattering per face) is race-free. */
+static void vertex_normals_range(Py_ssize_t begin, Py_ssize_t end, const int64_t *rows,
+                                 const float *face_normals, const uint32_t *indptr,
+                                 const uint32_t *incident_faces, float *out) {
+    for (Py_ssize_t k = begin; k < end; k++) {
+        int64_t i = rows ? rows[k] : k;
+        double nx = 0.0, ny = 0.0, nz = 0.0;
+        for (uint32_t n = indptr[i]; n < indptr[i + 1]; n++) {
+            const float *normal = face_normals + 3 * (int64_t)incident_faces[n];
+            nx += normal[0], ny += normal[1], nz += normal[2];
+        }
+        double length = sqrt(nx * nx + ny * ny + nz * nz);
+        double scale = length > 0.0 ? 1.0 / length : 0.0;
+        out[3 * i] = (float)(nx * scale), out[3 * i + 1] = (float)(ny * scale);
+        out[3 * i + 2] = (float)(nz * scale);
+    }
+}
+
+/* face_area_normals(points, faces, out[, rows]) */
 static PyObject *face_area_normals(PyObject *self, PyObject *tuple) {
     static const char *names[] = {"points", "faces", "out", "rows"};
-    int with_rows = PyTuple_GET_SIZE(tuple) == 4;
+    int with_rows = PyTuple_GET_SIZE(tuple) == 4, count = with_rows ? 4 : 3;
     Arg a[4] = {0};
     if (get_buffers(tuple, with_rows ? "rrwr" : "rrw", a, names) < 0) return NULL;
-    int count = with_rows ? 4 : 3;
     Py_ssize_t N = items(&a[0], 12), F = items(&a[1], 12);
     if (N < 0 || F < 0 || expect(&a[2], 4, 3 * F)) goto fail;
-    const float *points = a[0].view.buf;
-    const uint32_t *faces = a[1].view.buf;
-    float *out = a[2].view.buf;
-    if (with_rows) {
-        Py_ssize_t K = items(&a[3], 8);
-        const int64_t *rows = a[3].view.buf;
-        if (K < 0 || check_rows(rows, K, F)) goto fail;
-        Py_BEGIN_ALLOW_THREADS
-#pragma omp parallel for schedule(static) if (K > PARALLEL_MIN)
-        for (Py_ssize_t k = 0; k < K; k++) face_normal(rows[k], points, faces, out);
-        Py_END_ALLOW_THREADS
-    } else {
-        Py_BEGIN_ALLOW_THREADS
-#pragma omp parallel for schedule(static) if (F > PARALLEL_MIN)
-        for (Py_ssize_t f = 0; f < F; f++) face_normal(f, points, faces, out);
-        Py_END_ALLOW_THREADS
+    const int64_t *rows = with_rows ? a[3].view.buf : NULL;
+    Py_ssize_t K = with_rows ? items(&a[3], 8) : F;
+    if (K < 0 || (rows && check_rows(rows, K, F))) goto fail;
+    Py_BEGIN_ALLOW_THREADS
+#pragma omp parallel if (K > PARALLEL_MIN)
+    {
+        Py_ssize_t begin, end;
+        thread_share(K, &begin, &end);
+        face_normals_range(begin, end, rows, a[0].view.buf, a[1].view.buf, a[2].view.buf);
     }
+    Py_END_ALLOW_THREADS
     release(a, count);
     Py_RETURN_NONE;
 fail:
@@ -325,38 +329,31 @@ fail:
     return NULL;
 }
 
-/* sum_and_normalize(face_normals, indptr, incident_faces, out[, rows]):
- * gathering per vertex (rather than scattering per face) keeps it race-free. */
+/* sum_and_normalize(face_normals, indptr, incident_faces, out[, rows]) */
 static PyObject *sum_and_normalize(PyObject *self, PyObject *tuple) {
     static const char *names[] = {"face_normals", "indptr", "incident_faces", "out", "rows"};
-    int with_rows = PyTuple_GET_SIZE(tuple) == 5;
+    int with_rows = PyTuple_GET_SIZE(tuple) == 5, count = with_rows ? 5 : 4;
     Arg a[5] = {0};
     if (get_buffers(tuple, with_rows ? "rrrwr" : "rrrw", a, names) < 0) return NULL;
-    int count = with_rows ? 5 : 4;
     Py_ssize_t F = items(&a[0], 12), N = items(&a[3], 12), E = items(&a[2], 4);
     if (F < 0 || N < 0 || E < 0 || expect(&a[1], 4, N + 1)) goto fail;
-    const float *face_normals = a[0].view.buf;
-    const uint32_t *indptr = a[1].view.buf, *incident = a[2].view.buf;
-    float *out = a[3].view.buf;
+    const uint32_t *indptr = a[1].view.buf;
     if (indptr[0] != 0 || indptr[N] > E) {
         PyErr_SetString(PyExc_ValueError, "indptr does not fit the incident faces");
         goto fail;
     }
-    if (with_rows) {
-        Py_ssize_t K = items(&a[4], 8);
-        const int64_t *rows = a[4].view.buf;
-        if (K < 0 || check_rows(rows, K, N)) goto fail;
-        Py_BEGIN_ALLOW_THREADS
-#pragma omp parallel for schedule(static) if (K > PARALLEL_MIN)
-        for (Py_ssize_t k = 0; k < K; k++)
-            vertex_normal(rows[k], face_normals, indptr, incident, out);
-        Py_END_ALLOW_THREADS
-    } else {
-        Py_BEGIN_ALLOW_THREADS
-#pragma omp parallel for schedule(static) if (N > PARALLEL_MIN)
-        for (Py_ssize_t i = 0; i < N; i++) vertex_normal(i, face_normals, indptr, incident, out);
-        Py_END_ALLOW_THREADS
+    const int64_t *rows = with_rows ? a[4].view.buf : NULL;
+    Py_ssize_t K = with_rows ? items(&a[4], 8) : N;
+    if (K < 0 || (rows && check_rows(rows, K, N))) goto fail;
+    Py_BEGIN_ALLOW_THREADS
+#pragma omp parallel if (K > PARALLEL_MIN)
+    {
+        Py_ssize_t begin, end;
+        thread_share(K, &begin, &end);
+        vertex_normals_range(begin, end, rows, a[0].view.buf, indptr, a[2].view.buf,
+                             a[3].view.buf);
     }
+    Py_END_ALLOW_THREADS
     release(a, count);
     Py_RETURN_NONE;
 fail:
