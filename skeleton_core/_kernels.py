@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import os
 
-# OpenMP workers that spin while waiting turn a busy CPU into 10-50x slower
-# poses (measured: 0.55 ms -> 25 ms beside two busy processes); passive ones
-# cost ~5% when idle. libgomp reads this once, when the extension loads.
+# OpenMP workers that spin while waiting make poses far slower on a busy CPU
+# (Model1 skin + normals beside two busy processes, 90th percentile: 23 ms
+# spinning, 3 ms passive); passive ones cost ~0.2 ms of wake-up when idle.
+# libgomp reads this once, when the extension loads.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import numpy as np
