@@ -1,12 +1,13 @@
 /* Compiled kernels behind skeleton_core._kernels: forward kinematics, linear
  * blend skinning, vertex normals and the text-parsing fast paths.
  *
- * Plain C99 with OpenMP, built when the package is installed. Arrays arrive as
- * C-contiguous buffers whose dtypes skeleton_core/_kernels.py has checked. This
- * file checks every buffer size and every row list, then releases the GIL for
- * the loop. The index arrays that stay fixed for a mesh (faces, weight offsets,
- * row pointers) are checked once where they are built, in SkinWeights and
- * VertexNormals, not on every pose. Each kernel has a plain reference in the tests.
+ * C11 with OpenMP (and GCC's vector extension, which clang shares), built when
+ * the package is installed (setup.py). Arrays arrive as C-contiguous buffers
+ * whose dtypes skeleton_core/_kernels.py has checked. This file checks every
+ * buffer size and every row list, then releases the GIL for the loop. The index
+ * arrays that stay fixed for a mesh (faces, weight offsets, row pointers) are
+ * checked once where they are built, in SkinWeights and VertexNormals, not on
+ * every pose. Each kernel has a plain reference in the tests.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
