@@ -32,6 +32,9 @@ static void release(Arg *args, int count) {
         if (args[k].view.obj) PyBuffer_Release(&args[k].view);
 }
 
+/* Release every buffer of an Arg array (those never acquired are skipped). */
+#define RELEASE(args) release(args, (int)(sizeof(args) / sizeof((args)[0])))
+
 /* Size in items of `arg`, whose items are `itemsize` bytes; -1 with an error set. */
 static Py_ssize_t items(const Arg *arg, Py_ssize_t itemsize) {
     if (arg->view.len % itemsize) {
@@ -52,17 +55,20 @@ static int expect(const Arg *arg, Py_ssize_t itemsize, Py_ssize_t count) {
 }
 
 /* Parse positional buffers: `spec` has one letter per argument, 'r' read-only or
- * 'w' writable. */
+ * 'w' writable; those after a '|' are optional (their views stay empty). */
 static int get_buffers(PyObject *tuple, const char *spec, Arg *args, const char **names) {
-    Py_ssize_t count = (Py_ssize_t)strlen(spec);
-    if (PyTuple_GET_SIZE(tuple) != count) {
-        PyErr_Format(PyExc_TypeError, "expected %zd arguments, got %zd", count,
-                     PyTuple_GET_SIZE(tuple));
+    const char *bar = strchr(spec, '|');
+    Py_ssize_t given = PyTuple_GET_SIZE(tuple), most = (Py_ssize_t)strlen(spec) - (bar != NULL);
+    Py_ssize_t least = bar ? bar - spec : most;
+    if (given < least || given > most) {
+        PyErr_Format(PyExc_TypeError, "expected %zd to %zd arguments, got %zd", least, most,
+                     given);
         return -1;
     }
-    for (Py_ssize_t k = 0; k < count; k++) {
+    for (Py_ssize_t k = 0, letter = 0; k < given; k++, letter++) {
+        if (spec[letter] == '|') letter++;
         args[k].name = names[k];
-        int flags = PyBUF_C_CONTIGUOUS | (spec[k] == 'w' ? PyBUF_WRITABLE : 0);
+        int flags = PyBUF_C_CONTIGUOUS | (spec[letter] == 'w' ? PyBUF_WRITABLE : 0);
         if (PyObject_GetBuffer(PyTuple_GET_ITEM(tuple, k), &args[k].view, flags) < 0) {
             release(args, (int)k);
             return -1;
@@ -71,10 +77,17 @@ static int get_buffers(PyObject *tuple, const char *spec, Arg *args, const char 
     return 0;
 }
 
-static int check_rows(const int64_t *rows, Py_ssize_t count, Py_ssize_t limit) {
-    for (Py_ssize_t k = 0; k < count; k++)
-        if (rows[k] < 0 || rows[k] >= limit) {
-            PyErr_Format(PyExc_IndexError, "row %lld outside 0..%zd", (long long)rows[k],
+/* The optional row list `arg`, each row < limit: sets *rows (NULL when absent: every
+ * row) and *count, the number of rows to do. */
+static int optional_rows(const Arg *arg, Py_ssize_t limit, const int64_t **rows,
+                         Py_ssize_t *count) {
+    *rows = NULL, *count = limit;
+    if (!arg->view.obj) return 0;
+    if ((*count = items(arg, 8)) < 0) return -1;
+    *rows = arg->view.buf;
+    for (Py_ssize_t k = 0; k < *count; k++)
+        if ((*rows)[k] < 0 || (*rows)[k] >= limit) {
+            PyErr_Format(PyExc_IndexError, "row %lld outside 0..%zd", (long long)(*rows)[k],
                          limit - 1);
             return -1;
         }
@@ -135,10 +148,10 @@ static PyObject *forward_kinematics(PyObject *self, PyObject *tuple) {
         }
         w[12] = 0.0, w[13] = 0.0, w[14] = 0.0, w[15] = 1.0;
     }
-    release(a, 5);
+    RELEASE(a);
     Py_RETURN_NONE;
 fail:
-    release(a, 5);
+    RELEASE(a);
     return NULL;
 }
 
@@ -209,20 +222,17 @@ static void skin_ell4_range(Py_ssize_t begin, Py_ssize_t end, const int64_t *row
 /* skin_csr(rest, indptr, offsets, weights, table, out[, rows]) */
 static PyObject *skin_csr(PyObject *self, PyObject *tuple) {
     static const char *names[] = {"rest", "indptr", "offsets", "weights", "table", "out", "rows"};
-    int with_rows = PyTuple_GET_SIZE(tuple) == 7, count = with_rows ? 7 : 6;
     Arg a[7] = {0};
-    if (get_buffers(tuple, with_rows ? "rrrrrwr" : "rrrrrw", a, names) < 0) return NULL;
-    Py_ssize_t N = items(&a[0], 12), nnz = items(&a[2], 4), T = items(&a[4], 8);
-    if (N < 0 || nnz < 0 || T < 0 || expect(&a[1], 8, N + 1) || expect(&a[3], 4, nnz) ||
-        expect(&a[5], 4, 3 * N))
+    if (get_buffers(tuple, "rrrrrw|r", a, names) < 0) return NULL;
+    Py_ssize_t N = items(&a[0], 12), nnz = items(&a[2], 4), K;
+    const int64_t *indptr = a[1].view.buf, *rows;
+    if (N < 0 || nnz < 0 || expect(&a[1], 8, N + 1) || expect(&a[3], 4, nnz) ||
+        expect(&a[5], 4, 3 * N) || optional_rows(&a[6], N, &rows, &K))
         goto fail;
-    const int64_t *indptr = a[1].view.buf, *rows = with_rows ? a[6].view.buf : NULL;
     if (indptr[0] != 0 || indptr[N] != nnz) {
         PyErr_SetString(PyExc_ValueError, "indptr does not span the influences");
         goto fail;
     }
-    Py_ssize_t K = with_rows ? items(&a[6], 8) : N;
-    if (K < 0 || (rows && check_rows(rows, K, N))) goto fail;
     Py_BEGIN_ALLOW_THREADS
 #pragma omp parallel if (K > PARALLEL_MIN)
     {
@@ -232,26 +242,23 @@ static PyObject *skin_csr(PyObject *self, PyObject *tuple) {
                        a[4].view.buf, a[5].view.buf);
     }
     Py_END_ALLOW_THREADS
-    release(a, count);
+    RELEASE(a);
     Py_RETURN_NONE;
 fail:
-    release(a, count);
+    RELEASE(a);
     return NULL;
 }
 
 /* skin_ell4(rest, offsets, weights, table, out[, rows]) */
 static PyObject *skin_ell4(PyObject *self, PyObject *tuple) {
     static const char *names[] = {"rest", "offsets", "weights", "table", "out", "rows"};
-    int with_rows = PyTuple_GET_SIZE(tuple) == 6, count = with_rows ? 6 : 5;
     Arg a[6] = {0};
-    if (get_buffers(tuple, with_rows ? "rrrrwr" : "rrrrw", a, names) < 0) return NULL;
-    Py_ssize_t N = items(&a[0], 12), T = items(&a[3], 8);
-    if (N < 0 || T < 0 || expect(&a[1], 4, 4 * N) || expect(&a[2], 4, 4 * N) ||
-        expect(&a[4], 4, 3 * N))
+    if (get_buffers(tuple, "rrrrw|r", a, names) < 0) return NULL;
+    Py_ssize_t N = items(&a[0], 12), K;
+    const int64_t *rows;
+    if (N < 0 || expect(&a[1], 4, 4 * N) || expect(&a[2], 4, 4 * N) ||
+        expect(&a[4], 4, 3 * N) || optional_rows(&a[5], N, &rows, &K))
         goto fail;
-    const int64_t *rows = with_rows ? a[5].view.buf : NULL;
-    Py_ssize_t K = with_rows ? items(&a[5], 8) : N;
-    if (K < 0 || (rows && check_rows(rows, K, N))) goto fail;
     Py_BEGIN_ALLOW_THREADS
 #pragma omp parallel if (K > PARALLEL_MIN)
     {
@@ -261,10 +268,10 @@ static PyObject *skin_ell4(PyObject *self, PyObject *tuple) {
                         a[3].view.buf, a[4].view.buf);
     }
     Py_END_ALLOW_THREADS
-    release(a, count);
+    RELEASE(a);
     Py_RETURN_NONE;
 fail:
-    release(a, count);
+    RELEASE(a);
     return NULL;
 }
 
@@ -307,14 +314,12 @@ static void vertex_normals_range(Py_ssize_t begin, Py_ssize_t end, const int64_t
 /* face_area_normals(points, faces, out[, rows]) */
 static PyObject *face_area_normals(PyObject *self, PyObject *tuple) {
     static const char *names[] = {"points", "faces", "out", "rows"};
-    int with_rows = PyTuple_GET_SIZE(tuple) == 4, count = with_rows ? 4 : 3;
     Arg a[4] = {0};
-    if (get_buffers(tuple, with_rows ? "rrwr" : "rrw", a, names) < 0) return NULL;
-    Py_ssize_t N = items(&a[0], 12), F = items(&a[1], 12);
-    if (N < 0 || F < 0 || expect(&a[2], 4, 3 * F)) goto fail;
-    const int64_t *rows = with_rows ? a[3].view.buf : NULL;
-    Py_ssize_t K = with_rows ? items(&a[3], 8) : F;
-    if (K < 0 || (rows && check_rows(rows, K, F))) goto fail;
+    if (get_buffers(tuple, "rrw|r", a, names) < 0) return NULL;
+    Py_ssize_t N = items(&a[0], 12), F = items(&a[1], 12), K;
+    const int64_t *rows;
+    if (N < 0 || F < 0 || expect(&a[2], 4, 3 * F) || optional_rows(&a[3], F, &rows, &K))
+        goto fail;
     Py_BEGIN_ALLOW_THREADS
 #pragma omp parallel if (K > PARALLEL_MIN)
     {
@@ -323,29 +328,28 @@ static PyObject *face_area_normals(PyObject *self, PyObject *tuple) {
         face_normals_range(begin, end, rows, a[0].view.buf, a[1].view.buf, a[2].view.buf);
     }
     Py_END_ALLOW_THREADS
-    release(a, count);
+    RELEASE(a);
     Py_RETURN_NONE;
 fail:
-    release(a, count);
+    RELEASE(a);
     return NULL;
 }
 
 /* sum_and_normalize(face_normals, indptr, incident_faces, out[, rows]) */
 static PyObject *sum_and_normalize(PyObject *self, PyObject *tuple) {
     static const char *names[] = {"face_normals", "indptr", "incident_faces", "out", "rows"};
-    int with_rows = PyTuple_GET_SIZE(tuple) == 5, count = with_rows ? 5 : 4;
     Arg a[5] = {0};
-    if (get_buffers(tuple, with_rows ? "rrrwr" : "rrrw", a, names) < 0) return NULL;
-    Py_ssize_t F = items(&a[0], 12), N = items(&a[3], 12), E = items(&a[2], 4);
-    if (F < 0 || N < 0 || E < 0 || expect(&a[1], 4, N + 1)) goto fail;
+    if (get_buffers(tuple, "rrrw|r", a, names) < 0) return NULL;
+    Py_ssize_t F = items(&a[0], 12), N = items(&a[3], 12), E = items(&a[2], 4), K;
     const uint32_t *indptr = a[1].view.buf;
+    const int64_t *rows;
+    if (F < 0 || N < 0 || E < 0 || expect(&a[1], 4, N + 1) ||
+        optional_rows(&a[4], N, &rows, &K))
+        goto fail;
     if (indptr[0] != 0 || indptr[N] > E) {
         PyErr_SetString(PyExc_ValueError, "indptr does not fit the incident faces");
         goto fail;
     }
-    const int64_t *rows = with_rows ? a[4].view.buf : NULL;
-    Py_ssize_t K = with_rows ? items(&a[4], 8) : N;
-    if (K < 0 || (rows && check_rows(rows, K, N))) goto fail;
     Py_BEGIN_ALLOW_THREADS
 #pragma omp parallel if (K > PARALLEL_MIN)
     {
@@ -355,10 +359,10 @@ static PyObject *sum_and_normalize(PyObject *self, PyObject *tuple) {
                              a[3].view.buf);
     }
     Py_END_ALLOW_THREADS
-    release(a, count);
+    RELEASE(a);
     Py_RETURN_NONE;
 fail:
-    release(a, count);
+    RELEASE(a);
     return NULL;
 }
 
@@ -551,10 +555,10 @@ static PyObject *parse_obj(PyObject *self, PyObject *tuple) {
     ok = parse_obj_body(p, p + a[0].view.len, a[1].view.buf, max_vertices, a[2].view.buf,
                         max_triangles, &nv, &nt);
     Py_END_ALLOW_THREADS
-    release(a, 3);
+    RELEASE(a);
     return Py_BuildValue("nnO", nv, nt, ok ? Py_True : Py_False);
 fail:
-    release(a, 3);
+    RELEASE(a);
     return NULL;
 }
 

@@ -43,6 +43,11 @@ def _output(name: str, array: np.ndarray, dtype) -> np.ndarray:
     return array
 
 
+def _optional_rows(rows: np.ndarray | None) -> tuple[np.ndarray, ...]:
+    """The kernels' optional last argument: the int64 rows to do, when not all."""
+    return () if rows is None else (_input(rows, np.int64),)
+
+
 # --- forward kinematics ------------------------------------------------------
 
 
@@ -77,17 +82,15 @@ def skin_csr(rest, indptr, offsets, weights, table, out, rows=None) -> None:
     out: (N, 3) float32. With ``rows`` (int64), only those vertices; the others keep
     their value.
     """
-    arrays = [
+    _ckernels.skin_csr(
         _input(rest, np.float32),
         _input(indptr, np.int64),
         _input(offsets, np.uint32),
         _input(weights, np.float32),
         _input(table, np.float64),
         _output("out", out, np.float32),
-    ]
-    if rows is not None:
-        arrays.append(_input(rows, np.int64))
-    _ckernels.skin_csr(*arrays)
+        *_optional_rows(rows),
+    )
 
 
 def skin_ell4(rest, offsets, weights, table, out, rows=None) -> None:
@@ -96,16 +99,14 @@ def skin_ell4(rest, offsets, weights, table, out, rows=None) -> None:
     Straight-line code with no inner loop runs faster than the CSR loop.
     offsets: (N, 4) uint32; weights: (N, 4) float32 (padding has weight 0).
     """
-    arrays = [
+    _ckernels.skin_ell4(
         _input(rest, np.float32),
         _input(offsets, np.uint32),
         _input(weights, np.float32),
         _input(table, np.float64),
         _output("out", out, np.float32),
-    ]
-    if rows is not None:
-        arrays.append(_input(rows, np.int64))
-    _ckernels.skin_ell4(*arrays)
+        *_optional_rows(rows),
+    )
 
 
 # --- vertex normals ----------------------------------------------------------
@@ -117,10 +118,12 @@ def face_area_normals(points, faces, out, rows=None) -> None:
     points: (N, 3) float32, faces: (F, 3) uint32 (each < N), out: (F, 3) float32;
     with ``rows`` (int64), only those faces.
     """
-    arrays = [_input(points, np.float32), _input(faces, np.uint32), _output("out", out, np.float32)]
-    if rows is not None:
-        arrays.append(_input(rows, np.int64))
-    _ckernels.face_area_normals(*arrays)
+    _ckernels.face_area_normals(
+        _input(points, np.float32),
+        _input(faces, np.uint32),
+        _output("out", out, np.float32),
+        *_optional_rows(rows),
+    )
 
 
 def sum_and_normalize(face_normals, indptr, incident_faces, out, rows=None) -> None:
@@ -129,15 +132,13 @@ def sum_and_normalize(face_normals, indptr, incident_faces, out, rows=None) -> N
     face_normals: (F, 3) float32; indptr: (N+1,) uint32, incident_faces: (3F,) uint32
     (each < F); out: (N, 3) float32; with ``rows`` (int64), only those vertices.
     """
-    arrays = [
+    _ckernels.sum_and_normalize(
         _input(face_normals, np.float32),
         _input(indptr, np.uint32),
         _input(incident_faces, np.uint32),
         _output("out", out, np.float32),
-    ]
-    if rows is not None:
-        arrays.append(_input(rows, np.int64))
-    _ckernels.sum_and_normalize(*arrays)
+        *_optional_rows(rows),
+    )
 
 
 # --- text parsing fast paths -------------------------------------------------

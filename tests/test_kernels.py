@@ -198,3 +198,13 @@ def test_the_baseline_build_agrees_with_the_one_in_use(tmp_path):
     _ckernels.skin_csr(rest, indptr, *flat, table, ours)
     baseline.skin_csr(rest, indptr, *flat, table, theirs)
     np.testing.assert_allclose(theirs, ours, rtol=1e-6, atol=1e-6)
+
+
+def test_a_wrong_number_of_arguments_is_a_type_error():
+    rest, offsets, weights, table = ell4_arguments()
+    out = np.zeros((N, 3), dtype=np.float32)
+    rows = np.arange(3)
+    with pytest.raises(TypeError, match="expected 5 to 6 arguments, got 7"):
+        _ckernels.skin_ell4(rest, offsets, weights, table, out, rows, rows)
+    with pytest.raises(TypeError, match="got 4"):
+        _ckernels.skin_ell4(rest, offsets, weights, table)
