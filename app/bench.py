@@ -16,6 +16,7 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -90,7 +91,7 @@ def measure_window(rows: list[dict]) -> None:
     from app.recovery import Recovery
 
     app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([])
-    recovery = Recovery(Path(os.environ.get("TMPDIR", "/tmp")) / "rigscope-bench-recovery")
+    recovery = Recovery(Path(tempfile.mkdtemp(prefix="rigscope-bench-")) / "recovery")
     window = MainWindow(open_sample=False, recovery=recovery)
     window.ask_before_discarding = False
     window.resize(*WINDOW_SIZE)

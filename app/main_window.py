@@ -29,13 +29,18 @@ Button = QtWidgets.QMessageBox.StandardButton
 class MainWindow(QtWidgets.QMainWindow):
     """Opens a rig, shows it, and routes the user's edits through an undo stack."""
 
-    def __init__(self, open_sample: bool = True, recovery: Recovery | None = None) -> None:
+    def __init__(
+        self,
+        open_sample: bool = True,
+        recovery: Recovery | None = None,
+        settings: Settings | None = None,
+    ) -> None:
         super().__init__()
         # Names QSettings and AppDataLocation use, however the QApplication was made.
         QtCore.QCoreApplication.setOrganizationName("Rigscope")
         QtCore.QCoreApplication.setApplicationName("Rigscope")
         self.state = ViewerState()
-        self.settings = Settings()
+        self.settings = settings or Settings()
         self.recovery = recovery or Recovery()
         self.undo_stack = QtGui.QUndoStack(self)
         self.rig_path: Path | None = None

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import atexit
 import gc
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -12,10 +14,19 @@ from hypothesis import HealthCheck, settings
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
 
-# Settings and recovery files go to a throwaway home, never the developer's.
-_SANDBOX = Path(tempfile.mkdtemp(prefix="rigscope-tests-"))
-os.environ["XDG_CONFIG_HOME"] = str(_SANDBOX / "config")
-os.environ["XDG_DATA_HOME"] = str(_SANDBOX / "data")
+# The whole run gets a throwaway home: settings, recovery files and caches never read
+# or touch the user's own, so a user who ran Rigscope before gets the same results.
+SANDBOX = Path(tempfile.mkdtemp(prefix="rigscope-tests-"))
+atexit.register(shutil.rmtree, SANDBOX, ignore_errors=True)
+for _variable, _folder in (
+    ("HOME", "home"),
+    ("XDG_CONFIG_HOME", "config"),
+    ("XDG_DATA_HOME", "data"),
+    ("XDG_CACHE_HOME", "cache"),
+    ("XDG_STATE_HOME", "state"),
+):
+    (SANDBOX / _folder).mkdir()
+    os.environ[_variable] = str(SANDBOX / _folder)
 os.environ.setdefault("QT_QPA_PLATFORM", "xcb")  # a real X server (Xvfb): VTK needs OpenGL
 MODEL_NAMES = ("Model1", "Model2", "Model3", "Model4")
 
@@ -58,6 +69,32 @@ def sample_base() -> Path:
     return PROJECT_ROOT / "resources" / "sample"
 
 
+# --- screenshots kept for people ----------------------------------------------
+
+
+@pytest.fixture
+def shot(tmp_path: Path, request: pytest.FixtureRequest):
+    """``shot(name)``: a path under ``tmp_path`` for a screenshot worth looking at.
+
+    Tests write only there. When RIGSCOPE_TEST_SHOTS names a folder, the files are
+    copied into it (created if needed) after the test, for a person to open.
+    """
+    made: list[Path] = []
+
+    def path_for(name: str) -> Path:
+        made.append(tmp_path / name)
+        return made[-1]
+
+    yield path_for
+    keep = os.environ.get("RIGSCOPE_TEST_SHOTS")
+    if keep:
+        folder = Path(keep)
+        folder.mkdir(parents=True, exist_ok=True)
+        for path in made:
+            if path.is_file():
+                shutil.copy2(path, folder / f"{request.node.name}-{path.name}")
+
+
 # --- windows ------------------------------------------------------------------
 
 
@@ -92,16 +129,23 @@ def check_render_leaks():
 def make_window(qtbot, check_render_leaks, tmp_path):
     """Build small MainWindows; each is closed (and its plotter with it) at teardown.
 
-    Each window keeps its recovery files in its own folder, and never asks to save.
+    Each window keeps its recovery files and settings in its own folder, so no test
+    sees what an earlier one remembered, and it never asks to save.
     """
+    from PySide6 import QtCore
+
     from app.main_window import MainWindow
     from app.recovery import Recovery
+    from app.settings import Settings
 
     windows = []
 
     def make(model: Path | None = None, size: tuple[int, int] = (520, 380)):
         recovery = Recovery(tmp_path / f"recovery-{len(windows)}")
-        window = MainWindow(open_sample=False, recovery=recovery)
+        store = QtCore.QSettings(
+            str(tmp_path / f"settings-{len(windows)}.ini"), QtCore.QSettings.Format.IniFormat
+        )
+        window = MainWindow(open_sample=False, recovery=recovery, settings=Settings(store))
         window.ask_before_discarding = False
         windows.append(window)
         window.resize(*size)

@@ -68,8 +68,8 @@ def front_projection(rig: Rig, size: tuple[int, int]):
         plotter.close()
 
 
-def test_weights_screenshot_of_a_joint(capsys, model, tmp_path):
-    out = tmp_path / "weights.png"
+def test_weights_screenshot_of_a_joint(capsys, model, shot):
+    out = shot("cli_weights_13.png")
     code, _, err = shoot(
         capsys,
         model,
@@ -88,7 +88,6 @@ def test_weights_screenshot_of_a_joint(capsys, model, tmp_path):
         assert picture.size == (320, 240)
     pixels = image(out)[:, :, :3]
     assert len(np.unique(pixels.reshape(-1, 3), axis=0)) > 200, "the image is blank"
-    Image.fromarray(pixels.astype(np.uint8)).save("/tmp/gui_shots/cli_weights_13.png")
 
     # Joint 13's heavily weighted skin is drawn in the map's top colours, its unweighted
     # skin in grey: check where the front-facing vertices land.

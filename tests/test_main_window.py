@@ -82,7 +82,7 @@ def check_agreement(window) -> None:
 # --- layout -----------------------------------------------------------------------------
 
 
-def test_window_layout(make_window, models_dir):
+def test_window_layout(make_window, models_dir, shot):
     window = open_window(make_window, models_dir / "Model1")
     assert isinstance(window, QtWidgets.QMainWindow)
     assert window.centralWidget() is window.viewport
@@ -111,7 +111,7 @@ def test_window_layout(make_window, models_dir):
     menus = [action.text().replace("&", "") for action in window.menuBar().actions()]
     assert {"File", "Edit", "View"} <= set(menus)
     assert "Model1" in window.windowTitle()
-    window.grab().save("/tmp/gui_shots/window_both.png")
+    assert window.grab().save(str(shot("window_both.png")))
 
 
 def test_title_names_the_open_model(make_window, models_dir):
@@ -267,7 +267,7 @@ def test_s_and_w_toggle_the_display(qtbot, make_window, models_dir, target):
     assert window.viewport.scene.mesh_actor.GetProperty().GetRepresentation() == 2
 
 
-def test_weights_mode_in_the_window(qtbot, make_window, models_dir):
+def test_weights_mode_in_the_window(qtbot, make_window, models_dir, shot):
     window = open_window(make_window, models_dir / "Model1", DisplayMode.WEIGHTS)
     rig = window.state.rig
     scene = window.viewport.scene
@@ -277,7 +277,7 @@ def test_weights_mode_in_the_window(qtbot, make_window, models_dir):
         np.testing.assert_array_equal(scene.mesh.active_scalars, np.asarray(rig.weights)[:, joint])
         assert scene.scalar_bar.GetVisibility()
         assert rig.skeleton.names[joint] in scene.scalar_bar.GetTitle()
-    window.viewport.plotter.screenshot("/tmp/gui_shots/window_weights_10.png")
+    window.viewport.plotter.screenshot(shot("window_weights_10.png"))
     colormap = window.findChild(QtWidgets.QComboBox, "colormap")
     colormap.setCurrentText("magma")
     assert window.state.colormap == "magma"
@@ -291,12 +291,12 @@ def test_weights_mode_in_the_window(qtbot, make_window, models_dir):
     np.testing.assert_array_equal(scene.mesh.active_scalars, np.asarray(rig.weights)[:, 10])
 
 
-def test_dominant_mode_in_the_window(qtbot, make_window, models_dir):
+def test_dominant_mode_in_the_window(qtbot, make_window, models_dir, shot):
     window = open_window(make_window, models_dir / "Model2", DisplayMode.DOMINANT)
     rig = window.state.rig
     click_row(qtbot, window, 16)
     window.viewport.render_now()
-    window.viewport.plotter.screenshot("/tmp/gui_shots/window_dominant_16.png")
+    window.viewport.plotter.screenshot(shot("window_dominant_16.png"))
     mapper = window.viewport.scene.mesh_actor.mapper
     colors = vtk_to_numpy(mapper.MapScalars(1.0))[:, :3].astype(int)
     dominant = np.argmax(np.asarray(rig.weights), axis=1)
@@ -465,7 +465,7 @@ def test_the_weights_report_is_shown_on_load(make_window, models_dir):
     assert report in labels or report in window.statusBar().currentMessage()
 
 
-def test_the_window_is_not_blank(make_window, models_dir):
+def test_the_window_is_not_blank(make_window, models_dir, shot):
     window = open_window(make_window, models_dir / "Model1", DisplayMode.MESH)
     image = window.viewport.plotter.screenshot().astype(int)
     assert len(np.unique(image.reshape(-1, 3), axis=0)) > 200
@@ -474,4 +474,4 @@ def test_the_window_is_not_blank(make_window, models_dir):
     middle = window.viewport.mapTo(window, window.viewport.rect().center())
     corner = window.viewport.mapTo(window, QtCore.QPoint(3, 3))
     assert grab.pixelColor(middle) != grab.pixelColor(corner), "no model in the middle"
-    window.grab().save("/tmp/gui_shots/window_mesh.png")
+    assert window.grab().save(str(shot("window_mesh.png")))

@@ -113,7 +113,7 @@ def check_vertex_report(window, message: str, x: float, y: float) -> int:
 # --- picking --------------------------------------------------------------------------
 
 
-def test_picking_a_joint_selects_it(make_window, model_base):
+def test_picking_a_joint_selects_it(make_window, model_base, shot):
     window = shown_window(make_window, model_base)
     viewport = window.viewport
     clear = separated_joints(viewport)
@@ -141,10 +141,10 @@ def test_picking_a_joint_selects_it(make_window, model_base):
     if model_base.name == "Model1":
         window.state.set_display_mode(DisplayMode.SKELETON)
         viewport.render_now()
-        viewport.plotter.screenshot("/tmp/gui_shots/viewport_posed_skeleton.png")
+        viewport.plotter.screenshot(shot("viewport_posed_skeleton.png"))
         window.state.set_display_mode(DisplayMode.BOTH)
         viewport.render_now()
-        viewport.plotter.screenshot("/tmp/gui_shots/viewport_posed_both.png")
+        viewport.plotter.screenshot(shot("viewport_posed_both.png"))
     # A click on empty background selects nothing.
     before = window.state.selected_joint
     viewport.pick(3, 3)
@@ -294,7 +294,7 @@ def test_a_view_change_draws_one_frame(qtbot, make_window, models_dir):
     assert frames == dict.fromkeys(frames, 1), f"frames drawn per view change: {frames}"
 
 
-def test_the_view_is_not_blank(make_window, models_dir):
+def test_the_view_is_not_blank(make_window, models_dir, shot):
     window = shown_window(make_window, models_dir / "Model1", DisplayMode.MESH)
     viewport = window.viewport
     scene = viewport.scene
@@ -318,7 +318,7 @@ def test_the_view_is_not_blank(make_window, models_dir):
         row, col = round(height - 1 - y), round(x)
         differing += np.abs(image[row, col] - background[row, col]).sum() > 30
     assert differing >= 0.9 * len(facing), "the skin is not drawn where its vertices project"
-    window.grab().save("/tmp/gui_shots/viewport_mesh.png")
+    assert window.grab().save(str(shot("viewport_mesh.png")))
 
 
 def test_the_selected_joint_is_drawn_highlighted(make_window, models_dir):
@@ -365,13 +365,13 @@ def test_the_skeleton_shows_through_the_translucent_skin(make_window, models_dir
     assert r > b + 40, "the highlighted joint shows its colour through the skin"
 
 
-def test_weights_mode_pixels_show_zero_weights_grey(make_window, models_dir):
+def test_weights_mode_pixels_show_zero_weights_grey(make_window, models_dir, shot):
     window = shown_window(make_window, models_dir / "Model1", DisplayMode.WEIGHTS)
     window.select_joint(13)
     viewport = window.viewport
     viewport.render_now()
     image = viewport.plotter.screenshot().astype(int)
-    viewport.plotter.screenshot("/tmp/gui_shots/viewport_weights_13.png")
+    viewport.plotter.screenshot(shot("viewport_weights_13.png"))
     height = image.shape[0]
     renderer = viewport.plotter.renderer
     weights = np.asarray(window.state.rig.weights)[:, 13]
