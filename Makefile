@@ -20,7 +20,7 @@ $(BIN)/python:
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
 # Editing the C kernels rebuilds them: the editable install compiles them in place.
-KERNELS := setup.py skeleton_core/_ckernels.c
+KERNELS := setup.py skeleton_core/native/_ckernels.c
 
 $(VENV)/.installed-run: pyproject.toml $(KERNELS) | $(BIN)/python
 	@scripts/system-packages $(BUILD_PACKAGES)
@@ -44,7 +44,7 @@ test: $(VENV)/.installed-test
 bench: $(VENV)/.installed-test
 	$(BIN)/python -m pip install --quiet -e '.[bench]'
 	xvfb-run --auto-servernum --server-args="-screen 0 1280x1024x24" \
-		$(BIN)/python -m skeleton_core.bench
+		$(BIN)/python scripts/bench/run.py $(BENCH_ARGS)
 
 lint: $(VENV)/.installed-test
 	$(BIN)/ruff check . && $(BIN)/ruff format --check .

@@ -1,6 +1,6 @@
 """The compiled kernels; everything else about the package is in pyproject.toml.
 
-skeleton_core/_ckernels.c is C with OpenMP, so installing from source needs a
+skeleton_core/native/_ckernels.c is C with OpenMP, so installing from source needs a
 C compiler with OpenMP (gcc, or clang with libomp).
 """
 
@@ -9,8 +9,8 @@ from setuptools import Extension, setup
 setup(
     ext_modules=[
         Extension(
-            "skeleton_core._ckernels",
-            sources=["skeleton_core/_ckernels.c"],
+            "skeleton_core.native._ckernels",
+            sources=["skeleton_core/native/_ckernels.c"],
             # -ffp-contract=fast: fused multiply-adds where the CPU has them (-std=c11
             # alone turns them off). -Wno-psabi: the 4-wide vectors cross no public ABI.
             extra_compile_args=[

@@ -29,7 +29,7 @@ class _DeferredModule(types.ModuleType):
         return getattr(self, name)
 
 
-def _defer_import(name: str) -> None:
+def defer_import(name: str) -> None:
     """Register ``name`` (a submodule) in sys.modules without running it yet."""
     if name in sys.modules:
         return
@@ -59,7 +59,7 @@ def _install_excepthook() -> None:
 def run_window(args: argparse.Namespace) -> int:
     # pyvista imports pyplot (~250 ms) but reads it only for matplotlib's colour cycle
     # and ChartMPL, which the window never uses; our colour maps need only matplotlib.
-    _defer_import("matplotlib.pyplot")
+    defer_import("matplotlib.pyplot")
     from app.main_window import MainWindow
 
     app = QtWidgets.QApplication.instance() or QtWidgets.QApplication(sys.argv[:1])
@@ -83,7 +83,8 @@ def run_window(args: argparse.Namespace) -> int:
             window.statusBar().showMessage(f"--joint: {error.args[0]}", 8000)
     if args.pose:
         window.open_pose(args.pose)
-    if os.environ.get("RIGSCOPE_FIRST_FRAME_EXIT"):  # for app.bench: time to first frame
+    # The launch benchmark (scripts/bench) times start-up to the first frame.
+    if os.environ.get("RIGSCOPE_FIRST_FRAME_EXIT"):
         window.viewport.plotter.ren_win.AddObserver("EndEvent", lambda *_: _first_frame(app))
     QtCore.QTimer.singleShot(0, window.viewport.render_now)
     return app.exec()

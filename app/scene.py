@@ -14,8 +14,7 @@ import pyvista as pv
 from vtkmodules.vtkRenderingCore import vtkGlyph3DMapper
 
 from app.state import DisplayMode, ViewerState
-from skeleton_core import PosedMesh, Rig
-from skeleton_core.bones import Bones
+from skeleton_core import BoneBoxes, PosedMesh, Rig
 
 SKIN_COLOR = (0.87, 0.80, 0.74)
 JOINT_COLOR = np.array([205, 214, 232], dtype=np.uint8)
@@ -62,7 +61,7 @@ def configure_plotter(
 
 def joint_radius(rig: Rig) -> float:
     """About 2.5% of the bind-pose skeleton's bounding-box diagonal (mesh's if degenerate)."""
-    joints = rig.skeleton.bind_transforms[:, :3, 3]
+    joints = rig.skeleton.rest_world_transforms[:, :3, 3]
     diagonal = float(np.linalg.norm(np.ptp(joints, axis=0)))
     if diagonal == 0.0:
         diagonal = float(np.linalg.norm(np.ptp(rig.mesh.vertices, axis=0)))
@@ -135,7 +134,7 @@ class Scene:
         self.plotter = plotter
         self.rig = rig
         self.radius = joint_radius(rig)
-        self._bones = Bones(rig.skeleton)
+        self._bones = BoneBoxes(rig.skeleton)
         self._mode = DisplayMode.BOTH
         self._selected = 0
         # One table per colouring, refilled in place: the scalar bar keeps pointing at it.
@@ -156,7 +155,7 @@ class Scene:
         self._normals = np.asarray(self.mesh.point_data["Normals"])
         self._posed = PosedMesh(rig, self._points, self._normals)
 
-        self.joints = pv.PolyData(rig.skeleton.bind_transforms[:, :3, 3].copy())
+        self.joints = pv.PolyData(rig.skeleton.rest_world_transforms[:, :3, 3].copy())
         self.joints.point_data["scale"] = np.full(rig.num_joints, self.radius)
         self.joints.point_data["color"] = np.tile(JOINT_COLOR, (rig.num_joints, 1))
 

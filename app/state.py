@@ -6,6 +6,7 @@ models are observed; nothing here knows who is listening.
 
 from __future__ import annotations
 
+import numbers
 from enum import Enum
 
 import numpy as np
@@ -57,6 +58,11 @@ def to_degrees(radians) -> np.ndarray:
 class ViewerState:
     """What is shown: one rig, its pose ((J, 3) radians), a selected joint, a display mode.
 
+    Every field is a property: reading is free, and a change goes through one setter
+    that validates it and emits its signal (none if the value is unchanged), as
+    napari's evented models do. ``rig`` and ``pose`` are read-only: ``set_rig``,
+    ``set_pose`` and ``set_rotation`` replace them.
+
     Degrees exist only at the edges (spin boxes, pose files); ``to_radians`` and
     ``to_degrees`` are the one place they are converted.
     """
@@ -68,26 +74,28 @@ class ViewerState:
     colormap_changed = Signal(str)
 
     def __init__(self) -> None:
-        self.rig: Rig | None = None
+        self._rig: Rig | None = None
         self._pose = np.zeros((0, 3))
-        self.selected_joint = 0
-        self.display_mode = DisplayMode.BOTH
-        self.colormap = COLORMAPS[0]
+        self._selected_joint = 0
+        self._display_mode = DisplayMode.BOTH
+        self._colormap = COLORMAPS[0]
 
     # --- rig -----------------------------------------------------------------
 
+    @property
+    def rig(self) -> Rig | None:
+        """The rig shown, read-only: ``set_rig`` replaces it (and resets the pose)."""
+        return self._rig
+
     def set_rig(self, rig: Rig) -> None:
         """Show ``rig`` in its bind pose with its first non-root joint selected."""
-        self.rig = rig
-        self._pose = np.zeros((rig.num_joints, 3))
+        pose = np.zeros((rig.num_joints, 3))
         skeleton = rig.skeleton
-        self.selected_joint = (
-            skeleton.children[skeleton.root][0]
-            if skeleton.children[skeleton.root]
-            else skeleton.root
-        )
+        children = skeleton.children[skeleton.root]
+        self._rig, self._pose = rig, pose
+        self._selected_joint = int(children[0] if children else skeleton.root)
         self.rig_changed.emit()
-        self.selection_changed.emit(self.selected_joint)
+        self.selection_changed.emit(self._selected_joint)
 
     @property
     def num_joints(self) -> int:
@@ -138,22 +146,52 @@ class ViewerState:
 
     # --- selection and display -----------------------------------------------
 
+    @property
+    def selected_joint(self) -> int:
+        """The selected joint's index; assigning it is ``select_joint``."""
+        return self._selected_joint
+
+    @selected_joint.setter
+    def selected_joint(self, joint: int) -> None:
+        self.select_joint(joint)
+
     def select_joint(self, joint: int) -> None:
+        if isinstance(joint, bool) or not isinstance(joint, numbers.Integral):
+            raise TypeError(f"a joint index is an integer, not {joint!r}")
         if not 0 <= joint < self.num_joints:
             raise IndexError(f"joint {joint} outside 0..{self.num_joints - 1}")
-        if joint != self.selected_joint:
-            self.selected_joint = joint
+        joint = int(joint)
+        if joint != self._selected_joint:
+            self._selected_joint = joint
             self.selection_changed.emit(joint)
 
-    def set_display_mode(self, mode: DisplayMode) -> None:
+    @property
+    def display_mode(self) -> DisplayMode:
+        """What is drawn; assigning it (a DisplayMode or its value) is ``set_display_mode``."""
+        return self._display_mode
+
+    @display_mode.setter
+    def display_mode(self, mode: DisplayMode | str) -> None:
+        self.set_display_mode(mode)
+
+    def set_display_mode(self, mode: DisplayMode | str) -> None:
         mode = DisplayMode(mode)
-        if mode is not self.display_mode:
-            self.display_mode = mode
+        if mode is not self._display_mode:
+            self._display_mode = mode
             self.display_mode_changed.emit(mode)
+
+    @property
+    def colormap(self) -> str:
+        """The weights colour map, one of COLORMAPS; assigning it is ``set_colormap``."""
+        return self._colormap
+
+    @colormap.setter
+    def colormap(self, name: str) -> None:
+        self.set_colormap(name)
 
     def set_colormap(self, name: str) -> None:
         if name not in COLORMAPS:
             raise ValueError(f"unknown colour map {name!r}; choose from {', '.join(COLORMAPS)}")
-        if name != self.colormap:
-            self.colormap = name
+        if name != self._colormap:
+            self._colormap = name
             self.colormap_changed.emit(name)

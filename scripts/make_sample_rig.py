@@ -110,7 +110,7 @@ def build_skeleton() -> Skeleton:
 
 def joint_positions(skeleton: Skeleton) -> dict[str, np.ndarray]:
     """Bind-pose world position (3,) of every joint, by name."""
-    origins = skeleton.bind_transforms[:, :3, 3]
+    origins = skeleton.rest_world_transforms[:, :3, 3]
     return {name: origins[j].copy() for j, name in enumerate(skeleton.names)}
 
 
@@ -482,9 +482,9 @@ def part_distances(skeleton: Skeleton, parts: list[Part], vertices: np.ndarray) 
 
 def bone_distance(skeleton: Skeleton, points: np.ndarray) -> np.ndarray:
     """(M,) distance from each point to the nearest bone segment (root's bone excluded)."""
-    origins = skeleton.bind_transforms[:, :3, 3]
+    origins = skeleton.rest_world_transforms[:, :3, 3]
     best = np.full(len(points), np.inf)
-    for parent, child in skeleton.bones.tolist():
+    for parent, child in skeleton.bone_pairs.tolist():
         if parent == skeleton.root:
             continue
         a, b = origins[parent], origins[child]

@@ -1,29 +1,45 @@
-"""Rigscope's engine: rig formats, forward kinematics and linear blend skinning.
+"""Rigscope's engine: the rig model, its file formats, forward kinematics and skinning.
 
 Pure numpy (with scipy and compiled C kernels): no Qt, no VTK.
+
+- ``model``: Skeleton, Pose, Mesh, Rig;
+- ``io``: the file formats;
+- ``deform``: the skinning methods behind one seam, normals, the posed skin;
+- ``native``: the compiled kernels' typed face.
 """
 
-from .attach_format import read_attach, write_attach
+from .deform import DEFORMERS, Deformer, SkinWeights, VertexNormals
+from .deform.posed_mesh import PosedMesh
 from .errors import RigFormatError
-from .matrix_stack import MatrixStack
-from .mesh import Mesh
-from .normals import VertexNormals
-from .obj_format import read_obj, write_obj
-from .pose_file import read_pose, write_pose
-from .posed_mesh import PosedMesh
-from .rig import Rig, WeightsReport, load_rig, rig_paths
-from .skel_format import read_skel, write_skel
-from .skeleton import Skeleton, SkeletonError
-from .transforms import euler_xyz_to_matrix
+from .io import (
+    load_rig,
+    read_attach,
+    read_obj,
+    read_pose,
+    read_skel,
+    rig_paths,
+    write_attach,
+    write_obj,
+    write_pose,
+    write_skel,
+)
+from .model import MatrixStack, Mesh, Pose, Rig, Skeleton, SkeletonError, WeightsReport
+from .model.bone_boxes import BoneBoxes
+from .model.transforms import euler_xyz_to_matrix
 
 __all__ = [
+    "DEFORMERS",
+    "BoneBoxes",
+    "Deformer",
     "MatrixStack",
     "Mesh",
+    "Pose",
     "PosedMesh",
     "Rig",
     "RigFormatError",
     "Skeleton",
     "SkeletonError",
+    "SkinWeights",
     "VertexNormals",
     "WeightsReport",
     "euler_xyz_to_matrix",

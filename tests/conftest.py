@@ -129,23 +129,23 @@ def check_render_leaks():
 def make_window(qtbot, check_render_leaks, tmp_path):
     """Build small MainWindows; each is closed (and its plotter with it) at teardown.
 
-    Each window keeps its recovery files and settings in its own folder, so no test
+    Each window keeps its recovery files and preferences in its own folder, so no test
     sees what an earlier one remembered, and it never asks to save.
     """
     from PySide6 import QtCore
 
     from app.main_window import MainWindow
+    from app.preferences import Preferences
     from app.recovery import Recovery
-    from app.settings import Settings
 
     windows = []
 
     def make(model: Path | None = None, size: tuple[int, int] = (520, 380)):
         recovery = Recovery(tmp_path / f"recovery-{len(windows)}")
         store = QtCore.QSettings(
-            str(tmp_path / f"settings-{len(windows)}.ini"), QtCore.QSettings.Format.IniFormat
+            str(tmp_path / f"preferences-{len(windows)}.ini"), QtCore.QSettings.Format.IniFormat
         )
-        window = MainWindow(open_sample=False, recovery=recovery, settings=Settings(store))
+        window = MainWindow(open_sample=False, recovery=recovery, preferences=Preferences(store))
         window.ask_before_discarding = False
         windows.append(window)
         window.resize(*size)

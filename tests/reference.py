@@ -6,6 +6,9 @@ Nothing here imports skeleton_core: these are the formulas the tests hold the en
 - W_j = W_parent(j) L_j, W_root = L_root; B_j = W_j at the all-zero pose.
 - p_i' = sum_j w_ij W_j(pose) B_j^-1 p_i (homogeneous), weights as given.
 - Vertex normal = normalised sum of the adjacent faces' (b - a) x (c - a).
+- General rigs: L_j = T(t_j) R(q_j) S(s_j) with q_j a unit quaternion (x, y, z, w);
+  an Euler pose means q_j = q_rest_j then Rx Ry Rz; M_j = W_j IBM_j and
+  p_i' = sum_j w_ij M_j p_i.
 """
 
 from __future__ import annotations
@@ -156,3 +159,64 @@ def random_tree_parents(choices, permutation) -> list[int]:
 def bits(array) -> np.ndarray:
     """The float64 array's bit patterns, so -0.0 and 0.0 compare different."""
     return np.ascontiguousarray(array, dtype=np.float64).view(np.uint64)
+
+
+# --- general rigs: TRS joints and given inverse bind matrices -------------------
+
+
+def quaternion_rotation(q) -> np.ndarray:
+    """R(q) for a unit quaternion (x, y, z, w), by Rodrigues' formula: (3, 3).
+
+    Axis and angle from q = (sin(a/2) n, cos(a/2)); written independently of the
+    polynomial form the engine uses.
+    """
+    x, y, z, w = (float(c) for c in q)
+    vector = np.array([x, y, z])
+    sin_half = float(np.linalg.norm(vector))
+    if sin_half == 0.0:
+        return np.eye(3)
+    axis = vector / sin_half
+    angle = 2.0 * math.atan2(sin_half, w)
+    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    return np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
+
+
+def trs_transform(translation, rotation_matrix, scale) -> np.ndarray:
+    """T(t) R S: (4, 4)."""
+    return translate(translation) @ homogeneous(rotation_matrix) @ np.diag([*scale, 1.0])
+
+
+def trs_world_transforms(translations, rotation_matrices, scales, parents) -> np.ndarray:
+    """W_j for per-joint T, R (3x3 matrices) and S, walking up to the root: (J, 4, 4)."""
+    count = len(parents)
+    world = np.empty((count, 4, 4))
+    for joint in range(count):
+        chain = []
+        current = joint
+        while current != -1:
+            chain.append(current)
+            current = int(parents[current])
+        matrix = np.eye(4)
+        for link in reversed(chain):
+            matrix = matrix @ trs_transform(
+                translations[link], rotation_matrices[link], scales[link]
+            )
+        world[joint] = matrix
+    return world
+
+
+def euler_pose_rotations(rest_rotations, angles) -> list[np.ndarray]:
+    """R_rest_j Rx Ry Rz per joint, as matrices."""
+    return [
+        quaternion_rotation(q) @ euler_xyz(*a) for q, a in zip(rest_rotations, angles, strict=True)
+    ]
+
+
+def skin_with_matrices(vertices, weights, matrices) -> np.ndarray:
+    """p_i' = sum_j w_ij M_j p_i in float64, a joint at a time. Returns (N, 3)."""
+    points = np.hstack([np.asarray(vertices, dtype=float), np.ones((len(vertices), 1))])
+    weights = np.asarray(weights, dtype=float)
+    out = np.zeros((len(points), 4))
+    for j, matrix in enumerate(matrices):
+        out += weights[:, j : j + 1] * (points @ np.asarray(matrix).T)
+    return out[:, :3]

@@ -14,8 +14,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_obj_format import float_tokens
 
-from skeleton_core import RigFormatError, _kernels, read_attach, write_attach
-from skeleton_core.attach_format import _read_attach_plain
+from skeleton_core import RigFormatError, native, read_attach, write_attach
+from skeleton_core.io.attach_format import read_attach_plain
 
 BOM = b"\xef\xbb\xbf"
 
@@ -27,7 +27,7 @@ def write(folder, content: str | bytes, name: str = "w.attach") -> Path:
 
 
 def fast(data: bytes, columns: int):
-    return _kernels.parse_table(np.frombuffer(data.removeprefix(BOM), dtype=np.uint8), columns)
+    return native.parse_table(np.frombuffer(data.removeprefix(BOM), dtype=np.uint8), columns)
 
 
 def expect_error(path, line, num_joints, num_vertices=None):
@@ -74,7 +74,7 @@ def test_the_real_rigs_read_on_the_fast_path(model_base):
     np.testing.assert_array_equal(weights[:, 0], 0.0)
     rows, ok = fast(data, 17)
     assert ok
-    plain = _read_attach_plain("x", data, 17)
+    plain = read_attach_plain("x", data, 17)
     np.testing.assert_array_equal(ref.bits(rows), ref.bits(plain))
     np.testing.assert_array_equal(ref.bits(weights[:, 1:]), ref.bits(plain))
     first, last = data.decode().splitlines()[0], data.decode().splitlines()[-1]
@@ -110,7 +110,7 @@ def test_errors_name_the_line(tmp_path, bad, why):
     message = expect_error(path, 4, 4, 4)
     data = path.read_bytes()
     with pytest.raises(RigFormatError) as info:
-        _read_attach_plain(path, data, 3)
+        read_attach_plain(path, data, 3)
     assert info.value.line == 4
     assert not fast(data, 3)[1]
     if "columns" in why:
@@ -175,7 +175,7 @@ def check_valid(data, columns, rows, must_be_fast):
     with tempfile.TemporaryDirectory() as folder:
         path = write(folder, data)
         weights = read_attach(path, columns + 1, len(rows))
-        plain = _read_attach_plain(path, data.removeprefix(BOM), columns)
+        plain = read_attach_plain(path, data.removeprefix(BOM), columns)
     assert weights.shape == (len(rows), columns + 1)
     np.testing.assert_array_equal(ref.bits(weights[:, 0]), ref.bits(np.zeros(len(rows))))
     np.testing.assert_array_equal(ref.bits(weights[:, 1:]), ref.bits(rows))
@@ -242,7 +242,7 @@ def test_fast_and_plain_reject_the_same_line(case, bad, data):
         with pytest.raises(RigFormatError) as by_reader:
             read_attach(path, columns + 1)
         with pytest.raises(RigFormatError) as by_plain:
-            _read_attach_plain(path, text, columns)
+            read_attach_plain(path, text, columns)
     assert not fast(text, columns)[1]
     assert (by_reader.value.path, by_reader.value.line) == (str(path), position + 1)
     assert (by_plain.value.path, by_plain.value.line) == (str(path), position + 1)

@@ -205,22 +205,22 @@ def test_pose_survives_sigkill(models_dir, tmp_path):
     np.testing.assert_allclose(pose, expected, atol=1e-9)
 
 
-def test_corrupt_settings_fall_back_to_defaults(make_window, models_dir, tmp_path):
+def test_corrupt_preferences_fall_back_to_defaults(make_window, models_dir, tmp_path):
     from PySide6 import QtCore
 
-    from app.settings import Settings
+    from app.preferences import Preferences
     from app.state import DisplayMode
 
     path = tmp_path / "corrupt.conf"
     path.write_bytes(
         b"\\x00\\xff[General]\\nrecent_models=@Invalid(\\x01)\\ndisplay_mode=12\\n" * 5
     )
-    settings = Settings(QtCore.QSettings(str(path), QtCore.QSettings.Format.IniFormat))
-    assert settings.display_mode(DisplayMode.MESH) is DisplayMode.MESH
-    assert settings.colormap("viridis") == "viridis"
-    assert isinstance(settings.recent_models(), list)
-    settings.add_recent_model("/a/b")  # still writable
-    assert settings.recent_models()[0] == "/a/b"
+    preferences = Preferences(QtCore.QSettings(str(path), QtCore.QSettings.Format.IniFormat))
+    assert preferences.display_mode(DisplayMode.MESH) is DisplayMode.MESH
+    assert preferences.colormap("viridis") == "viridis"
+    assert isinstance(preferences.recent_models(), list)
+    preferences.add_recent_model("/a/b")  # still writable
+    assert preferences.recent_models()[0] == "/a/b"
 
 
 @pytest.mark.parametrize(

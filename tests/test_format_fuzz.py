@@ -16,9 +16,9 @@ import reference as ref
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from skeleton_core import RigFormatError, _kernels, load_rig, read_attach, read_obj, read_skel
-from skeleton_core.attach_format import _read_attach_plain
-from skeleton_core.obj_format import _read_obj_plain
+from skeleton_core import RigFormatError, load_rig, native, read_attach, read_obj, read_skel
+from skeleton_core.io.attach_format import read_attach_plain
+from skeleton_core.io.obj_format import read_obj_plain
 
 MODEL_NAMES = ("Model1", "Model2", "Model3", "Model4")
 SNIPPET_VERTICES = 120  # small copies keep each example to milliseconds
@@ -186,8 +186,8 @@ def test_mutated_skel_raises_only_rig_format_error(models_dir, data):
 def compare_obj(path: Path, data: bytes) -> None:
     body = data.removeprefix(b"\xef\xbb\xbf")
     kind, result = outcome(read_obj, path)
-    plain_kind, plain = outcome(_read_obj_plain, path, body)
-    vertices, triangles, ok = _kernels.parse_obj(np.frombuffer(body, dtype=np.uint8))
+    plain_kind, plain = outcome(read_obj_plain, path, body)
+    vertices, triangles, ok = native.parse_obj(np.frombuffer(body, dtype=np.uint8))
     if plain_kind == "error":
         assert not ok  # the fast path must never accept what the plain reader rejects
         assert (kind, result) == ("error", plain)
@@ -209,8 +209,8 @@ def compare_obj(path: Path, data: bytes) -> None:
 def compare_attach(path: Path, data: bytes, vertices: int | None) -> None:
     body = data.removeprefix(b"\xef\xbb\xbf")
     kind, result = outcome(read_attach, path, 18, vertices)
-    plain_kind, plain = outcome(_read_attach_plain, path, body, 17)
-    rows, ok = _kernels.parse_table(np.frombuffer(body, dtype=np.uint8), 17)
+    plain_kind, plain = outcome(read_attach_plain, path, body, 17)
+    rows, ok = native.parse_table(np.frombuffer(body, dtype=np.uint8), 17)
     if plain_kind == "error":
         assert not ok
         assert (kind, result) == ("error", plain)
@@ -285,8 +285,8 @@ def test_unmutated_snippets_are_valid_and_take_the_fast_path(models_dir):
     # The fuzz bases themselves parse, on the fast path: mutations start from valid files.
     for model in MODEL_NAMES:
         obj, attach = snippet(models_dir, model, ".obj"), snippet(models_dir, model, ".attach")
-        assert _kernels.parse_obj(np.frombuffer(obj, dtype=np.uint8))[2]
-        assert _kernels.parse_table(np.frombuffer(attach, dtype=np.uint8), 17)[1]
+        assert native.parse_obj(np.frombuffer(obj, dtype=np.uint8))[2]
+        assert native.parse_table(np.frombuffer(attach, dtype=np.uint8), 17)[1]
         with tempfile.TemporaryDirectory() as folder:
             compare_obj(written(folder, obj, ".obj"), obj)
             compare_attach(written(folder, attach, ".attach"), attach, SNIPPET_VERTICES)

@@ -28,8 +28,8 @@ def test_pyplot_is_deferred_yet_whole_when_used():
     done = run_python(
         """
         import sys, types
-        from app.gui import _defer_import
-        _defer_import("matplotlib.pyplot")
+        from app.gui import defer_import
+        defer_import("matplotlib.pyplot")
         import pyvista
         import pyvista.plotting.colors as colors
         import matplotlib, matplotlib.pyplot as plt

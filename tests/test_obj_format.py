@@ -12,8 +12,8 @@ import reference as ref
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from skeleton_core import Mesh, RigFormatError, _kernels, read_obj, write_obj
-from skeleton_core.obj_format import _read_obj_plain
+from skeleton_core import Mesh, RigFormatError, native, read_obj, write_obj
+from skeleton_core.io.obj_format import read_obj_plain
 
 BOM = b"\xef\xbb\xbf"
 
@@ -26,7 +26,7 @@ def write(folder, content: str | bytes, name: str = "mesh.obj") -> Path:
 
 def fast(data: bytes):
     """The compiled reader on the bytes read_obj gives it."""
-    return _kernels.parse_obj(np.frombuffer(data.removeprefix(BOM), dtype=np.uint8))
+    return native.parse_obj(np.frombuffer(data.removeprefix(BOM), dtype=np.uint8))
 
 
 def expect_error(path, line):
@@ -119,7 +119,7 @@ def test_the_real_rigs_read_on_the_fast_path(model_base):
     assert mesh.faces.shape == (26_668, 3)
     vertices, triangles, ok = fast(data)
     assert ok  # the common grammar must not fall back to the slow reader
-    plain_vertices, plain_triangles = _read_obj_plain("x", data)
+    plain_vertices, plain_triangles = read_obj_plain("x", data)
     np.testing.assert_array_equal(ref.bits(vertices), ref.bits(plain_vertices))
     np.testing.assert_array_equal(triangles, plain_triangles)
     np.testing.assert_array_equal(ref.bits(mesh.vertices), ref.bits(plain_vertices))
@@ -175,7 +175,7 @@ def test_errors_name_the_line(tmp_path, bad):
     expect_error(path, 5)
     data = path.read_bytes()
     with pytest.raises(RigFormatError) as info:
-        _read_obj_plain(path, data)
+        read_obj_plain(path, data)
     assert info.value.line == 5
     assert not fast(data)[2]  # the fast path never accepts what the plain reader rejects
 
@@ -298,7 +298,7 @@ def check_valid(data: bytes, vertices, triangles, must_be_fast: bool) -> None:
     with tempfile.TemporaryDirectory() as folder:
         path = write(folder, data)
         mesh = read_obj(path)
-        plain_vertices, plain_triangles = _read_obj_plain(path, data.removeprefix(BOM))
+        plain_vertices, plain_triangles = read_obj_plain(path, data.removeprefix(BOM))
     np.testing.assert_array_equal(ref.bits(mesh.vertices), ref.bits(vertices))
     np.testing.assert_array_equal(mesh.faces, triangles)
     np.testing.assert_array_equal(ref.bits(plain_vertices), ref.bits(vertices))
@@ -370,7 +370,7 @@ def test_fast_and_plain_reject_the_same_line(case, bad, data):
         with pytest.raises(RigFormatError) as by_reader:
             read_obj(path)
         with pytest.raises(RigFormatError) as by_plain:
-            _read_obj_plain(path, text)
+            read_obj_plain(path, text)
     assert not fast(text)[2]
     assert (by_reader.value.path, by_reader.value.line) == (str(path), position + 1)
     assert (by_plain.value.path, by_plain.value.line) == (str(path), position + 1)

@@ -46,7 +46,7 @@ def _chain_rig(num_joints: int = 12, side: int = 24, influences: int = 4) -> Rig
     return Rig(skeleton, Mesh(vertices, faces.reshape(-1, 3)), weights)
 
 
-RIGS = {"fixed": _chain_rig(influences=4), "csr": _chain_rig(influences=6)}
+RIGS = {"fixed4": _chain_rig(influences=4), "csr": _chain_rig(influences=6)}
 
 
 @pytest.mark.parametrize("layout", sorted(RIGS))
@@ -60,7 +60,7 @@ RIGS = {"fixed": _chain_rig(influences=4), "csr": _chain_rig(influences=6)}
 )
 def test_any_edit_sequence_matches_a_full_recomputation(layout, edits):
     rig = RIGS[layout]
-    assert rig._skin_weights.layout == layout
+    assert rig.skin_weights.layout == layout
     points, normals = _buffers(rig)
     posed = PosedMesh(rig, points, normals)
     pose = np.zeros((rig.num_joints, 3))

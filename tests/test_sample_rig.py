@@ -42,7 +42,7 @@ def rig(sample_base: Path) -> Rig:
 
 def joint_positions(rig: Rig) -> np.ndarray:
     """Bind-pose joint positions, (J, 3)."""
-    return rig.skeleton.bind_transforms[:, :3, 3]
+    return rig.skeleton.rest_world_transforms[:, :3, 3]
 
 
 def height(rig: Rig) -> float:
@@ -82,7 +82,7 @@ def bone_distance(rig: Rig, points: np.ndarray, bones) -> np.ndarray:
 def body_bones(rig: Rig) -> list[tuple[int, int]]:
     """Bones inside the body: all but the root's (a zero-length placement bone)."""
     root = rig.skeleton.root
-    return [(p, c) for p, c in rig.skeleton.bones.tolist() if p != root]
+    return [(p, c) for p, c in rig.skeleton.bone_pairs.tolist() if p != root]
 
 
 def face_normals(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -301,7 +301,7 @@ def bend_problems(rig: Rig, joint: int, degrees: float) -> list[str]:
     angles[joint, bend_axis(rig, joint)] = np.radians(degrees)
     posed = rig.skin(angles).astype(np.float64)
     moved = np.linalg.norm(posed - v, axis=1)
-    transforms = s.world_transforms(angles) @ s.inverse_bind_transforms  # M_j, (J, 4, 4)
+    transforms = rig.skinning_matrices(s.world_transforms(angles))  # M_j, (J, 4, 4)
     rigid = v @ transforms[joint, :3, :3].T + transforms[joint, :3, 3]  # p moved with joint
     problems = []
 

@@ -67,7 +67,7 @@ def test_a_remembered_display_mode_does_not_leak_into_other_windows(make_window,
 
     first = make_window(sample_base)
     first.state.set_display_mode(DisplayMode.WEIGHTS)
-    assert first.settings.display_mode(DisplayMode.BOTH) is DisplayMode.WEIGHTS
+    assert first.preferences.display_mode(DisplayMode.BOTH) is DisplayMode.WEIGHTS
     first.close()
     second = make_window(sample_base)
     assert second.state.display_mode is DisplayMode.BOTH

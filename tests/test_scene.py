@@ -131,7 +131,7 @@ def test_mesh_points_and_normals_follow_the_pose(plotter, rig):
 
 def test_joint_points_are_fk_positions(plotter, rig):
     scene = Scene(plotter, rig)
-    np.testing.assert_allclose(scene.joints.points, rig.skeleton.bind_transforms[:, :3, 3])
+    np.testing.assert_allclose(scene.joints.points, rig.skeleton.rest_world_transforms[:, :3, 3])
     pose = random_pose(rig, seed=5)
     scene.show_pose(pose)
     np.testing.assert_allclose(
@@ -337,7 +337,7 @@ def test_a_rig_whose_only_bone_has_zero_length_draws_no_bones(plotter):
 
 def test_selected_joint_is_highlighted(plotter, model1):
     scene = Scene(plotter, model1)
-    bind = model1.skeleton.bind_transforms[:, :3, 3]
+    bind = model1.skeleton.rest_world_transforms[:, :3, 3]
     x_axis = np.array([1.0, 0.0, 0.0])
     for joint in (13, 5, 16, 7):  # joints with a position of their own
         scene.set_selected_joint(joint)

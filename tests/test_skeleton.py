@@ -7,10 +7,11 @@ import math
 import numpy as np
 import pytest
 import reference as ref
+from general_rigs import general_trees
 from hypothesis import given
 from hypothesis import strategies as st
 
-from skeleton_core import Skeleton
+from skeleton_core import Pose, Skeleton, SkeletonError
 
 
 @st.composite
@@ -246,3 +247,132 @@ def test_vectorised_local_transforms_match_the_plain_formula(tree):
     for j in range(len(offsets)):
         np.testing.assert_allclose(local[j], ref.local_transform(offsets[j], angles[j]), atol=1e-12)
         np.testing.assert_allclose(rotations[j], ref.euler_xyz(*angles[j]), atol=1e-12)
+
+
+# --- rest rotations and scales (general rigs) -----------------------------------
+
+
+def general_skeleton(tree) -> Skeleton:
+    return Skeleton(
+        tree["offsets"],
+        tree["parents"],
+        rest_rotations=tree["rest_rotations"],
+        rest_scales=tree["rest_scales"],
+    )
+
+
+@given(general_trees())
+def test_general_world_transforms_of_an_euler_pose_match_the_reference(tree):
+    skeleton = general_skeleton(tree)
+    rotations = ref.euler_pose_rotations(tree["rest_rotations"], tree["angles"])
+    expected = ref.trs_world_transforms(
+        tree["offsets"], rotations, tree["rest_scales"], tree["parents"]
+    )
+    np.testing.assert_allclose(skeleton.world_transforms(tree["angles"]), expected, atol=1e-9)
+    pose = skeleton.pose_from_euler(tree["angles"])
+    np.testing.assert_allclose(skeleton.world_transforms(pose), expected, atol=1e-9)
+
+
+@given(general_trees())
+def test_world_transforms_of_a_full_trs_pose_match_the_reference(tree):
+    skeleton = general_skeleton(tree)
+    rng = np.random.default_rng(tree["seed"])
+    count = skeleton.num_joints
+    rotations = rng.normal(size=(count, 4))
+    rotations /= np.linalg.norm(rotations, axis=1, keepdims=True)
+    translations = rng.uniform(-2, 2, size=(count, 3))
+    scales = rng.uniform(0.2, 3, size=(count, 3))
+    pose = Pose(rotations, translations, scales)
+    expected = ref.trs_world_transforms(
+        translations, [ref.quaternion_rotation(q) for q in rotations], scales, tree["parents"]
+    )
+    np.testing.assert_allclose(skeleton.world_transforms(pose), expected, atol=1e-9)
+    local = skeleton.local_transforms(pose)
+    for joint in range(count):
+        np.testing.assert_allclose(
+            local[joint],
+            ref.trs_transform(
+                translations[joint], ref.quaternion_rotation(rotations[joint]), scales[joint]
+            ),
+            atol=1e-12,
+        )
+
+
+@given(general_trees())
+def test_a_pose_without_translations_or_scales_keeps_the_rest_ones(tree):
+    skeleton = general_skeleton(tree)
+    rest = ref.trs_world_transforms(
+        tree["offsets"],
+        [ref.quaternion_rotation(q) for q in tree["rest_rotations"]],
+        tree["rest_scales"],
+        tree["parents"],
+    )
+    np.testing.assert_allclose(skeleton.rest_world_transforms, rest, atol=1e-9)
+    np.testing.assert_allclose(skeleton.world_transforms(skeleton.rest_pose()), rest, atol=1e-9)
+
+
+def test_the_6837_euler_path_is_unchanged_by_identity_rest_values():
+    """Identity rest rotations and unit scales are skipped, not multiplied in: 6.837 rigs
+    get exactly the Euler-only matrices, bit for bit."""
+    rng = np.random.default_rng(5)
+    parents = [-1, 0, 1, 1, 3]
+    offsets, angles = rng.normal(size=(5, 3)), rng.uniform(-3, 3, size=(5, 3))
+    world = Skeleton(offsets, parents).world_transforms(angles)
+    expected = np.empty_like(world)
+    local = np.zeros((5, 4, 4))
+    local[:, :3, :3] = [_euler_entries(*a) for a in angles]
+    local[:, :3, 3] = offsets
+    local[:, 3, 3] = 1.0
+    for joint in range(5):  # parents are listed first here
+        parent = parents[joint]
+        expected[joint] = (
+            local[joint] if parent < 0 else _kernel_product(expected[parent], local[joint])
+        )
+    np.testing.assert_array_equal(ref.bits(world), ref.bits(expected))
+
+
+def _euler_entries(rx: float, ry: float, rz: float) -> list[list[float]]:
+    """Rx Ry Rz expanded, with the C library's sin and cos (numpy's may differ by an ulp)."""
+    cx, cy, cz = math.cos(rx), math.cos(ry), math.cos(rz)
+    sx, sy, sz = math.sin(rx), math.sin(ry), math.sin(rz)
+    return [
+        [cy * cz, -cy * sz, sy],
+        [sx * sy * cz + cx * sz, cx * cz - sx * sy * sz, -sx * cy],
+        [sx * sz - cx * sy * cz, cx * sy * sz + sx * cz, cx * cy],
+    ]
+
+
+def _kernel_product(parent: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """parent @ local summed in the kernel's order (three products, then translation)."""
+    out = np.zeros((4, 4))
+    for row in range(3):
+        for column in range(4):
+            value = (
+                parent[row, 0] * local[0, column]
+                + parent[row, 1] * local[1, column]
+                + parent[row, 2] * local[2, column]
+            )
+            out[row, column] = value + parent[row, 3] if column == 3 else value
+    out[3, 3] = 1.0
+    return out
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"rest_rotations": [[0, 0, 0, 1], [0, 0, 0, 2]]}, "joint 1: rest rotation"),
+        ({"rest_rotations": [[0, 0, 0, 1], [np.nan, 0, 0, 1]]}, "joint 1: rest rotation"),
+        ({"rest_scales": [[1, 1, 1], [1, 0, 1]]}, "joint 1: rest scale"),
+        ({"rest_scales": [[1, np.inf, 1], [1, 1, 1]]}, "joint 0: rest scale"),
+    ],
+)
+def test_bad_rest_values_name_the_joint(kwargs, match):
+    with pytest.raises(SkeletonError, match=match) as error:
+        Skeleton(np.zeros((2, 3)), [-1, 0], **kwargs)
+    assert error.value.joint == int(match.split()[1].rstrip(":"))
+
+
+def test_a_pose_of_the_wrong_size_is_refused():
+    skeleton = Skeleton(np.zeros((2, 3)), [-1, 0])
+    with pytest.raises(ValueError, match="3-joint pose for 2 joints"):
+        skeleton.world_transforms(Pose(np.tile([0.0, 0.0, 0.0, 1.0], (3, 1))))

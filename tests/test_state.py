@@ -196,3 +196,88 @@ def test_a_second_rig_resets_pose_and_selection(state, models_dir):
     np.testing.assert_array_equal(state.pose, np.zeros((other.num_joints, 3)))
     root = int(np.flatnonzero(other.skeleton.parents == -1)[0])
     assert state.selected_joint == min(np.flatnonzero(other.skeleton.parents == root))
+
+
+# --- the fields are evented properties ---------------------------------------------
+
+CHANGES = [  # (property, value assigned, signal, what the signal carries)
+    ("selected_joint", 7, "selection_changed", 7),
+    ("display_mode", DisplayMode.WEIGHTS, "display_mode_changed", DisplayMode.WEIGHTS),
+    ("display_mode", "dominant", "display_mode_changed", DisplayMode.DOMINANT),
+    ("colormap", "magma", "colormap_changed", "magma"),
+]
+
+
+@pytest.mark.parametrize(("name", "value", "signal", "emitted"), CHANGES)
+def test_assigning_a_property_emits_its_signal_once(state, name, value, signal, emitted):
+    recorder = Recorder(state)
+    setattr(state, name, value)
+    assert getattr(state, name) == emitted
+    assert recorder.calls == [(signal, (emitted,))]
+
+
+def test_assigning_a_numpy_joint_index_selects_that_joint(state):
+    recorder = Recorder(state)
+    state.selected_joint = np.int64(4)
+    assert state.selected_joint == 4 and type(state.selected_joint) is int
+    assert recorder.calls == [("selection_changed", (4,))]
+
+
+@pytest.mark.parametrize("name", ["selected_joint", "display_mode", "colormap"])
+def test_assigning_the_same_value_emits_nothing(state, name):
+    recorder = Recorder(state)
+    setattr(state, name, getattr(state, name))
+    assert recorder.calls == []
+
+
+def test_assigning_a_display_mode_by_value_when_it_is_shown_emits_nothing(state):
+    state.display_mode = DisplayMode.MESH
+    recorder = Recorder(state)
+    state.display_mode = "mesh"
+    assert recorder.calls == []
+
+
+@pytest.mark.parametrize(
+    ("name", "bad", "error"),
+    [
+        ("selected_joint", -1, IndexError),
+        ("selected_joint", 18, IndexError),  # Model1 has 18 joints, 0..17
+        ("selected_joint", 2.0, TypeError),
+        ("selected_joint", "3", TypeError),
+        ("selected_joint", True, TypeError),
+        ("selected_joint", None, TypeError),
+        ("display_mode", "nope", ValueError),
+        ("display_mode", None, ValueError),
+        ("colormap", "jet", ValueError),
+        ("colormap", None, ValueError),
+    ],
+)
+def test_bad_values_raise_and_emit_nothing(state, name, bad, error):
+    before = getattr(state, name)
+    recorder = Recorder(state)
+    with pytest.raises(error):
+        setattr(state, name, bad)
+    assert getattr(state, name) == before
+    assert recorder.calls == []
+
+
+def test_rig_and_pose_cannot_be_assigned(state, models_dir):
+    rig, pose = state.rig, state.pose.copy()
+    other = _load(str(models_dir / "Model2"))
+    recorder = Recorder(state)
+    with pytest.raises(AttributeError):
+        state.rig = other
+    with pytest.raises(AttributeError):
+        state.pose = np.zeros_like(pose)
+    assert state.rig is rig
+    np.testing.assert_array_equal(state.pose, pose)
+    assert recorder.calls == []
+
+
+def test_set_rig_refuses_a_non_rig_and_changes_nothing(state):
+    rig = state.rig
+    recorder = Recorder(state)
+    with pytest.raises((AttributeError, TypeError)):
+        state.set_rig(None)
+    assert state.rig is rig and state.num_joints == rig.num_joints
+    assert recorder.calls == []

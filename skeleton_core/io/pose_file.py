@@ -15,9 +15,9 @@ import os
 
 import numpy as np
 
-from ._files import atomic_write_text, read_bytes
-from .errors import RigFormatError
-from .skeleton import Skeleton
+from ..errors import RigFormatError
+from ..model.skeleton import Skeleton
+from .files import atomic_write_text, read_bytes
 
 POSE_FORMAT = "rigscope-pose"
 POSE_VERSION = 1

@@ -6,7 +6,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from .errors import RigFormatError
+from ..errors import RigFormatError
 
 
 def read_bytes(path: str | os.PathLike) -> bytes:

@@ -3,9 +3,10 @@
 The loops are C with OpenMP (``_ckernels.c``, built at install). This module is
 their typed face: it states shapes and dtypes, converts inputs when needed
 (never outputs, which must be the caller's own buffers) and keeps
-``_ckernels`` from ever seeing a wrong dtype. Everything here is an
-implementation detail behind ``Skeleton.world_transforms``, ``Rig.skin``,
-``VertexNormals`` and the format readers; each has a plain reference in the tests.
+``_ckernels`` from ever seeing a wrong dtype. Nothing outside this package
+imports ``_ckernels``. These are implementation details behind
+``Skeleton.world_transforms``, the deformers, ``VertexNormals`` and the format
+readers; each has a plain reference in the tests.
 """
 
 from __future__ import annotations
@@ -52,32 +53,42 @@ def _optional_rows(rows: np.ndarray | None) -> tuple[np.ndarray, ...]:
 
 
 def forward_kinematics(
-    offsets: np.ndarray, parents: np.ndarray, order: np.ndarray, angles: np.ndarray, world
+    translations: np.ndarray,
+    rotations: np.ndarray,
+    scales: np.ndarray,
+    parents: np.ndarray,
+    order: np.ndarray,
+    world: np.ndarray,
+    euler: np.ndarray | None = None,
 ) -> None:
-    """W_j = W_parent L_j, L_j = Translate(t_j) Rx Ry Rz, visiting parents before children.
+    """W_j = W_parent L_j, L_j = T(t_j) R(q_j) [Rx Ry Rz] S(s_j), parents before children.
 
-    offsets: (J, 3), parents: (J,) int, order: (J,) topological order,
-    angles: (J, 3) radians, world: (J, 4, 4) float64 output.
+    translations: (J, 3); rotations: (J, 4) unit quaternions (x, y, z, w);
+    scales: (J, 3); parents: (J,) int; order: (J,) topological order;
+    world: (J, 4, 4) float64 output; euler: optional (J, 3) radians applied after
+    each rotation.
     """
     _ckernels.forward_kinematics(
-        _input(offsets, np.float64),
+        _input(translations, np.float64),
+        _input(rotations, np.float64),
+        _input(scales, np.float64),
         _input(parents, np.int64),
         _input(order, np.int64),
-        _input(angles, np.float64),
         _output("world", world, np.float64),
+        *(() if euler is None else (_input(euler, np.float64),)),
     )
 
 
 # --- linear blend skinning ---------------------------------------------------
-# Weights arrive as (offset, weight) pairs, offset = 16 * joint into the
-# (J, 4, 4) table of the skinning matrices M_j = W_j B_j^-1, each transposed;
+# Weights arrive as (table offset, weight) pairs, offset = 16 * joint into the
+# (J, 4, 4) table of the skinning matrices M_j = W_j IBM_j, each transposed;
 # SkinWeights builds and checks them.
 
 
-def skin_csr(rest, indptr, offsets, weights, table, out, rows=None) -> None:
+def skin_csr(rest, indptr, table_offsets, weights, table, out, rows=None) -> None:
     """p_i' = sum_k w_k M_{j_k} p_i over one CSR row of influences per vertex.
 
-    rest: (N, 3) float32; indptr: (N+1,) int64; offsets: (nnz,) uint32 (16 * joint,
+    rest: (N, 3) float32; indptr: (N+1,) int64; table_offsets: (nnz,) uint32 (16 * joint,
     each < table.size); weights: (nnz,) float32; table: (J, 4, 4) float64 M_j^T;
     out: (N, 3) float32. With ``rows`` (int64), only those vertices; the others keep
     their value.
@@ -85,7 +96,7 @@ def skin_csr(rest, indptr, offsets, weights, table, out, rows=None) -> None:
     _ckernels.skin_csr(
         _input(rest, np.float32),
         _input(indptr, np.int64),
-        _input(offsets, np.uint32),
+        _input(table_offsets, np.uint32),
         _input(weights, np.float32),
         _input(table, np.float64),
         _output("out", out, np.float32),
@@ -93,15 +104,15 @@ def skin_csr(rest, indptr, offsets, weights, table, out, rows=None) -> None:
     )
 
 
-def skin_ell4(rest, offsets, weights, table, out, rows=None) -> None:
+def skin_fixed4(rest, table_offsets, weights, table, out, rows=None) -> None:
     """The same sum for rigs of at most 4 influences per vertex, padded to exactly 4.
 
     Straight-line code with no inner loop runs faster than the CSR loop.
-    offsets: (N, 4) uint32; weights: (N, 4) float32 (padding has weight 0).
+    table_offsets: (N, 4) uint32; weights: (N, 4) float32 (padding has weight 0).
     """
-    _ckernels.skin_ell4(
+    _ckernels.skin_fixed4(
         _input(rest, np.float32),
-        _input(offsets, np.uint32),
+        _input(table_offsets, np.uint32),
         _input(weights, np.float32),
         _input(table, np.float64),
         _output("out", out, np.float32),

@@ -8,12 +8,13 @@ import numpy as np
 import pytest
 import reference as ref
 import scipy.sparse
+from general_rigs import general_trees, random_affine
 from hypothesis import given
 from hypothesis import strategies as st
 from test_skeleton import shuffled_trees
 
 from skeleton_core import Mesh, Rig, Skeleton, load_rig
-from skeleton_core.skinning import FIXED_WIDTH
+from skeleton_core.deform.skin_weights import FIXED_WIDTH
 
 SPARSE_KINDS = ["dense", "csr_array", "csc_array", "coo_array", "csr_matrix", "lil_matrix"]
 
@@ -78,14 +79,14 @@ def test_skin_matches_reference_any_influence_count(case):
 @given(rigs(max_influences=FIXED_WIDTH))
 def test_skin_matches_reference_at_most_four_influences(case):
     rig, weights, angles = case
-    assert rig._skin_weights.layout == "fixed"  # the padded kernel is the one under test
+    assert rig.skin_weights.layout == "fixed4"  # the padded kernel is the one under test
     assert_matches_reference(rig, weights, angles)
 
 
 @given(rigs(min_influences=FIXED_WIDTH + 1))
 def test_skin_matches_reference_more_than_four_influences(case):
     rig, weights, angles = case
-    assert rig._skin_weights.layout == "csr"
+    assert rig.skin_weights.layout == "csr"
     assert_matches_reference(rig, weights, angles)
 
 
@@ -245,7 +246,7 @@ def test_random_pose_matches_the_reference(real_rigs, model_base):
 
 def test_most_influenced_real_vertices_match_the_per_vertex_loop(real_rigs, model_base):
     rig = real_rigs[model_base.name]
-    assert rig._skin_weights.layout == "csr"  # up to 13 influences per vertex (README)
+    assert rig.skin_weights.layout == "csr"  # up to 13 influences per vertex (README)
     angles = np.random.default_rng(7).uniform(-1, 1, size=(18, 3))
     dense = rig.weights.toarray() if scipy.sparse.issparse(rig.weights) else rig.weights
     picks = np.argsort(-np.count_nonzero(dense, axis=1))[:5]  # the most-influenced vertices
@@ -253,3 +254,85 @@ def test_most_influenced_real_vertices_match_the_per_vertex_loop(real_rigs, mode
         rig.mesh.vertices[picks], dense[picks], rig.skeleton.offsets, rig.skeleton.parents, angles
     )
     np.testing.assert_allclose(rig.skin(angles)[picks], expected, rtol=0, atol=1e-6)
+
+
+# --- general rigs: rest TRS and given inverse bind matrices ----------------------
+
+
+@given(general_trees(max_joints=8))
+def test_skinning_with_affine_inverse_bind_matrices_matches_the_reference(tree):
+    rng = np.random.default_rng(tree["seed"])
+    skeleton = Skeleton(
+        tree["offsets"],
+        tree["parents"],
+        rest_rotations=tree["rest_rotations"],
+        rest_scales=tree["rest_scales"],
+    )
+    count = skeleton.num_joints
+    vertices = rng.uniform(-2, 2, size=(40, 3))
+    weights = rng.random((40, count)) * (rng.random((40, count)) < 0.6)
+    ibms = random_affine(rng, count)
+    rig = Rig(skeleton, Mesh(vertices, np.zeros((0, 3))), weights, inverse_bind_matrices=ibms)
+
+    rotations = ref.euler_pose_rotations(tree["rest_rotations"], tree["angles"])
+    world = ref.trs_world_transforms(
+        tree["offsets"], rotations, tree["rest_scales"], tree["parents"]
+    )
+    expected = ref.skin_with_matrices(
+        vertices, weights, [w @ b for w, b in zip(world, ibms, strict=True)]
+    )
+    scale = max(1.0, float(np.abs(expected).max()))
+    np.testing.assert_allclose(rig.skin(tree["angles"]), expected, atol=2e-5 * scale)
+    pose = skeleton.pose_from_euler(tree["angles"])
+    np.testing.assert_allclose(rig.skin(pose), expected, atol=2e-5 * scale)
+
+
+@given(general_trees(max_joints=8))
+def test_the_rest_pose_with_default_bind_matrices_leaves_the_mesh_as_it_is(tree):
+    rng = np.random.default_rng(tree["seed"])
+    skeleton = Skeleton(
+        tree["offsets"],
+        tree["parents"],
+        rest_rotations=tree["rest_rotations"],
+        rest_scales=tree["rest_scales"],
+    )
+    count = skeleton.num_joints
+    vertices = rng.uniform(-2, 2, size=(40, 3))
+    weights = rng.random((40, count)) + 0.01
+    weights /= weights.sum(axis=1, keepdims=True)
+    rig = Rig(skeleton, Mesh(vertices, np.zeros((0, 3))), weights)
+    np.testing.assert_allclose(
+        rig.skin(skeleton.rest_pose()), vertices.astype(np.float32), rtol=1e-5, atol=1e-5
+    )
+    np.testing.assert_allclose(
+        rig.skin(np.zeros((count, 3))), vertices.astype(np.float32), rtol=1e-5, atol=1e-5
+    )
+
+
+@pytest.mark.parametrize(
+    ("ibms", "match"),
+    [
+        (np.zeros((2, 4, 3)), "shape"),
+        (np.full((2, 4, 4), np.nan), "joint 0.*finite"),
+        (np.stack([np.eye(4), np.ones((4, 4))]), "joint 1.*last row"),
+    ],
+)
+def test_bad_inverse_bind_matrices_are_refused(ibms, match):
+    skeleton = Skeleton(np.zeros((2, 3)), [-1, 0])
+    with pytest.raises(ValueError, match=match):
+        Rig(
+            skeleton,
+            Mesh(np.zeros((1, 3)), np.zeros((0, 3))),
+            [[1.0, 0.0]],
+            inverse_bind_matrices=ibms,
+        )
+
+
+def test_inverse_bind_matrices_survive_normalisation():
+    skeleton = Skeleton(np.zeros((2, 3)), [-1, 0])
+    ibms = np.stack([np.eye(4), np.diag([2.0, 2.0, 2.0, 1.0])])
+    rig = Rig(
+        skeleton, Mesh(np.ones((1, 3)), np.zeros((0, 3))), [[0.0, 2.0]], inverse_bind_matrices=ibms
+    )
+    np.testing.assert_array_equal(rig.normalized().inverse_bind_matrices, ibms)
+    np.testing.assert_allclose(rig.normalized().skin(np.zeros((2, 3))), [[2.0, 2.0, 2.0]])

@@ -10,9 +10,9 @@ import os
 
 import numpy as np
 
-from ._files import atomic_write_text, read_bytes
-from .errors import RigFormatError
-from .skeleton import Skeleton, SkeletonError
+from ..errors import RigFormatError
+from ..model.skeleton import Skeleton, SkeletonError
+from .files import atomic_write_text, read_bytes
 
 
 def _split_comment(line: str) -> tuple[str, str | None]:

@@ -9,8 +9,8 @@ from app.state import COLORMAPS, DisplayMode
 MAX_RECENT = 10
 
 
-class Settings:
-    """Recent models, window layout, last display mode and colour map."""
+class Preferences:
+    """Recent models, window layout, last display mode and colour map, kept in QSettings."""
 
     def __init__(self, store: QtCore.QSettings | None = None) -> None:
         self._store = store or QtCore.QSettings("Rigscope", "Rigscope")

@@ -13,18 +13,18 @@ import os
 
 import numpy as np
 
-from . import _kernels
-from ._files import atomic_write_text, read_bytes, shown
-from .errors import RigFormatError
-from .mesh import Mesh
+from .. import native
+from ..errors import RigFormatError
+from ..model.mesh import Mesh
+from .files import atomic_write_text, read_bytes, shown
 
 
 def read_obj(path: str | os.PathLike) -> Mesh:
     """Read an .obj file. Raises RigFormatError with the file and line."""
     data = read_bytes(path).removeprefix(b"\xef\xbb\xbf")  # a UTF-8 BOM
-    vertices, triangles, ok = _kernels.parse_obj(np.frombuffer(data, dtype=np.uint8))
+    vertices, triangles, ok = native.parse_obj(np.frombuffer(data, dtype=np.uint8))
     if not ok:  # unusual syntax or an error: the plain reader decides which
-        vertices, triangles = _read_obj_plain(path, data)
+        vertices, triangles = read_obj_plain(path, data)
     if len(vertices) == 0:
         raise RigFormatError(path, None, "no vertices ('v' lines)")
     return Mesh(vertices, triangles)
@@ -57,7 +57,7 @@ def _face_index(path, lineno: int, token: bytes, vertices_so_far: int) -> int:
     return index - 1
 
 
-def _read_obj_plain(path, data: bytes) -> tuple[np.ndarray, np.ndarray]:
+def read_obj_plain(path, data: bytes) -> tuple[np.ndarray, np.ndarray]:
     """The reference reader: plain Python, exact error locations."""
     vertices: list[list[float]] = []
     triangles: list[tuple[int, int, int]] = []

@@ -10,10 +10,10 @@ import os
 
 import numpy as np
 
-from . import _kernels
-from ._files import atomic_write_text, read_bytes, shown
-from ._sparse import issparse
-from .errors import RigFormatError
+from .. import native
+from ..errors import RigFormatError
+from ..sparse import issparse
+from .files import atomic_write_text, read_bytes, shown
 
 
 def read_attach(
@@ -30,9 +30,9 @@ def read_attach(
         )
     columns = num_joints - 1
     data = read_bytes(path).removeprefix(b"\xef\xbb\xbf")  # a UTF-8 BOM
-    rows, ok = _kernels.parse_table(np.frombuffer(data, dtype=np.uint8), columns)
+    rows, ok = native.parse_table(np.frombuffer(data, dtype=np.uint8), columns)
     if not ok:
-        rows = _read_attach_plain(path, data, columns)
+        rows = read_attach_plain(path, data, columns)
     if num_vertices is not None and len(rows) != num_vertices:
         raise RigFormatError(
             path, None, f"{len(rows)} weight rows, but the mesh has {num_vertices} vertices"
@@ -42,7 +42,7 @@ def read_attach(
     return weights
 
 
-def _read_attach_plain(path, data: bytes, columns: int) -> np.ndarray:
+def read_attach_plain(path, data: bytes, columns: int) -> np.ndarray:
     """The reference reader: plain Python, exact error locations."""
     rows: list[list[float]] = []
     for lineno, raw in enumerate(data.split(b"\n"), start=1):

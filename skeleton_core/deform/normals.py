@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _kernels
+from .. import native
+from .buffers import check_points
 
 
 class VertexNormals:
@@ -47,10 +48,10 @@ class VertexNormals:
         if out is None:
             out = np.empty((self.num_vertices, 3), dtype=np.float32)
         face_normals = self._face_normals if face_normals is None else face_normals
-        _check_buffer("points", points, self.num_vertices)
-        _check_buffer("out", out, self.num_vertices, writable=True)
-        _kernels.face_area_normals(points, self._faces, face_normals)
-        _kernels.sum_and_normalize(face_normals, self._indptr, self._incident_faces, out)
+        check_points("points", points, self.num_vertices)
+        check_points("out", out, self.num_vertices, writable=True)
+        native.face_area_normals(points, self._faces, face_normals)
+        native.sum_and_normalize(face_normals, self._indptr, self._incident_faces, out)
         return out
 
     def update(
@@ -63,10 +64,10 @@ class VertexNormals:
     ) -> None:
         """Recompute the area normals of ``faces`` and the unit normals of ``vertices``
         (int64 indices) only; the rest of ``face_normals`` and ``out`` must be current."""
-        _check_buffer("points", points, self.num_vertices)
-        _check_buffer("out", out, self.num_vertices, writable=True)
-        _kernels.face_area_normals(points, self._faces, face_normals, faces)
-        _kernels.sum_and_normalize(face_normals, self._indptr, self._incident_faces, out, vertices)
+        check_points("points", points, self.num_vertices)
+        check_points("out", out, self.num_vertices, writable=True)
+        native.face_area_normals(points, self._faces, face_normals, faces)
+        native.sum_and_normalize(face_normals, self._indptr, self._incident_faces, out, vertices)
 
     def faces_around(self, vertices: np.ndarray) -> np.ndarray:
         """Indices (int64) of the faces that touch any vertex of the (N,) bool mask."""
@@ -77,19 +78,3 @@ class VertexNormals:
         used = np.zeros(self.num_vertices, dtype=bool)
         used[self._faces[faces].ravel()] = True
         return np.flatnonzero(used)
-
-
-def _check_buffer(name: str, array: np.ndarray, rows: int, writable: bool = False) -> None:
-    # The kernels check sizes, not shapes: say plainly what was expected.
-    if (
-        not isinstance(array, np.ndarray)
-        or array.shape != (rows, 3)
-        or array.dtype != np.float32
-        or not array.flags.c_contiguous
-        or (writable and not array.flags.writeable)
-    ):
-        raise ValueError(
-            f"{name} must be a C-contiguous{' writable' if writable else ''} ({rows}, 3) "
-            "float32 array, "
-            f"got {getattr(array, 'shape', None)} {getattr(array, 'dtype', type(array))}"
-        )

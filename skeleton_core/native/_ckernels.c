@@ -1,9 +1,9 @@
-/* Compiled kernels behind skeleton_core._kernels: forward kinematics, linear
+/* Compiled kernels behind skeleton_core.native: forward kinematics, linear
  * blend skinning, vertex normals and the text-parsing fast paths.
  *
  * C11 with OpenMP (and GCC's vector extension, which clang shares), built when
  * the package is installed (setup.py). Arrays arrive as C-contiguous buffers
- * whose dtypes skeleton_core/_kernels.py has checked. This file checks every
+ * whose dtypes skeleton_core/native/__init__.py has checked. This file checks every
  * buffer size and every row list, then releases the GIL for the loop. The index
  * arrays that stay fixed for a mesh (faces, weight offsets, row pointers) are
  * checked once where they are built, in SkinWeights and VertexNormals, not on
@@ -102,18 +102,69 @@ static void thread_share(Py_ssize_t count, Py_ssize_t *begin, Py_ssize_t *end) {
 }
 
 /* --- forward kinematics ----------------------------------------------------- */
+/* L_j = T(t_j) R(q_j) [Rx(rx) Ry(ry) Rz(rz)] S(s_j), W_j = W_parent L_j. The Euler
+ * factor is there only when `euler` is given (the spin boxes' edit, relative to the
+ * rest rotation q_j). An identity q_j or a unit s_j is skipped, not multiplied in:
+ * 6.837 rigs then get exactly the Euler matrices they always had. */
 
+/* 3x3 rotation of the unit quaternion (x, y, z, w), row-major. */
+static void quaternion_matrix(const double *q, double r[3][3]) {
+    double x = q[0], y = q[1], z = q[2], w = q[3];
+    r[0][0] = 1 - 2 * (y * y + z * z), r[0][1] = 2 * (x * y - z * w), r[0][2] = 2 * (x * z + y * w);
+    r[1][0] = 2 * (x * y + z * w), r[1][1] = 1 - 2 * (x * x + z * z), r[1][2] = 2 * (y * z - x * w);
+    r[2][0] = 2 * (x * z - y * w), r[2][1] = 2 * (y * z + x * w), r[2][2] = 1 - 2 * (x * x + y * y);
+}
+
+/* Rx(rx) Ry(ry) Rz(rz), row-major. */
+static void euler_xyz_matrix(const double *angles, double r[3][3]) {
+    double cx = cos(angles[0]), cy = cos(angles[1]), cz = cos(angles[2]);
+    double sx = sin(angles[0]), sy = sin(angles[1]), sz = sin(angles[2]);
+    r[0][0] = cy * cz, r[0][1] = -cy * sz, r[0][2] = sy;
+    r[1][0] = sx * sy * cz + cx * sz, r[1][1] = cx * cz - sx * sy * sz, r[1][2] = -sx * cy;
+    r[2][0] = sx * sz - cx * sy * cz, r[2][1] = cx * sy * sz + sx * cz, r[2][2] = cx * cy;
+}
+
+static void local_transform(const double *t, const double *q, const double *s,
+                            const double *angles, double local[3][4]) {
+    double r[3][3];
+    int identity = q[0] == 0.0 && q[1] == 0.0 && q[2] == 0.0 && q[3] == 1.0;
+    if (angles && identity) {
+        euler_xyz_matrix(angles, r);
+    } else if (identity) {
+        for (int row = 0; row < 3; row++)
+            for (int c = 0; c < 3; c++) r[row][c] = row == c ? 1.0 : 0.0;
+    } else {
+        quaternion_matrix(q, r);
+        if (angles) {
+            double e[3][3], rest[3][3];
+            euler_xyz_matrix(angles, e);
+            memcpy(rest, r, sizeof rest);
+            for (int row = 0; row < 3; row++)
+                for (int c = 0; c < 3; c++)
+                    r[row][c] = rest[row][0] * e[0][c] + rest[row][1] * e[1][c] +
+                                rest[row][2] * e[2][c];
+        }
+    }
+    for (int row = 0; row < 3; row++) {
+        for (int c = 0; c < 3; c++) local[row][c] = s[c] == 1.0 ? r[row][c] : r[row][c] * s[c];
+        local[row][3] = t[row];
+    }
+}
+
+/* forward_kinematics(translations, rotations, scales, parents, order, world[, euler]) */
 static PyObject *forward_kinematics(PyObject *self, PyObject *tuple) {
-    static const char *names[] = {"offsets", "parents", "order", "angles", "world"};
-    Arg a[5] = {0};
-    if (get_buffers(tuple, "rrrrw", a, names) < 0) return NULL;
-    Py_ssize_t J = items(&a[1], 8);
-    if (J < 0 || expect(&a[0], 8, 3 * J) || expect(&a[2], 8, J) || expect(&a[3], 8, 3 * J) ||
-        expect(&a[4], 8, 16 * J))
+    static const char *names[] = {"translations", "rotations", "scales", "parents",
+                                  "order",        "world",     "euler"};
+    Arg a[7] = {0};
+    if (get_buffers(tuple, "rrrrrw|r", a, names) < 0) return NULL;
+    Py_ssize_t J = items(&a[3], 8);
+    if (J < 0 || expect(&a[0], 8, 3 * J) || expect(&a[1], 8, 4 * J) || expect(&a[2], 8, 3 * J) ||
+        expect(&a[4], 8, J) || expect(&a[5], 8, 16 * J) || (a[6].view.obj && expect(&a[6], 8, 3 * J)))
         goto fail;
-    const double *offsets = a[0].view.buf, *angles = a[3].view.buf;
-    const int64_t *parents = a[1].view.buf, *order = a[2].view.buf;
-    double *world = a[4].view.buf;
+    const double *translations = a[0].view.buf, *rotations = a[1].view.buf;
+    const double *scales = a[2].view.buf, *euler = a[6].view.obj ? a[6].view.buf : NULL;
+    const int64_t *parents = a[3].view.buf, *order = a[4].view.buf;
+    double *world = a[5].view.buf;
     /* The loop below indexes with these: check them first. */
     for (Py_ssize_t k = 0; k < J; k++) {
         int64_t j = order[k];
@@ -124,15 +175,9 @@ static PyObject *forward_kinematics(PyObject *self, PyObject *tuple) {
     }
     for (Py_ssize_t k = 0; k < J; k++) {
         int64_t j = order[k], p = parents[j];
-        const double *t = offsets + 3 * j, *r = angles + 3 * j;
-        double cx = cos(r[0]), cy = cos(r[1]), cz = cos(r[2]);
-        double sx = sin(r[0]), sy = sin(r[1]), sz = sin(r[2]);
-        /* L_j = Translate(t_j) Rx Ry Rz, rows 0..2 */
-        double local[3][4] = {
-            {cy * cz, -cy * sz, sy, t[0]},
-            {sx * sy * cz + cx * sz, cx * cz - sx * sy * sz, -sx * cy, t[1]},
-            {sx * sz - cx * sy * cz, cx * sy * sz + sx * cz, cx * cy, t[2]},
-        };
+        double local[3][4];
+        local_transform(translations + 3 * j, rotations + 4 * j, scales + 3 * j,
+                        euler ? euler + 3 * j : NULL, local);
         double *w = world + 16 * j;
         if (p < 0) {
             for (int row = 0; row < 3; row++)
@@ -156,7 +201,7 @@ fail:
 }
 
 /* --- linear blend skinning -------------------------------------------------- */
-/* The table holds each joint's M_j = W_j B_j^-1 transposed, (J, 4, 4): its rows
+/* The table holds each joint's M_j = W_j IBM_j transposed, (J, 4, 4): its rows
  * are M_j's columns, so M_j p = col0 x + col1 y + col2 z + col3 is three 4-wide
  * multiply-adds. Weights arrive as (offset, weight) pairs, offset = 16 * joint
  * (premultiplied: no integer multiply on each influence's load chain). */
@@ -204,7 +249,7 @@ static void skin_csr_range(Py_ssize_t begin, Py_ssize_t end, const int64_t *rows
 
 /* Exactly 4 influences per vertex (padding has weight 0): straight-line code. */
 VECTOR_CLONES
-static void skin_ell4_range(Py_ssize_t begin, Py_ssize_t end, const int64_t *rows,
+static void skin_fixed4_range(Py_ssize_t begin, Py_ssize_t end, const int64_t *rows,
                             const float *rest, const uint32_t *offsets, const float *weights,
                             const double *table, float *out) {
     for (Py_ssize_t k = begin; k < end; k++) {
@@ -221,7 +266,7 @@ static void skin_ell4_range(Py_ssize_t begin, Py_ssize_t end, const int64_t *row
 
 /* skin_csr(rest, indptr, offsets, weights, table, out[, rows]) */
 static PyObject *skin_csr(PyObject *self, PyObject *tuple) {
-    static const char *names[] = {"rest", "indptr", "offsets", "weights", "table", "out", "rows"};
+    static const char *names[] = {"rest", "indptr", "table_offsets", "weights", "table", "out", "rows"};
     Arg a[7] = {0};
     if (get_buffers(tuple, "rrrrrw|r", a, names) < 0) return NULL;
     Py_ssize_t N = items(&a[0], 12), nnz = items(&a[2], 4), K;
@@ -249,9 +294,9 @@ fail:
     return NULL;
 }
 
-/* skin_ell4(rest, offsets, weights, table, out[, rows]) */
-static PyObject *skin_ell4(PyObject *self, PyObject *tuple) {
-    static const char *names[] = {"rest", "offsets", "weights", "table", "out", "rows"};
+/* skin_fixed4(rest, offsets, weights, table, out[, rows]) */
+static PyObject *skin_fixed4(PyObject *self, PyObject *tuple) {
+    static const char *names[] = {"rest", "table_offsets", "weights", "table", "out", "rows"};
     Arg a[6] = {0};
     if (get_buffers(tuple, "rrrrw|r", a, names) < 0) return NULL;
     Py_ssize_t N = items(&a[0], 12), K;
@@ -264,7 +309,7 @@ static PyObject *skin_ell4(PyObject *self, PyObject *tuple) {
     {
         Py_ssize_t begin, end;
         thread_share(K, &begin, &end);
-        skin_ell4_range(begin, end, rows, a[0].view.buf, a[1].view.buf, a[2].view.buf,
+        skin_fixed4_range(begin, end, rows, a[0].view.buf, a[1].view.buf, a[2].view.buf,
                         a[3].view.buf, a[4].view.buf);
     }
     Py_END_ALLOW_THREADS
@@ -618,7 +663,7 @@ static PyObject *threads(PyObject *self, PyObject *unused) {
 static PyMethodDef methods[] = {
     {"forward_kinematics", forward_kinematics, METH_VARARGS, NULL},
     {"skin_csr", skin_csr, METH_VARARGS, NULL},
-    {"skin_ell4", skin_ell4, METH_VARARGS, NULL},
+    {"skin_fixed4", skin_fixed4, METH_VARARGS, NULL},
     {"face_area_normals", face_area_normals, METH_VARARGS, NULL},
     {"sum_and_normalize", sum_and_normalize, METH_VARARGS, NULL},
     {"parse_obj", parse_obj, METH_VARARGS, NULL},
@@ -629,8 +674,8 @@ static PyMethodDef methods[] = {
 
 static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT,
-    .m_name = "skeleton_core._ckernels",
-    .m_doc = "Compiled kernels; use skeleton_core._kernels, which checks dtypes.",
+    .m_name = "skeleton_core.native._ckernels",
+    .m_doc = "Compiled kernels; use skeleton_core.native, which checks dtypes.",
     .m_size = -1,
     .m_methods = methods,
 };

@@ -1,38 +1,92 @@
-"""The app's own timings, for ``python -m skeleton_core.bench`` (which runs this in a
-subprocess, keeping Qt and VTK out of the core): ``python -m app.bench [--json]``.
+"""Section (e): the app's own timings, in a real window.
 
-Needs a display (Xvfb will do). It measures, in a real window:
+``run.py`` calls ``rows()``, which runs this file in a subprocess (``app_bench.py
+--json``) so that Qt and VTK never enter the process timing the core. Run alone,
+``python scripts/bench/app_bench.py`` prints its rows as a table. Needs a display
+(Xvfb will do). It measures:
 - a pose edit's app time (state -> core -> VTK arrays, no draw) and its draw time,
   on a 6.837 rig and on a 1,000,000-vertex rig;
 - how many frames a burst of 100 spin-box changes draws;
 - launch to first frame of ``rigscope`` on the sample, with a warm cache.
+
+Importing this module imports no Qt, VTK or app: the window code imports them when it runs.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
-import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 import scipy.sparse
+from common import (
+    MODEL,
+    PROJECT_ROOT,
+    BenchConfig,
+    Row,
+    markdown_table,
+    median_times,
+    models_dir,
+    one_line,
+)
 
 from skeleton_core import Mesh, Rig, Skeleton, load_rig
 
-PROJECT_ROOT = Path(__file__).resolve().parent.parent
+SECTION = "(e) app"
 WINDOW_SIZE = (1024, 768)
 BIG_VERTICES = 1_000_000
+TIMEOUT = 120.0  # seconds for the whole ``app_bench.py --json`` subprocess
 
 
-def models_dir() -> Path:
-    env = os.environ.get("RIGSCOPE_DATA")
-    return Path(env) if env else PROJECT_ROOT.parent / "shared" / "data" / "models"
+# --- in the benchmark's process ---------------------------------------------
+
+
+def rows(config: BenchConfig) -> list[Row]:
+    """(e): the app's rows, from this file run in a subprocess; failures become one row."""
+    case = "`scripts/bench/app_bench.py --json`"
+    if os.environ.get("RIGSCOPE_BENCH_EXTRA") == "0":
+        return [Row(SECTION, case, note="skipped (RIGSCOPE_BENCH_EXTRA=0)")]
+    if config.quick:
+        return [Row(SECTION, case, note="skipped (--quick)")]
+    try:
+        done = subprocess.run(
+            [sys.executable, str(Path(__file__).resolve()), "--json"],
+            capture_output=True,
+            text=True,
+            timeout=TIMEOUT,
+            cwd=PROJECT_ROOT,
+        )
+    except (subprocess.SubprocessError, OSError) as error:
+        return [Row(SECTION, case, note=f"failed: {one_line(error)}")]
+    if done.returncode != 0:
+        detail = one_line(done.stderr.strip().splitlines()[-1] if done.stderr.strip() else "")
+        return [Row(SECTION, case, note=f"failed (exit {done.returncode}): {detail}")]
+    try:
+        return parse_rows(done.stdout)
+    except (ValueError, TypeError, KeyError, AttributeError) as error:
+        return [Row(SECTION, case, note=f"unreadable output: {one_line(error)}")]
+
+
+def parse_rows(stdout: str) -> list[Row]:
+    """Rows from ``--json`` output: a JSON list of Row fields (times in seconds)."""
+    found = []
+    for item in json.loads(stdout):
+        row = Row(**item)
+        for name in ("ours", "baseline"):  # JSON may write a whole number of seconds as 2
+            value = getattr(row, name)
+            if isinstance(value, int) and not isinstance(value, bool):
+                row = dataclasses.replace(row, **{name: float(value)})
+        found.append(row)
+    return found
+
+
+# --- in the subprocess: the window ------------------------------------------
 
 
 def big_rig(side: int = 1000, joints: int = 64, seed: int = 0) -> Rig:
@@ -64,7 +118,7 @@ def big_rig(side: int = 1000, joints: int = 64, seed: int = 0) -> Rig:
     return Rig(skeleton, Mesh(vertices, faces), weights, name="synthetic 1M")
 
 
-def _subtree_mask(rig: Rig, joint: int) -> np.ndarray:
+def subtree_mask(rig: Rig, joint: int) -> np.ndarray:
     """(J,) bool: ``joint`` and everything below it, the joints one edit moves."""
     mask = np.zeros(rig.num_joints, dtype=bool)
     stack = [joint]
@@ -75,21 +129,13 @@ def _subtree_mask(rig: Rig, joint: int) -> np.ndarray:
     return mask
 
 
-def _median_ms(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return 1e3 * statistics.median(times)
-
-
-def measure_window(rows: list[dict]) -> None:
+def measure_window() -> list[Row]:
     from PySide6 import QtWidgets
 
     from app.main_window import MainWindow
     from app.recovery import Recovery
 
+    found = []
     app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([])
     recovery = Recovery(Path(tempfile.mkdtemp(prefix="rigscope-bench-")) / "recovery")
     window = MainWindow(open_sample=False, recovery=recovery)
@@ -100,10 +146,10 @@ def measure_window(rows: list[dict]) -> None:
     viewport = window.viewport
     width, height = viewport.plotter.width(), viewport.plotter.height()
 
-    model1, big = load_rig(models_dir() / "Model1"), big_rig()
+    model1, big = load_rig(models_dir() / MODEL), big_rig()
     first_child = 1  # the pelvis-like joint: in both rigs it moves nearly every vertex
     for label, rig, joint, target_ms, draw in (
-        ("Model1, a hip", model1, 8, 2.0, True),
+        (f"{MODEL}, a hip", model1, 8, 2.0, True),
         (f"{BIG_VERTICES:,}-vertex rig, its first joint", big, first_child, 50.0, True),
         (
             f"{BIG_VERTICES:,}-vertex rig, a joint near the tip",
@@ -128,33 +174,32 @@ def measure_window(rows: list[dict]) -> None:
 
         edit()  # the first edit of a joint finds the vertices it moves; time the next ones
         viewport.render_now()
-        app_ms = _median_ms(edit, repeats)
-        moved = (rig._skin_weights.rows_using(_subtree_mask(rig, joint))).mean()
-        rows.append(
-            {
-                "section": "app",
-                "case": f"pose edit, {label}: app time (FK, skin, normals, "
+        app_time = median_times({"edit": edit}, repeats, warmup=0)["edit"]
+        moved = rig.skin_weights.rows_using(subtree_mask(rig, joint)).mean()
+        found.append(
+            Row(
+                SECTION,
+                f"pose edit, {label}: app time (FK, skin, normals, "
                 "joints, bones into the VTK arrays; no draw)",
-                "ms": app_ms,
-                "target": f"≤ {target_ms:g} ms",
-                "passed": app_ms <= target_ms,
-                "note": f"state.set_rotation through the window; {moved:.0%} of vertices move",
-            }
+                app_time,
+                target=f"≤ {target_ms:g} ms",
+                passed=app_time <= target_ms / 1e3,
+                note=f"state.set_rotation through the window; {moved:.0%} of vertices move",
+            )
         )
         if draw:
-            total_ms = _median_ms(edit_and_draw, max(4, repeats // 4))
-            rows.append(
-                {
-                    "section": "app",
-                    "case": f"pose edit, {label}: draw time (one frame, {width}x{height}, "
-                    "software GL)",
-                    "ms": max(total_ms - app_ms, 0.0),
-                    "note": "render_now() after an edit, minus the app time",
-                }
+            total = median_times({"draw": edit_and_draw}, max(4, repeats // 4), warmup=0)["draw"]
+            found.append(
+                Row(
+                    SECTION,
+                    f"pose edit, {label}: draw time (one frame, {width}x{height}, software GL)",
+                    max(total - app_time, 0.0),
+                    note="render_now() after an edit, minus the app time",
+                )
             )
         app.processEvents()
 
-    window.state.set_rig(load_rig(models_dir() / "Model1"))
+    window.state.set_rig(load_rig(models_dir() / MODEL))
     viewport.render_now()
     window.select_joint(13)
     spin = window.rotation_editor.spin_boxes[0]
@@ -164,19 +209,20 @@ def measure_window(rows: list[dict]) -> None:
     app.processEvents()
     app.processEvents()
     frames = viewport.renders - before
-    rows.append(
-        {
-            "section": "app",
-            "case": "burst of 100 spin-box setValue calls: frames drawn",
-            "ms": None,
-            "baseline": str(frames),
-            "target": "a few, not 100",
-            "passed": frames <= 3,
-            "note": f"{frames} frame(s); the mesh ends at the last value",
-        }
+    found.append(
+        Row(
+            SECTION,
+            "burst of 100 spin-box setValue calls: frames drawn",
+            None,
+            str(frames),
+            target="a few, not 100",
+            passed=frames <= 3,
+            note=f"{frames} frame(s); the mesh ends at the last value",
+        )
     )
     window.close()
     recovery.close()
+    return found
 
 
 BARE_WINDOW = """
@@ -199,55 +245,54 @@ app.exec()
 """
 
 
-def _launch_ms(command: list[str], env: dict) -> float:
-    """Median wall time from starting ``command`` to its "first frame" line (3rd-5th runs:
-    the first two warm the caches)."""
-    times = []
-    for _ in range(5):
-        start = time.perf_counter()
+def launch_time(command: list[str], env: dict[str, str]) -> float:
+    """Median wall time in seconds from starting ``command`` to its "first frame" line, over
+    3 runs after 2 that warm the caches."""
+
+    def launch() -> None:
         done = subprocess.run(
             command, env=env, capture_output=True, text=True, timeout=60, cwd=PROJECT_ROOT
         )
         if done.returncode != 0 or "first frame" not in done.stdout:
             raise RuntimeError(f"no frame drawn by {command}: {done.stderr.strip()[-200:]}")
-        times.append(1e3 * (time.perf_counter() - start))
-    return statistics.median(times[2:])
+
+    return median_times({"launch": launch}, 3, warmup=2)["launch"]
 
 
-def measure_launch(rows: list[dict]) -> None:
+def measure_launch() -> list[Row]:
     """Wall time from starting ``python -m app`` (sample rig) to its first drawn frame,
     beside a bare pyvistaqt window drawing one sphere: the floor of the stack itself."""
     env = dict(os.environ, RIGSCOPE_FIRST_FRAME_EXIT="1")
-    ours = _launch_ms([sys.executable, "-m", "app"], env)
-    bare = _launch_ms([sys.executable, "-c", BARE_WINDOW], env)
-    rows.append(
-        {
-            "section": "app",
-            "case": "launch to first frame, sample rig, warm cache "
+    ours = launch_time([sys.executable, "-m", "app"], env)
+    bare = launch_time([sys.executable, "-c", BARE_WINDOW], env)
+    return [
+        Row(
+            SECTION,
+            "launch to first frame, sample rig, warm cache "
             "vs a bare pyvistaqt window with one sphere",
-            "ms": ours,
-            "baseline": bare / 1e3,
-            "target": "< 2000 ms",
-            "passed": ours < 2000,
-            "note": "whole processes: `python -m app` vs PySide6 + pyvista + pyvistaqt alone "
+            ours,
+            bare,
+            target="< 2000 ms",
+            passed=ours < 2.0,
+            note="whole processes: `python -m app` vs PySide6 + pyvista + pyvistaqt alone "
             "(ours defers the pyplot import pyvista makes; the bare window does not)",
-        }
-    )
+        )
+    ]
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m app.bench", description=__doc__)
-    parser.add_argument("--json", action="store_true", help="print the rows as JSON")
+    parser = argparse.ArgumentParser(
+        prog="python scripts/bench/app_bench.py",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--json", action="store_true", help="print the rows as JSON, for run.py")
     args = parser.parse_args(argv)
-    rows: list[dict] = []
-    measure_window(rows)
-    measure_launch(rows)
+    found = measure_window() + measure_launch()
     if args.json:
-        print(json.dumps(rows))
+        print(json.dumps([dataclasses.asdict(row) for row in found]))
     else:
-        for row in rows:
-            value = "" if row.get("ms") is None else f"{row['ms']:.2f} ms"
-            print(f"{row['case']}: {value} {row.get('baseline') or ''} {row.get('target', '')}")
+        print(markdown_table(found))
     return 0
 
 

@@ -1,7 +1,8 @@
-"""Bone geometry for drawing: a box from each parent joint to each child.
+"""Bone boxes for drawing: a box from each parent joint to each child.
 
 A bone from parent p to child c is rigid in the parent's frame, so its world
 rotation is R_p(world) times a fixed rotation taking +x onto the offset t_c.
+(Joints with non-unit scale would need the scale taken out of R_p first.)
 """
 
 from __future__ import annotations
@@ -9,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .skeleton import Skeleton
+from .transforms import matrix_to_quaternion
 
 # Offsets shorter than this (relative to the skeleton's size) are zero-length bones.
 _ZERO_LENGTH = 1e-9
@@ -34,17 +36,17 @@ def _align_x_to(directions: np.ndarray) -> np.ndarray:
     return rot
 
 
-class Bones:
+class BoneBoxes:
     """The drawable bones of a skeleton: parent-child pairs of non-zero length.
 
     ``parents``, ``children``: (B,) joint indices; ``lengths``: (B,).
     """
 
     def __init__(self, skeleton: Skeleton) -> None:
-        pairs = skeleton.bones
+        pairs = skeleton.bone_pairs
         offsets = skeleton.offsets[pairs[:, 1]]
         lengths = np.linalg.norm(offsets, axis=1)
-        size = max(float(np.ptp(skeleton.bind_transforms[:, :3, 3], axis=0).max()), 1.0)
+        size = max(float(np.ptp(skeleton.rest_world_transforms[:, :3, 3], axis=0).max()), 1.0)
         keep = lengths > _ZERO_LENGTH * size
         self.parents = pairs[keep, 0]
         self.children = pairs[keep, 1]
@@ -65,30 +67,4 @@ class Bones:
         rotations = world[self.parents, :3, :3] @ self._align
         if len(rotations) == 0:
             return (start + end) / 2, np.zeros((0, 4))
-        return (start + end) / 2, rotation_quaternions(rotations)
-
-
-def rotation_quaternions(rotations: np.ndarray) -> np.ndarray:
-    """Unit quaternions (w, x, y, z) of rotation matrices, (B, 3, 3) -> (B, 4).
-
-    A = 4 q q^T is built from the matrix entries; its row with the largest diagonal
-    gives q without cancellation (Shepperd's method). Written here rather than taken
-    from scipy.spatial, whose import alone costs a fifth of a second at start-up.
-    """
-    m = rotations
-    trace = np.einsum("bii->b", m)
-    a = np.empty((len(m), 4, 4))
-    a[:, 0, 0] = 1 + trace
-    a[:, 1, 1] = 1 + 2 * m[:, 0, 0] - trace
-    a[:, 2, 2] = 1 + 2 * m[:, 1, 1] - trace
-    a[:, 3, 3] = 1 + 2 * m[:, 2, 2] - trace
-    a[:, 0, 1] = a[:, 1, 0] = m[:, 2, 1] - m[:, 1, 2]
-    a[:, 0, 2] = a[:, 2, 0] = m[:, 0, 2] - m[:, 2, 0]
-    a[:, 0, 3] = a[:, 3, 0] = m[:, 1, 0] - m[:, 0, 1]
-    a[:, 1, 2] = a[:, 2, 1] = m[:, 0, 1] + m[:, 1, 0]
-    a[:, 1, 3] = a[:, 3, 1] = m[:, 0, 2] + m[:, 2, 0]
-    a[:, 2, 3] = a[:, 3, 2] = m[:, 1, 2] + m[:, 2, 1]
-    k = np.argmax(np.einsum("bii->bi", a), axis=1)
-    rows = a[np.arange(len(m)), k]  # 4 q_k q
-    q = rows / (2 * np.sqrt(rows[np.arange(len(m)), k]))[:, None]
-    return q * np.where(q[:, :1] < 0, -1.0, 1.0)  # w >= 0, one of the two equal answers
+        return (start + end) / 2, matrix_to_quaternion(rotations)[:, [3, 0, 1, 2]]

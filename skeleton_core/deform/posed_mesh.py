@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from .normals import _check_buffer
-from .rig import Rig
-from .skinning import skin, world_to_skinning
+from .buffers import check_points
+
+if TYPE_CHECKING:
+    from ..model.rig import Rig
 
 # Past this share of moved vertices one full pass beats gathering the rows.
 FULL_PASS_FRACTION = 0.5
@@ -22,12 +25,16 @@ class PosedMesh:
     the next edit (holding an arrow key) usually moves the same joints.
 
     points, normals: (N, 3) float32 C-contiguous buffers (the arrays on screen).
+    method: the skinning method, a name ``Rig.skin`` knows.
     """
 
-    def __init__(self, rig: Rig, points: np.ndarray, normals: np.ndarray) -> None:
-        _check_buffer("points", points, rig.num_vertices, writable=True)
-        _check_buffer("normals", normals, rig.num_vertices, writable=True)
+    def __init__(
+        self, rig: Rig, points: np.ndarray, normals: np.ndarray, method: str = "lbs"
+    ) -> None:
+        check_points("points", points, rig.num_vertices, writable=True)
+        check_points("normals", normals, rig.num_vertices, writable=True)
         self.rig = rig
+        self.deformer = rig.deformer(method)
         self.points = points
         self.normals = normals
         self._normals_of = rig.vertex_normals
@@ -43,15 +50,15 @@ class PosedMesh:
         if moved is not None and not moved.any():
             return 0
         region = None if moved is None else self._region_for(moved)
-        table = world_to_skinning(self.rig.skeleton, world)
-        rig, normals_of = self.rig, self._normals_of
+        matrices = self.rig.skinning_matrices(world)
+        normals_of = self._normals_of
         if region is None:
-            skin(rig._rest, rig._skin_weights, table, self.points)
+            self.deformer.deform(matrices, self.points)
             normals_of.compute(self.points, self.normals, self._face_normals)
-            skinned = rig.num_vertices
+            skinned = self.rig.num_vertices
         else:
             vertices, faces, shaded = region
-            skin(rig._rest, rig._skin_weights, table, self.points, rows=vertices)
+            self.deformer.deform(matrices, self.points, rows=vertices)
             normals_of.update(self.points, self.normals, self._face_normals, faces, shaded)
             skinned = len(vertices)
         self._world = world
@@ -62,7 +69,7 @@ class PosedMesh:
         ``moved`` joints, or None when a full pass is cheaper."""
         key = moved.tobytes()
         if key != self._region_key:
-            weighted = self.rig._skin_weights.rows_using(moved)
+            weighted = self.deformer.rows_moved_by(moved)
             if weighted.sum() > FULL_PASS_FRACTION * self.rig.num_vertices:
                 self._region = None
             else:

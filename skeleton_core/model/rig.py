@@ -1,25 +1,18 @@
-"""A rig: skeleton, skin mesh and the weights binding them; and loading one from disk."""
+"""A rig: skeleton, skin mesh, the weights binding them, and the bind matrices."""
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from functools import cached_property
-from pathlib import Path
 
 import numpy as np
 
-from ._sparse import issparse
-from .attach_format import read_attach
-from .errors import RigFormatError
+from ..deform import Deformer, SkinWeights, VertexNormals, deformer_class
+from ..sparse import issparse
 from .mesh import Mesh
-from .normals import VertexNormals
-from .obj_format import read_obj
-from .skel_format import read_skel
+from .pose import Pose
 from .skeleton import Skeleton
-from .skinning import SkinWeights, skin, world_to_skinning
-
-RIG_SUFFIXES = (".skel", ".obj", ".attach")
+from .transforms import rigid_inverse
 
 
 @dataclass(frozen=True)
@@ -48,13 +41,25 @@ class WeightsReport:
 
 
 class Rig:
-    """A skeleton, a skin mesh and (N, J) weights, with the root column included.
+    """A skeleton, a skin mesh, (N, J) weights (root column included) and the
+    (J, 4, 4) inverse bind matrices: skinning matrices are M_j = W_j(pose) IBM_j.
 
-    ``weights`` is kept as given (dense ndarray or scipy.sparse); the kernel
-    uses its own compact copy. Weights are used as loaded: see ``normalized``.
+    ``weights`` is kept as given (dense ndarray or scipy.sparse); the kernels
+    use their own compact copy, ``skin_weights``. Weights are used as loaded: see
+    ``normalized``. ``inverse_bind_matrices`` are general affine; by default the
+    inverse of the rest pose's world transforms, so the rest pose leaves the skin
+    where the mesh has it.
     """
 
-    def __init__(self, skeleton: Skeleton, mesh: Mesh, weights, name: str | None = None) -> None:
+    def __init__(
+        self,
+        skeleton: Skeleton,
+        mesh: Mesh,
+        weights,
+        name: str | None = None,
+        *,
+        inverse_bind_matrices: np.ndarray | None = None,
+    ) -> None:
         if not issparse(weights):
             weights = np.asarray(weights, dtype=np.float64)
         shape = (mesh.num_vertices, skeleton.num_joints)
@@ -66,10 +71,14 @@ class Rig:
         self.mesh = mesh
         self.weights = weights
         self.name = name
-        self._skin_weights = SkinWeights(weights)
+        self.skin_weights = SkinWeights(weights)
         if np.any(np.abs(mesh.vertices) > np.finfo(np.float32).max):
             raise ValueError("vertex coordinates must lie within float32 range (|x| < 3.4e38)")
-        self._rest = np.ascontiguousarray(mesh.vertices, dtype=np.float32)
+        rest_points = np.ascontiguousarray(mesh.vertices, dtype=np.float32)
+        rest_points.flags.writeable = False
+        self.rest_points = rest_points
+        self.inverse_bind_matrices = _inverse_bind_matrices(skeleton, inverse_bind_matrices)
+        self._deformers: dict[str, Deformer] = {}
 
     def __repr__(self) -> str:
         return f"Rig({self.name!r}, {self.skeleton.num_joints} joints, {self.mesh!r})"
@@ -82,16 +91,32 @@ class Rig:
     def num_joints(self) -> int:
         return self.skeleton.num_joints
 
-    def skin(self, angles: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """Skinned vertices for a (J, 3) pose in radians: (N, 3) float32.
+    def skinning_matrices(self, world: np.ndarray) -> np.ndarray:
+        """M_j = W_j IBM_j for (J, 4, 4) world transforms: (J, 4, 4) float64."""
+        return world @ self.inverse_bind_matrices
+
+    def deformer(self, method: str = "lbs") -> Deformer:
+        """This rig's deformer for ``method`` (see ``deform.DEFORMERS``), bound once and
+        kept. ValueError names the known methods."""
+        if method not in self._deformers:
+            cls = deformer_class(method)
+            self._deformers[method] = cls(self.rest_points, self.mesh.faces, self.skin_weights)
+        return self._deformers[method]
+
+    def skin(
+        self, pose: Pose | np.ndarray, out: np.ndarray | None = None, method: str = "lbs"
+    ) -> np.ndarray:
+        """Skinned vertices for a Pose or a (J, 3) Euler pose in radians: (N, 3) float32.
 
         Writes into ``out`` (C-contiguous (N, 3) float32) when given, allocating
-        nothing of size N.
+        nothing of size N. ``method`` names a deformer; ValueError lists the known ones.
         """
+        deformer = self.deformer(method)
         if out is None:
             out = np.empty((self.num_vertices, 3), dtype=np.float32)
-        world = self.skeleton.world_transforms(angles)
-        return skin(self._rest, self._skin_weights, world_to_skinning(self.skeleton, world), out)
+        world = self.skeleton.world_transforms(pose)
+        deformer.deform(self.skinning_matrices(world), out)
+        return out
 
     @cached_property
     def vertex_normals(self) -> VertexNormals:
@@ -127,7 +152,7 @@ class Rig:
         return [(int(j), float(row[j])) for j in joints]
 
     def weights_report(self, tolerance: float = 1e-3) -> WeightsReport:
-        sums = self._skin_weights.row_sums
+        sums = self.skin_weights.row_sums
         deviation = np.abs(sums - 1.0)
         return WeightsReport(
             num_vertices=self.num_vertices,
@@ -139,7 +164,7 @@ class Rig:
 
     def normalized(self) -> Rig:
         """A copy whose weight rows sum to 1 (rows with no weight stay empty)."""
-        sums = self._skin_weights.row_sums
+        sums = self.skin_weights.row_sums
         scale = np.divide(1.0, sums, out=np.zeros_like(sums), where=sums > 0)
         if issparse(self.weights):
             import scipy.sparse
@@ -147,50 +172,33 @@ class Rig:
             weights = scipy.sparse.csr_array(scipy.sparse.diags_array(scale) @ self.weights)
         else:
             weights = np.asarray(self.weights, dtype=np.float64) * scale[:, None]
-        return Rig(self.skeleton, self.mesh, weights, self.name)
+        return Rig(
+            self.skeleton,
+            self.mesh,
+            weights,
+            self.name,
+            inverse_bind_matrices=self.inverse_bind_matrices,
+        )
 
 
-def rig_paths(path: str | os.PathLike) -> tuple[Path, Path, Path]:
-    """The .skel, .obj and .attach paths for a base path, one of the three files, or a folder
-    holding exactly one .skel."""
-    path = Path(path)
-    if path.is_dir():
-        skels = sorted(path.glob("*.skel"))
-        if len(skels) != 1:
-            found = "no .skel file" if not skels else f"{len(skels)} .skel files"
-            raise RigFormatError(path, None, f"the folder holds {found}; open one of its files")
-        path = skels[0]
-    base = path.with_suffix("") if path.suffix.lower() in RIG_SUFFIXES else path
-    skel, obj, attach = (_sibling(base, suffix) for suffix in RIG_SUFFIXES)
-    return skel, obj, attach
-
-
-def _sibling(base: Path, suffix: str) -> Path:
-    """``base`` + ``suffix``, or the one file beside it that matches ignoring case
-    (``Model1.OBJ``): rigs come from systems where case does not matter."""
-    exact = Path(f"{base}{suffix}")
-    if exact.is_file() or not base.parent.is_dir():
-        return exact
-    wanted = exact.name.lower()
-    matches = [p for p in base.parent.iterdir() if p.name.lower() == wanted and p.is_file()]
-    return matches[0] if len(matches) == 1 else exact
-
-
-def load_rig(path: str | os.PathLike) -> Rig:
-    """Load a rig from its base path (``path/Model1``), any one of its three files, or a
-    folder with one rig. Raises RigFormatError naming the file (and line) at fault."""
-    paths = rig_paths(path)
-    for sibling in paths:
-        if not sibling.is_file():
-            raise RigFormatError(
-                sibling, None, "file not found (a rig needs .skel, .obj and .attach)"
-            )
-    skel_path, obj_path, attach_path = paths
-    skeleton = read_skel(skel_path)
-    mesh = read_obj(obj_path)
-    weights = read_attach(attach_path, skeleton.num_joints, mesh.num_vertices)
-    try:
-        return Rig(skeleton, mesh, weights, name=skel_path.stem)
-    except ValueError as error:  # values the float32 kernels cannot hold
-        where = obj_path if "vertex" in str(error) else attach_path
-        raise RigFormatError(where, None, str(error)) from None
+def _inverse_bind_matrices(skeleton: Skeleton, given: np.ndarray | None) -> np.ndarray:
+    """Checked read-only (J, 4, 4) IBMs; by default the inverse of the rest pose's world
+    transforms (rigid when no joint is scaled, exact for pure translations)."""
+    if given is None:
+        rest = skeleton.rest_world_transforms
+        rigid = np.all(skeleton.rest_scales == 1.0)
+        inverse = rigid_inverse(rest) if rigid else np.linalg.inv(rest)
+    else:
+        inverse = np.array(given, dtype=np.float64)
+        shape = (skeleton.num_joints, 4, 4)
+        if inverse.shape != shape:
+            raise ValueError(f"inverse_bind_matrices must have shape {shape}, got {inverse.shape}")
+        bad = np.flatnonzero(~np.all(np.isfinite(inverse), axis=(1, 2)))
+        if len(bad):
+            raise ValueError(f"joint {bad[0]}: inverse bind matrix must be finite")
+        affine = np.all(inverse[:, 3] == [0.0, 0.0, 0.0, 1.0], axis=1)
+        if not affine.all():
+            joint = int(np.flatnonzero(~affine)[0])
+            raise ValueError(f"joint {joint}: inverse bind matrix's last row must be 0 0 0 1")
+    inverse.flags.writeable = False
+    return inverse

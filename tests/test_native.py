@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from skeleton_core import VertexNormals, _ckernels, _kernels
+from skeleton_core import VertexNormals, native
+from skeleton_core.native import _ckernels
 
 RNG = np.random.default_rng(7)
 N, J = 50, 3
@@ -45,7 +46,7 @@ def test_the_listed_rows_are_skinned_and_the_others_left_alone():
     rest, offsets, weights, table = ell4_arguments()
     out = np.full((N, 3), 7.0, dtype=np.float32)
     rows = np.array([3, 0, 41])
-    _kernels.skin_ell4(rest, offsets, weights, table, out, rows)
+    native.skin_fixed4(rest, offsets, weights, table, out, rows)
     expected = reference_ell4(rest, offsets, weights, table)
     np.testing.assert_allclose(out[rows], expected[rows], rtol=1e-5, atol=1e-5)
     others = np.setdiff1d(np.arange(N), rows)
@@ -57,7 +58,7 @@ def test_a_row_outside_the_mesh_raises_and_writes_nothing(bad_row):
     rest, offsets, weights, table = ell4_arguments()
     out = np.zeros((N, 3), dtype=np.float32)
     with pytest.raises(IndexError, match="row"):
-        _kernels.skin_ell4(rest, offsets, weights, table, out, np.array([0, bad_row]))
+        native.skin_fixed4(rest, offsets, weights, table, out, np.array([0, bad_row]))
     assert not out.any()
 
 
@@ -73,7 +74,7 @@ def test_a_row_outside_the_mesh_raises_and_writes_nothing(bad_row):
 def test_a_wrong_output_buffer_is_refused(out):
     rest, offsets, weights, table = ell4_arguments()
     with pytest.raises(ValueError):
-        _kernels.skin_ell4(rest, offsets, weights, table, out)
+        native.skin_fixed4(rest, offsets, weights, table, out)
 
 
 def test_a_read_only_output_is_refused():
@@ -81,7 +82,7 @@ def test_a_read_only_output_is_refused():
     out = np.zeros((N, 3), dtype=np.float32)
     out.flags.writeable = False
     with pytest.raises(ValueError, match="writable"):
-        _kernels.skin_ell4(rest, offsets, weights, table, out)
+        native.skin_fixed4(rest, offsets, weights, table, out)
 
 
 def test_csr_row_pointers_must_span_the_influences():
@@ -90,14 +91,20 @@ def test_csr_row_pointers_must_span_the_influences():
     offsets = np.zeros(3, dtype=np.uint32)
     weights = np.ones(3, dtype=np.float32)
     with pytest.raises(ValueError, match="indptr"):
-        _kernels.skin_csr(rest, np.array([0, 1, 5]), offsets, weights, np.zeros(16), out)
+        native.skin_csr(rest, np.array([0, 1, 5]), offsets, weights, np.zeros(16), out)
 
 
 def test_forward_kinematics_refuses_a_parent_out_of_range():
     world = np.empty((2, 4, 4))
     with pytest.raises(ValueError, match="range"):
-        _kernels.forward_kinematics(
-            np.zeros((2, 3)), np.array([-1, 5]), np.array([0, 1]), np.zeros((2, 3)), world
+        native.forward_kinematics(
+            np.zeros((2, 3)),
+            np.tile([0.0, 0.0, 0.0, 1.0], (2, 1)),
+            np.ones((2, 3)),
+            np.array([-1, 5]),
+            np.array([0, 1]),
+            world,
+            euler=np.zeros((2, 3)),
         )
 
 
@@ -119,10 +126,10 @@ def test_normal_rows_outside_the_mesh_raise():
 
 def test_the_parsers_return_arrays_of_their_own():
     text = b"v 1 2 3\nv 0 0 0\nv 1 1 1\nf 1 2 3\n"
-    vertices, triangles, ok = _kernels.parse_obj(np.frombuffer(text, np.uint8))
+    vertices, triangles, ok = native.parse_obj(np.frombuffer(text, np.uint8))
     assert ok and vertices.base is None and triangles.base is None
     np.testing.assert_array_equal(vertices[0], [1.0, 2.0, 3.0])
-    rows, ok = _kernels.parse_table(np.frombuffer(b"0.5 0.25\n", np.uint8), 2)
+    rows, ok = native.parse_table(np.frombuffer(b"0.5 0.25\n", np.uint8), 2)
     assert ok and rows.base is None and rows.tolist() == [[0.5, 0.25]]
 
 
@@ -140,7 +147,7 @@ def test_the_kernels_release_the_gil():
 
     def worker():
         call["start"] = time.perf_counter()
-        _kernels.skin_csr(rest, indptr, offsets, weights, table, out)
+        native.skin_csr(rest, indptr, offsets, weights, table, out)
         call["end"] = time.perf_counter()
 
     thread = threading.Thread(target=worker)
@@ -157,12 +164,12 @@ def test_the_kernels_release_the_gil():
 
 
 def test_threads_reports_the_openmp_pool():
-    assert _kernels.threads() >= 1
+    assert native.threads() >= 1
 
 
 def test_the_baseline_build_agrees_with_the_one_in_use(tmp_path):
     """CPUs without AVX2 run the kernels' baseline clone: build it alone and compare."""
-    source = Path(_kernels.__file__).with_name("_ckernels.c")
+    source = Path(native.__file__).with_name("_ckernels.c")
     library = tmp_path / Path(_ckernels.__file__).name
     compiler = shlex.split(sysconfig.get_config_var("CC") or "cc")
     subprocess.run(
@@ -182,14 +189,14 @@ def test_the_baseline_build_agrees_with_the_one_in_use(tmp_path):
         check=True,
         capture_output=True,
     )
-    spec = importlib.util.spec_from_file_location("skeleton_core._ckernels", library)
+    spec = importlib.util.spec_from_file_location("skeleton_core.native._ckernels", library)
     baseline = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(baseline)
 
     rest, offsets, weights, table = ell4_arguments()
     ours, theirs = np.empty((N, 3), np.float32), np.empty((N, 3), np.float32)
-    _ckernels.skin_ell4(rest, offsets, weights, table, ours)
-    baseline.skin_ell4(rest, offsets, weights, table, theirs)
+    _ckernels.skin_fixed4(rest, offsets, weights, table, ours)
+    baseline.skin_fixed4(rest, offsets, weights, table, theirs)
     np.testing.assert_allclose(theirs, ours, rtol=1e-6, atol=1e-6)
     np.testing.assert_allclose(ours, reference_ell4(rest, offsets, weights, table), rtol=1e-5)
 
@@ -205,6 +212,6 @@ def test_a_wrong_number_of_arguments_is_a_type_error():
     out = np.zeros((N, 3), dtype=np.float32)
     rows = np.arange(3)
     with pytest.raises(TypeError, match="expected 5 to 6 arguments, got 7"):
-        _ckernels.skin_ell4(rest, offsets, weights, table, out, rows, rows)
+        _ckernels.skin_fixed4(rest, offsets, weights, table, out, rows, rows)
     with pytest.raises(TypeError, match="got 4"):
-        _ckernels.skin_ell4(rest, offsets, weights, table)
+        _ckernels.skin_fixed4(rest, offsets, weights, table)

@@ -1,10 +1,14 @@
-"""Joint hierarchy and forward kinematics (the 6.837 definition).
+"""Joint hierarchy and forward kinematics.
 
-Joint j has an offset t_j (translation relative to its parent) and a parent
-index p_j, -1 for the one root. For a pose of Euler angles (rx, ry, rz):
+Joint j has a rest translation t_j (its offset from its parent), a rest rotation
+q_j and a rest scale s_j, and a parent index p_j, -1 for the one root. A pose
+gives each joint a local TRS (see ``Pose``):
 
-    R_j = Rx(rx) Ry(ry) Rz(rz)        L_j = Translate(t_j) R_j
-    W_j = W_parent(j) L_j             W_root = L_root
+    L_j = T(t_j) R(q_j) S(s_j)        W_j = W_parent(j) L_j,   W_root = L_root
+
+An Euler pose (rx, ry, rz) per joint, the spin boxes' edit, means rotation
+R_rest_j Rx(rx) Ry(ry) Rz(rz) with rest translation and scale. 6.837 rigs have
+R_rest = I and s = 1: their definition exactly.
 """
 
 from __future__ import annotations
@@ -14,8 +18,14 @@ from functools import cached_property
 
 import numpy as np
 
-from . import _kernels
-from .transforms import euler_xyz_to_matrix, rigid_inverse
+from .. import native
+from .pose import UNIT_TOLERANCE, Pose
+from .transforms import (
+    IDENTITY_QUATERNION,
+    euler_xyz_to_quaternion,
+    quaternion_multiply,
+    trs_matrices,
+)
 
 
 class SkeletonError(ValueError):
@@ -77,9 +87,11 @@ def _children_lists(parents: np.ndarray) -> list[list[int]]:
 class Skeleton:
     """A validated joint tree. Indices stay in file order; parents may come after children.
 
-    offsets: (J, 3) float64 translations relative to the parent.
-    parents: (J,) int parent indices, -1 for the root.
-    names:   J strings, default ``"joint <index>"``.
+    offsets:        (J, 3) float64 rest translations relative to the parent.
+    parents:        (J,) int parent indices, -1 for the root.
+    names:          J strings, default ``"joint <index>"``.
+    rest_rotations: (J, 4) unit quaternions (x, y, z, w), default identity.
+    rest_scales:    (J, 3), default ones.
     """
 
     def __init__(
@@ -87,6 +99,9 @@ class Skeleton:
         offsets: np.ndarray,
         parents: Sequence[int] | np.ndarray,
         names: Sequence[str] | None = None,
+        *,
+        rest_rotations: np.ndarray | None = None,
+        rest_scales: np.ndarray | None = None,
     ) -> None:
         offsets = np.array(offsets, dtype=np.float64)
         parents_in = np.asarray(parents)
@@ -118,9 +133,12 @@ class Skeleton:
         if len(names) != len(offsets):
             raise ValueError(f"{len(names)} names for {len(offsets)} joints")
 
-        offsets.flags.writeable = False
-        parents_arr.flags.writeable = False
+        rest_rotations, rest_scales = _rest_values(len(offsets), rest_rotations, rest_scales)
+        for array in (offsets, parents_arr, rest_rotations, rest_scales):
+            array.flags.writeable = False
         self.offsets = offsets
+        self.rest_rotations = rest_rotations
+        self.rest_scales = rest_scales
         self.parents = parents_arr
         self.names = names
         self.root = int(np.flatnonzero(parents_arr == -1)[0])
@@ -146,27 +164,40 @@ class Skeleton:
         return (
             np.array_equal(self.offsets, other.offsets)
             and np.array_equal(self.parents, other.parents)
+            and np.array_equal(self.rest_rotations, other.rest_rotations)
+            and np.array_equal(self.rest_scales, other.rest_scales)
             and self.names == other.names
         )
 
     __hash__ = None  # type: ignore[assignment]
 
-    def local_transforms(self, angles: np.ndarray) -> np.ndarray:
-        """L_j = Translate(t_j) R_j for a (J, 3) pose in radians. Returns (J, 4, 4)."""
-        angles = self._check_pose(angles)
-        local = np.zeros((self.num_joints, 4, 4))
-        local[:, :3, :3] = euler_xyz_to_matrix(angles)
-        local[:, :3, 3] = self.offsets
-        local[:, 3, 3] = 1.0
-        return local
+    # --- poses ------------------------------------------------------------------
 
-    def world_transforms(self, angles: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """W_j = W_parent L_j for a (J, 3) pose in radians. Returns (J, 4, 4) float64.
+    def rest_pose(self) -> Pose:
+        """The rest pose: every joint at its rest rotation, translation and scale."""
+        return Pose(self.rest_rotations)
+
+    def pose_from_euler(self, angles: np.ndarray) -> Pose:
+        """The pose of (J, 3) Euler angles in radians: R_j = R_rest_j Rx Ry Rz, with rest
+        translation and scale (the rotation spin boxes' edit, as in Blender's pose mode)."""
+        angles = self._check_euler(angles)
+        return Pose(quaternion_multiply(self.rest_rotations, euler_xyz_to_quaternion(angles)))
+
+    def local_transforms(self, pose: Pose | np.ndarray) -> np.ndarray:
+        """L_j = T(t_j) R(q_j) S(s_j) for a Pose or (J, 3) Euler radians. Returns (J, 4, 4)."""
+        if not isinstance(pose, Pose):
+            pose = self.pose_from_euler(pose)
+        translations, rotations, scales = self._trs(pose)
+        return trs_matrices(translations, rotations, scales)
+
+    def world_transforms(
+        self, pose: Pose | np.ndarray, out: np.ndarray | None = None
+    ) -> np.ndarray:
+        """W_j = W_parent L_j for a Pose or (J, 3) Euler radians. Returns (J, 4, 4) float64.
 
         A compiled loop in parents-first order: numpy's per-call overhead would
         cost more than the arithmetic for a few dozen joints.
         """
-        angles = self._check_pose(angles)
         if out is None:
             out = np.empty((self.num_joints, 4, 4))
         elif not (
@@ -177,25 +208,32 @@ class Skeleton:
         ):
             # The kernel writes without bounds checks: a wrong buffer would corrupt memory.
             raise ValueError(f"out must be a writable ({self.num_joints}, 4, 4) float64 array")
-        _kernels.forward_kinematics(self.offsets, self.parents, self.order, angles, out)
+        if isinstance(pose, Pose):
+            translations, rotations, scales = self._trs(pose)
+            native.forward_kinematics(
+                translations, rotations, scales, self.parents, self.order, out
+            )
+        else:
+            native.forward_kinematics(
+                self.offsets,
+                self.rest_rotations,
+                self.rest_scales,
+                self.parents,
+                self.order,
+                out,
+                euler=self._check_euler(pose),
+            )
         return out
 
     @cached_property
-    def bind_transforms(self) -> np.ndarray:
-        """B_j: the world transforms of the all-zero pose, (J, 4, 4), read-only."""
-        bind = self.world_transforms(np.zeros((self.num_joints, 3)))
-        bind.flags.writeable = False
-        return bind
+    def rest_world_transforms(self) -> np.ndarray:
+        """World transforms of the rest pose, (J, 4, 4), read-only."""
+        rest = self.world_transforms(self.rest_pose())
+        rest.flags.writeable = False
+        return rest
 
     @cached_property
-    def inverse_bind_transforms(self) -> np.ndarray:
-        """B_j^-1, computed once, (J, 4, 4), read-only."""
-        inverse = rigid_inverse(self.bind_transforms)
-        inverse.flags.writeable = False
-        return inverse
-
-    @cached_property
-    def bones(self) -> np.ndarray:
+    def bone_pairs(self) -> np.ndarray:
         """(parent, child) index pairs for every non-root joint, (J-1, 2) int."""
         children = np.flatnonzero(self.parents >= 0)
         return np.stack([self.parents[children], children], axis=1)
@@ -212,8 +250,48 @@ class Skeleton:
             raise KeyError(f"joint index {index} outside 0..{self.num_joints - 1}")
         return index
 
-    def _check_pose(self, angles: np.ndarray) -> np.ndarray:
+    def _check_euler(self, angles: np.ndarray) -> np.ndarray:
         angles = np.asarray(angles, dtype=np.float64)
         if angles.shape != (self.num_joints, 3):
             raise ValueError(f"pose must have shape ({self.num_joints}, 3), got {angles.shape}")
         return angles
+
+    def _trs(self, pose: Pose) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The pose's (translations, rotations, scales), rest values where it has none."""
+        if pose.num_joints != self.num_joints:
+            raise ValueError(f"a {pose.num_joints}-joint pose for {self.num_joints} joints")
+        translations = self.offsets if pose.translations is None else pose.translations
+        scales = self.rest_scales if pose.scales is None else pose.scales
+        return translations, pose.rotations, scales
+
+
+def _rest_values(
+    count: int, rotations: np.ndarray | None, scales: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Checked (J, 4) rest rotations and (J, 3) rest scales, defaults filled in."""
+    if rotations is None:
+        rotations = np.tile(IDENTITY_QUATERNION, (count, 1))
+    rotations = np.array(rotations, dtype=np.float64)
+    if rotations.shape != (count, 4):
+        raise ValueError(f"rest_rotations must have shape ({count}, 4), got {rotations.shape}")
+    finite = np.all(np.isfinite(rotations), axis=1)
+    unit = np.abs(np.linalg.norm(np.where(finite[:, None], rotations, 0), axis=1) - 1)
+    bad = np.flatnonzero(~finite | ~(unit <= UNIT_TOLERANCE))
+    if len(bad):
+        joint = int(bad[0])
+        raise SkeletonError(
+            f"joint {joint}: rest rotation {rotations[joint]} is not a finite unit quaternion",
+            joint,
+        )
+    if scales is None:
+        scales = np.ones((count, 3))
+    scales = np.array(scales, dtype=np.float64)
+    if scales.shape != (count, 3):
+        raise ValueError(f"rest_scales must have shape ({count}, 3), got {scales.shape}")
+    bad = np.flatnonzero(~np.all(np.isfinite(scales) & (scales != 0), axis=1))
+    if len(bad):
+        joint = int(bad[0])
+        raise SkeletonError(
+            f"joint {joint}: rest scale {scales[joint]} must be finite and non-zero", joint
+        )
+    return rotations, scales

@@ -1,0 +1,88 @@
+"""File → Export Posed Mesh and File → Save Image: what is on screen, written to a file."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from PySide6 import QtCore, QtWidgets
+
+from app import batch
+from app.image_dialog import ImageOptionsDialog
+from app.pose_document import PoseDocument
+from app.state import ViewerState
+from app.viewport import Viewport
+
+MESH_FILTER = "Wavefront OBJ (*.obj);;Stanford PLY (*.ply);;STL (*.stl);;VTK PolyData (*.vtp)"
+
+
+class ExportCommands(QtCore.QObject):
+    """Writes the posed mesh, or an image of the view as shown, asking where first
+    (``choose_*``) or not (``export_mesh``, ``save_image``). Errors are shown in a
+    message box over ``window``; successes in ``status_message``."""
+
+    status_message = QtCore.Signal(str)
+
+    def __init__(
+        self,
+        state: ViewerState,
+        viewport: Viewport,
+        document: PoseDocument,
+        window: QtWidgets.QWidget,
+    ) -> None:
+        super().__init__(window)
+        self.state = state
+        self.viewport = viewport
+        self.document = document  # where files go by default: beside the pose or the rig
+        self.window = window
+
+    def choose_export(self) -> None:
+        if self.state.rig is None:
+            return
+        suggested = str(Path(self.document.folder()) / f"{self.state.rig.name}-posed.obj")
+        path, _ = QtWidgets.QFileDialog.getSaveFileName(
+            self.window, "Export Posed Mesh", suggested, MESH_FILTER
+        )
+        if path:
+            self.export_mesh(path)
+
+    def export_mesh(self, path: str | os.PathLike) -> bool:
+        try:
+            batch.export_posed_mesh(self.state, path)
+        except (OSError, ValueError) as error:
+            QtWidgets.QMessageBox.critical(self.window, "Cannot export", f"{path}: {error}")
+            return False
+        self.status_message.emit(f"Exported {path}")
+        return True
+
+    def choose_image(self) -> None:
+        if self.state.rig is None:
+            return
+        view = self.viewport.plotter
+        dialog = ImageOptionsDialog((view.width(), view.height()), self.window)
+        if dialog.exec() != QtWidgets.QDialog.DialogCode.Accepted:
+            return
+        suggested = str(Path(self.document.folder()) / f"{self.state.rig.name}.png")
+        path, _ = QtWidgets.QFileDialog.getSaveFileName(
+            self.window, "Save Image", suggested, "PNG (*.png)"
+        )
+        if path:
+            self.save_image(path, dialog.image_size(), dialog.transparent.isChecked())
+
+    def save_image(self, path: str | os.PathLike, size: tuple[int, int], transparent: bool) -> bool:
+        """The view as shown (same camera, mode and pose) as a PNG of ``size``."""
+        try:
+            view = self.viewport.plotter
+            batch.render_screenshot(
+                self.state,
+                path,
+                size,
+                transparent,
+                camera=view.camera,
+                camera_aspect=view.width() / max(view.height(), 1),
+            )
+        except (OSError, ValueError) as error:
+            QtWidgets.QMessageBox.critical(self.window, "Cannot save image", f"{path}: {error}")
+            return False
+        self.status_message.emit(f"Saved {path}")
+        return True

@@ -1,0 +1,33 @@
+"""Linear blend skinning: p_i' = sum_j w_ij M_j p_i, M_j = W_j(pose) IBM_j."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import native
+from .base import Deformer
+from .buffers import check_points
+
+
+class LinearBlendSkinning(Deformer):
+    """The weighted sum of the joints' skinning matrices, in one fused compiled pass."""
+
+    name = "lbs"
+
+    def deform(
+        self, skinning_matrices: np.ndarray, out: np.ndarray, rows: np.ndarray | None = None
+    ) -> None:
+        w = self.weights
+        check_points("rest", self.rest_points, w.shape[0])
+        check_points("out", out, w.shape[0], writable=True)
+        if np.shape(skinning_matrices) != (w.shape[1], 4, 4):  # offsets address J blocks
+            raise ValueError(
+                f"skinning matrices must be ({w.shape[1]}, 4, 4), got {np.shape(skinning_matrices)}"
+            )
+        table = np.ascontiguousarray(np.swapaxes(skinning_matrices, 1, 2), dtype=np.float64)
+        if w.layout == "fixed4":
+            native.skin_fixed4(self.rest_points, w.table_offsets, w.weights, table, out, rows)
+        else:
+            native.skin_csr(
+                self.rest_points, w.indptr, w.table_offsets, w.weights, table, out, rows
+            )

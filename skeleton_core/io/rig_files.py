@@ -1,0 +1,60 @@
+"""Finding and loading a 6.837 rig's three files: .skel, .obj and .attach."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from ..errors import RigFormatError
+from ..model.rig import Rig
+from .attach_format import read_attach
+from .obj_format import read_obj
+from .skel_format import read_skel
+
+RIG_SUFFIXES = (".skel", ".obj", ".attach")
+
+
+def rig_paths(path: str | os.PathLike) -> tuple[Path, Path, Path]:
+    """The .skel, .obj and .attach paths for a base path, one of the three files, or a folder
+    holding exactly one .skel."""
+    path = Path(path)
+    if path.is_dir():
+        skels = sorted(path.glob("*.skel"))
+        if len(skels) != 1:
+            found = "no .skel file" if not skels else f"{len(skels)} .skel files"
+            raise RigFormatError(path, None, f"the folder holds {found}; open one of its files")
+        path = skels[0]
+    base = path.with_suffix("") if path.suffix.lower() in RIG_SUFFIXES else path
+    skel, obj, attach = (_sibling(base, suffix) for suffix in RIG_SUFFIXES)
+    return skel, obj, attach
+
+
+def _sibling(base: Path, suffix: str) -> Path:
+    """``base`` + ``suffix``, or the one file beside it that matches ignoring case
+    (``Model1.OBJ``): rigs come from systems where case does not matter."""
+    exact = Path(f"{base}{suffix}")
+    if exact.is_file() or not base.parent.is_dir():
+        return exact
+    wanted = exact.name.lower()
+    matches = [p for p in base.parent.iterdir() if p.name.lower() == wanted and p.is_file()]
+    return matches[0] if len(matches) == 1 else exact
+
+
+def load_rig(path: str | os.PathLike) -> Rig:
+    """Load a rig from its base path (``path/Model1``), any one of its three files, or a
+    folder with one rig. Raises RigFormatError naming the file (and line) at fault."""
+    paths = rig_paths(path)
+    for sibling in paths:
+        if not sibling.is_file():
+            raise RigFormatError(
+                sibling, None, "file not found (a rig needs .skel, .obj and .attach)"
+            )
+    skel_path, obj_path, attach_path = paths
+    skeleton = read_skel(skel_path)
+    mesh = read_obj(obj_path)
+    weights = read_attach(attach_path, skeleton.num_joints, mesh.num_vertices)
+    try:
+        return Rig(skeleton, mesh, weights, name=skel_path.stem)
+    except ValueError as error:  # values the float32 kernels cannot hold
+        where = obj_path if "vertex" in str(error) else attach_path
+        raise RigFormatError(where, None, str(error)) from None

@@ -1,0 +1,51 @@
+"""Hypothesis strategies for general rigs: shuffled trees with rest TRS and affine IBMs."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import reference as ref
+from hypothesis import strategies as st
+
+
+def unit_quaternions(count: int):
+    """(count, 4) unit quaternions (x, y, z, w), drawn as normalised Gaussian vectors."""
+    return st.integers(0, 2**32 - 1).map(
+        lambda seed: _normalised(np.random.default_rng(seed).normal(size=(count, 4)))
+    )
+
+
+def _normalised(q: np.ndarray) -> np.ndarray:
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+@st.composite
+def general_trees(draw, min_joints: int = 1, max_joints: int = 10):
+    """dict(offsets, parents, rest_rotations, rest_scales, angles, seed) of a random tree
+    listed in shuffled order, with non-uniform rest scales of either sign."""
+    count = draw(st.integers(min_joints, max_joints))
+    choices = draw(st.lists(st.integers(0, 10**6), min_size=count - 1, max_size=count - 1))
+    permutation = draw(st.permutations(range(count)))
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    magnitudes = rng.uniform(0.3, 2.5, size=(count, 3))
+    signs = np.where(rng.random((count, 3)) < 0.15, -1.0, 1.0)
+    return {
+        "offsets": rng.uniform(-3, 3, size=(count, 3)),
+        "parents": ref.random_tree_parents(choices, permutation),
+        "rest_rotations": _normalised(rng.normal(size=(count, 4))),
+        "rest_scales": magnitudes * signs,
+        "angles": rng.uniform(-2 * math.pi, 2 * math.pi, size=(count, 3)),
+        "seed": seed,
+    }
+
+
+def random_affine(rng: np.random.Generator, count: int) -> np.ndarray:
+    """(count, 4, 4) well-conditioned general affine matrices (rotation, shear, scale)."""
+    out = np.zeros((count, 4, 4))
+    out[:, :3, :3] = np.eye(3) + rng.uniform(-0.6, 0.6, size=(count, 3, 3))
+    out[:, :3, 3] = rng.uniform(-2, 2, size=(count, 3))
+    out[:, 3, 3] = 1.0
+    return out
