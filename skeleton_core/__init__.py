@@ -23,7 +23,7 @@ from .io import (
     write_pose,
     write_skel,
 )
-from .model import MatrixStack, Mesh, Pose, Rig, Skeleton, SkeletonError, WeightsReport
+from .model import MatrixStack, Mesh, MeshPart, Pose, Rig, Skeleton, SkeletonError, WeightsReport
 from .model.bone_boxes import BoneBoxes
 from .model.transforms import euler_xyz_to_matrix
 
@@ -33,6 +33,7 @@ __all__ = [
     "Deformer",
     "MatrixStack",
     "Mesh",
+    "MeshPart",
     "Pose",
     "PosedMesh",
     "Rig",

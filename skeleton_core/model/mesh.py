@@ -2,13 +2,34 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from dataclasses import dataclass
+
 import numpy as np
 
 
-class Mesh:
-    """A triangle mesh. vertices: (N, 3) float64; faces: (F, 3) int64, 0-based."""
+@dataclass(frozen=True)
+class MeshPart:
+    """A run of the mesh that came from one source primitive (a glTF primitive), so an
+    export can write it back: vertices [vertex_start, vertex_stop), faces likewise."""
 
-    def __init__(self, vertices: np.ndarray, faces: np.ndarray) -> None:
+    name: str
+    vertex_start: int
+    vertex_stop: int
+    face_start: int
+    face_stop: int
+
+
+class Mesh:
+    """A triangle mesh. vertices: (N, 3) float64; faces: (F, 3) int64, 0-based.
+
+    parts: the MeshParts it was merged from, in order, covering every vertex and face;
+    by default one part holding everything.
+    """
+
+    def __init__(
+        self, vertices: np.ndarray, faces: np.ndarray, parts: Sequence[MeshPart] | None = None
+    ) -> None:
         vertices = np.array(vertices, dtype=np.float64)
         faces = np.array(faces, dtype=np.int64)
         if faces.size == 0:
@@ -25,6 +46,10 @@ class Mesh:
         faces.flags.writeable = False
         self.vertices = vertices
         self.faces = faces
+        if parts is None:
+            parts = [MeshPart("mesh", 0, len(vertices), 0, len(faces))]
+        self.parts = tuple(parts)
+        _check_parts(self.parts, len(vertices), len(faces))
 
     @property
     def num_vertices(self) -> int:
@@ -41,3 +66,16 @@ class Mesh:
         )
 
     __hash__ = None  # type: ignore[assignment]
+
+
+def _check_parts(parts: tuple[MeshPart, ...], vertices: int, faces: int) -> None:
+    """Parts must tile the vertices and faces, in order."""
+    vertex_end = face_end = 0
+    for part in parts:
+        if (part.vertex_start, part.face_start) != (vertex_end, face_end) or (
+            part.vertex_stop < part.vertex_start or part.face_stop < part.face_start
+        ):
+            raise ValueError(f"mesh part {part.name!r} does not follow the one before it")
+        vertex_end, face_end = part.vertex_stop, part.face_stop
+    if (vertex_end, face_end) != (vertices, faces):
+        raise ValueError(f"mesh parts cover {vertex_end} vertices and {face_end} faces")

@@ -92,6 +92,9 @@ class Skeleton:
     names:          J strings, default ``"joint <index>"``.
     rest_rotations: (J, 4) unit quaternions (x, y, z, w), default identity.
     rest_scales:    (J, 3), default ones.
+    is_joint:       (J,) bool, default all True. False marks a node that only carries
+                    its children (a glTF ancestor outside the skin's joints): it moves
+                    them, but no vertex is weighted to it.
     """
 
     def __init__(
@@ -102,6 +105,7 @@ class Skeleton:
         *,
         rest_rotations: np.ndarray | None = None,
         rest_scales: np.ndarray | None = None,
+        is_joint: Sequence[bool] | np.ndarray | None = None,
     ) -> None:
         offsets = np.array(offsets, dtype=np.float64)
         parents_in = np.asarray(parents)
@@ -134,7 +138,11 @@ class Skeleton:
             raise ValueError(f"{len(names)} names for {len(offsets)} joints")
 
         rest_rotations, rest_scales = _rest_values(len(offsets), rest_rotations, rest_scales)
-        for array in (offsets, parents_arr, rest_rotations, rest_scales):
+        is_joint = np.ones(len(offsets), bool) if is_joint is None else np.array(is_joint, bool)
+        if is_joint.shape != (len(offsets),):
+            raise ValueError(f"is_joint must have shape ({len(offsets)},), got {is_joint.shape}")
+        self.is_joint = is_joint
+        for array in (offsets, parents_arr, rest_rotations, rest_scales, is_joint):
             array.flags.writeable = False
         self.offsets = offsets
         self.rest_rotations = rest_rotations
@@ -166,6 +174,7 @@ class Skeleton:
             and np.array_equal(self.parents, other.parents)
             and np.array_equal(self.rest_rotations, other.rest_rotations)
             and np.array_equal(self.rest_scales, other.rest_scales)
+            and np.array_equal(self.is_joint, other.is_joint)
             and self.names == other.names
         )
 
