@@ -1,15 +1,20 @@
-"""File formats: the 6.837 rig files (.skel, .obj, .attach) and Rigscope pose files."""
+"""File formats: the 6.837 rig files (.skel, .obj, .attach), glTF 2.0, and pose files."""
 
 from .attach_format import read_attach, write_attach
+from .gltf_format import GLTF_SUFFIXES, GltfSkin, gltf_skins, read_gltf
 from .obj_format import read_obj, write_obj
 from .pose_file import read_pose, write_pose
 from .rig_files import RIG_SUFFIXES, load_rig, rig_paths
 from .skel_format import read_skel, write_skel
 
 __all__ = [
+    "GLTF_SUFFIXES",
     "RIG_SUFFIXES",
+    "GltfSkin",
+    "gltf_skins",
     "load_rig",
     "read_attach",
+    "read_gltf",
     "read_obj",
     "read_pose",
     "read_skel",

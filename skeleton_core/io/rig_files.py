@@ -1,4 +1,4 @@
-"""Finding and loading a 6.837 rig's three files: .skel, .obj and .attach."""
+"""Finding and loading rigs: a 6.837 rig's three files (.skel, .obj, .attach), or glTF."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ from pathlib import Path
 from ..errors import RigFormatError
 from ..model.rig import Rig
 from .attach_format import read_attach
+from .gltf_format import is_gltf, read_gltf
 from .obj_format import read_obj
 from .skel_format import read_skel
 
@@ -40,9 +41,17 @@ def _sibling(base: Path, suffix: str) -> Path:
     return matches[0] if len(matches) == 1 else exact
 
 
-def load_rig(path: str | os.PathLike) -> Rig:
-    """Load a rig from its base path (``path/Model1``), any one of its three files, or a
-    folder with one rig. Raises RigFormatError naming the file (and line) at fault."""
+def load_rig(path: str | os.PathLike, skin: int | None = None) -> Rig:
+    """Load a rig: a .gltf or .glb file (``skin`` picks one of several; by default the
+    one with the most skinned vertices), or a 6.837 rig by its base path
+    (``path/Model1``), any one of its three files, or a folder with one rig.
+
+    Raises RigFormatError naming the file and the line or JSON location at fault.
+    """
+    if is_gltf(path):
+        return read_gltf(path, skin)
+    if skin not in (None, 0):
+        raise RigFormatError(path, None, f"a 6.837 rig has one skin, not skin {skin}")
     paths = rig_paths(path)
     for sibling in paths:
         if not sibling.is_file():

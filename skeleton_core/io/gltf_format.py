@@ -1,0 +1,466 @@
+"""Skinned glTF 2.0 rigs (.gltf and .glb) as Rigs, as the specification defines them.
+
+- The skeleton holds the skin's joints, in the skin's order (so weight column j is
+  ``skin.joints[j]``), then every non-joint ancestor up to the scene root: the joints'
+  world transforms include them (glTF issue #1784). Those carry no weight and are
+  marked ``is_joint = False``.
+- The skinned mesh node's own transform is ignored (spec 3.7.3); every mesh node
+  bound to the skin, and each of its primitives, is merged into one Mesh whose
+  ``parts`` remember them. Strips and fans become triangles.
+- Default morph weights (the node's, else the mesh's) are applied before skinning.
+- Skinning is ``sum_j w_j * G_joint_j * IBM_j * v``: G from the node graph, the IBMs from
+  the file (identity when absent).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.mesh import Mesh, MeshPart
+from ..model.rig import Rig
+from ..model.skeleton import Skeleton
+from ..model.transforms import matrix_to_quaternion, rigid_inverse
+from .gltf_container import GltfDocument
+
+GLTF_SUFFIXES = (".gltf", ".glb")
+SUPPORTED_REQUIRED_EXTENSIONS = {"KHR_mesh_quantization"}
+TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN = 4, 5, 6
+# Quaternions this far from unit length are renormalised (float32 exporters); further
+# off, the file is wrong.
+QUATERNION_TOLERANCE = 1e-3
+
+
+@dataclass(frozen=True)
+class GltfSkin:
+    """One skin of a file: its index, name, joint count and skinned vertex count."""
+
+    index: int
+    name: str
+    num_joints: int
+    num_vertices: int
+
+
+def gltf_skins(path: str | os.PathLike) -> list[GltfSkin]:
+    """The skins in a .gltf or .glb, for choosing one. Raises RigFormatError."""
+    return _Reader(GltfDocument(path)).skins()
+
+
+def read_gltf(path: str | os.PathLike, skin: int | None = None) -> Rig:
+    """The rig of skin ``skin`` (default: the one with the most skinned vertices).
+
+    Raises RigFormatError naming the file and the JSON location at fault.
+    """
+    return _Reader(GltfDocument(path)).rig(skin)
+
+
+@dataclass
+class _Node:
+    """A node's rest TRS and parent, checked."""
+
+    translation: np.ndarray
+    rotation: np.ndarray
+    scale: np.ndarray
+    parent: int
+
+
+class _Reader:
+    def __init__(self, doc: GltfDocument) -> None:
+        self.doc = doc
+        required = doc.get(doc.json, "extensionsRequired", list, "", [])
+        for k, name in enumerate(required):
+            if name not in SUPPORTED_REQUIRED_EXTENSIONS:
+                raise doc.error(
+                    f"extensionsRequired[{k}]", f"the extension {name!r} is not supported"
+                )
+        self.quantized = "KHR_mesh_quantization" in required
+        self.nodes = self._nodes()
+
+    # --- the node graph ---------------------------------------------------------------
+
+    def _nodes(self) -> list[_Node]:
+        doc = self.doc
+        specs = doc.items("nodes")
+        parents = [-1] * len(specs)
+        for index, spec in enumerate(specs):
+            where = f"nodes[{index}]"
+            children = doc.get(spec, "children", list, where, [])
+            for k, child in enumerate(children):
+                if isinstance(child, bool) or not isinstance(child, int):
+                    raise doc.error(f"{where}.children[{k}]", f"{child!r:.40} is not an index")
+                if not 0 <= child < len(specs):
+                    raise doc.error(f"{where}.children[{k}]", f"{child} is not a node index")
+                if child == index:
+                    raise doc.error(f"{where}.children[{k}]", "a node cannot be its own child")
+                if parents[child] != -1:
+                    raise doc.error(
+                        f"{where}.children[{k}]",
+                        f"node {child} already has parent {parents[child]}",
+                    )
+                parents[child] = index
+        for index in range(len(specs)):  # a cycle has no root above it
+            seen, current = set(), index
+            while current != -1:
+                if current in seen:
+                    raise doc.error(f"nodes[{index}]", "the node hierarchy has a cycle")
+                seen.add(current)
+                current = parents[current]
+        return [self._node(index, spec, parents[index]) for index, spec in enumerate(specs)]
+
+    def _node(self, index: int, spec: dict, parent: int) -> _Node:
+        doc, where = self.doc, f"nodes[{index}]"
+        if "matrix" in spec:
+            matrix = self._numbers(spec, "matrix", 16, where).reshape(4, 4).T  # column-major
+            translation, rotation, scale = self._decompose(matrix, f"{where}.matrix")
+        else:
+            translation = self._numbers(spec, "translation", 3, where, [0.0, 0.0, 0.0])
+            rotation = self._numbers(spec, "rotation", 4, where, [0.0, 0.0, 0.0, 1.0])
+            scale = self._numbers(spec, "scale", 3, where, [1.0, 1.0, 1.0])
+            norm = np.linalg.norm(rotation)
+            if abs(norm - 1.0) > QUATERNION_TOLERANCE:
+                raise doc.error(f"{where}.rotation", f"{rotation} is not a unit quaternion")
+            rotation = rotation / norm
+        if not np.all(scale != 0):
+            raise doc.error(where, f"scale {scale} has a zero: it collapses its subtree")
+        return _Node(translation, rotation, scale, parent)
+
+    def _numbers(self, spec, key, count, where, default=None) -> np.ndarray:
+        values = self.doc.get(spec, key, list, where, default)
+        array = np.array(
+            [
+                v if isinstance(v, int | float) and not isinstance(v, bool) else np.nan
+                for v in values
+            ],
+            dtype=np.float64,
+        )
+        if array.shape != (count,) or not np.all(np.isfinite(array)):
+            raise self.doc.error(f"{where}.{key}", f"expected {count} finite numbers")
+        return array
+
+    def _decompose(self, matrix: np.ndarray, where: str):
+        """TRS of a node matrix, which the spec requires to be decomposable."""
+        if not np.allclose(matrix[3], [0.0, 0.0, 0.0, 1.0]):
+            raise self.doc.error(where, "the last row must be 0 0 0 1")
+        linear = matrix[:3, :3]
+        scale = np.linalg.norm(linear, axis=0)
+        if np.linalg.det(linear) < 0:
+            scale[0] = -scale[0]
+        if not np.all(scale != 0):
+            raise self.doc.error(where, "the matrix has a zero scale")
+        rotation = linear / scale
+        if not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-4):
+            raise self.doc.error(where, "the matrix has shear: it is not a TRS")
+        return matrix[:3, 3].copy(), matrix_to_quaternion(rotation[None])[0], scale
+
+    # --- skins and meshes ------------------------------------------------------------
+
+    def skins(self) -> list[GltfSkin]:
+        doc = self.doc
+        skins = doc.items("skins")
+        if not skins:
+            raise doc.error(None, "the file has no skin: there is nothing to bind a mesh to")
+        out = []
+        for index, spec in enumerate(skins):
+            joints = self._joints(index)
+            vertices = sum(self._vertex_count(mesh) for _node, mesh in self._skinned_meshes(index))
+            name = doc.get(spec, "name", str, f"skins[{index}]", f"skin {index}")
+            out.append(GltfSkin(index, name, len(joints), vertices))
+        return out
+
+    def _joints(self, skin: int) -> list[int]:
+        doc, where = self.doc, f"skins[{skin}]"
+        joints = doc.get(doc.items("skins")[skin], "joints", list, where)
+        if not joints:
+            raise doc.error(f"{where}.joints", "a skin needs at least one joint")
+        for k, joint in enumerate(joints):
+            if isinstance(joint, bool) or not isinstance(joint, int):
+                raise doc.error(f"{where}.joints[{k}]", f"{joint!r:.40} is not a node index")
+            if not 0 <= joint < len(self.nodes):
+                raise doc.error(f"{where}.joints[{k}]", f"{joint} is not a node index")
+        if len(set(joints)) != len(joints):
+            raise doc.error(f"{where}.joints", "a node is listed twice")
+        return joints
+
+    def _skinned_meshes(self, skin: int) -> list[tuple[int, int]]:
+        """(node, mesh) of every node that draws a mesh with this skin."""
+        doc, found = self.doc, []
+        for index, spec in enumerate(doc.items("nodes")):
+            where = f"nodes[{index}]"
+            if doc.index(spec, "skin", "skins", where, None) == skin and "mesh" in spec:
+                found.append((index, doc.index(spec, "mesh", "meshes", where)))
+        return found
+
+    def _primitives(self, mesh: int) -> list[dict]:
+        where = f"meshes[{mesh}]"
+        primitives = self.doc.get(self.doc.items("meshes")[mesh], "primitives", list, where)
+        for k, primitive in enumerate(primitives):
+            if not isinstance(primitive, dict):
+                raise self.doc.error(f"{where}.primitives[{k}]", "expected an object")
+        return primitives
+
+    def _vertex_count(self, mesh: int) -> int:
+        total = 0
+        for k, primitive in enumerate(self._primitives(mesh)):
+            where = f"meshes[{mesh}].primitives[{k}]"
+            attributes = self.doc.get(primitive, "attributes", dict, where)
+            position = self.doc.index(attributes, "POSITION", "accessors", f"{where}.attributes")
+            total += self.doc.get(self.doc.items("accessors")[position], "count", int, "")
+        return total
+
+    def rig(self, skin: int | None) -> Rig:
+        doc = self.doc
+        skins = self.skins()
+        if skin is None:
+            skin = max(skins, key=lambda s: s.num_vertices).index  # the first of equals
+        elif not 0 <= skin < len(skins):
+            raise doc.error(None, f"there is no skin {skin}: the file has {len(skins)}")
+        meshes = self._skinned_meshes(skin)
+        if not meshes:
+            raise doc.error(f"skins[{skin}]", "no mesh node uses this skin")
+        joints = self._joints(skin)
+        skeleton, nodes = self._skeleton(joints, skin)
+        mesh, weights = self._mesh(meshes, len(joints), len(nodes))
+        ibms = self._inverse_bind_matrices(skin, joints, skeleton)
+        name = doc.path.stem
+        try:
+            return Rig(skeleton, mesh, weights, name, inverse_bind_matrices=ibms)
+        except ValueError as error:
+            raise doc.error(f"skins[{skin}]", str(error)) from None
+
+    def _skeleton(self, joints: list[int], skin: int) -> tuple[Skeleton, list[int]]:
+        """The skin's joints, then their non-joint ancestors; and the node of each."""
+        nodes = list(joints)
+        included = set(nodes)
+        for joint in joints:
+            parent = self.nodes[joint].parent
+            while parent != -1 and parent not in included:
+                nodes.append(parent)
+                included.add(parent)
+                parent = self.nodes[parent].parent
+        roots = [n for n in nodes if self.nodes[n].parent == -1]
+        if len(roots) > 1:
+            raise self.doc.error(
+                f"skins[{skin}].joints", f"the joints have no common root (nodes {roots})"
+            )
+        position = {node: k for k, node in enumerate(nodes)}
+        parents = [position.get(self.nodes[n].parent, -1) for n in nodes]
+        specs = self.doc.items("nodes")
+        names = []
+        for node in nodes:
+            name = specs[node].get("name")
+            names.append(name if isinstance(name, str) and name else f"node {node}")
+        skeleton = Skeleton(
+            np.array([self.nodes[n].translation for n in nodes]),
+            parents,
+            _unique(names),
+            rest_rotations=np.array([self.nodes[n].rotation for n in nodes]),
+            rest_scales=np.array([self.nodes[n].scale for n in nodes]),
+            is_joint=[k < len(joints) for k in range(len(nodes))],
+        )
+        return skeleton, nodes
+
+    def _mesh(self, meshes: list[tuple[int, int]], num_joints: int, num_columns: int):
+        points, faces, parts, rows, columns, values = [], [], [], [], [], []
+        vertex_count = face_count = 0
+        for node, mesh in meshes:
+            mesh_spec = self.doc.items("meshes")[mesh]
+            mesh_name = mesh_spec.get("name") if isinstance(mesh_spec.get("name"), str) else None
+            for k, primitive in enumerate(self._primitives(mesh)):
+                where = f"meshes[{mesh}].primitives[{k}]"
+                position = self._positions(primitive, where, node, mesh)
+                triangles = self._triangles(primitive, where, len(position))
+                joints, weights = self._influences(primitive, where, len(position), num_joints)
+                points.append(position)
+                faces.append(triangles + vertex_count)
+                rows.append(np.repeat(np.arange(len(position)) + vertex_count, joints.shape[1]))
+                columns.append(joints.ravel())
+                values.append(weights.ravel())
+                name = f"{mesh_name or f'mesh {mesh}'}/{k}"
+                parts.append(
+                    MeshPart(
+                        name,
+                        vertex_count,
+                        vertex_count + len(position),
+                        face_count,
+                        face_count + len(triangles),
+                    )
+                )
+                vertex_count += len(position)
+                face_count += len(triangles)
+        import scipy.sparse  # only glTF rigs need it, and its import takes a while
+
+        weights = scipy.sparse.csr_array(
+            (np.concatenate(values), (np.concatenate(rows), np.concatenate(columns))),
+            shape=(vertex_count, num_columns),
+        )
+        weights.sum_duplicates()  # a joint listed twice for one vertex: the weights add
+        weights.eliminate_zeros()
+        return Mesh(np.concatenate(points), np.concatenate(faces), parts), weights
+
+    def _positions(self, primitive: dict, where: str, node: int, mesh: int) -> np.ndarray:
+        doc = self.doc
+        attributes = doc.get(primitive, "attributes", dict, where)
+        accessor = doc.index(attributes, "POSITION", "accessors", f"{where}.attributes")
+        positions = self._attribute(accessor, 3, f"{where}.attributes.POSITION")
+        targets = doc.get(primitive, "targets", list, where, [])
+        if targets:
+            morph = self._morph_weights(node, mesh, len(targets))
+            positions = positions.copy()
+            for t, target in enumerate(targets):
+                if morph[t] == 0.0 or not isinstance(target, dict) or "POSITION" not in target:
+                    continue
+                delta = self._attribute(
+                    doc.index(target, "POSITION", "accessors", f"{where}.targets[{t}]"),
+                    3,
+                    f"{where}.targets[{t}].POSITION",
+                )
+                if len(delta) != len(positions):
+                    raise doc.error(f"{where}.targets[{t}]", "has another vertex count")
+                positions += morph[t] * delta
+        if not np.all(np.isfinite(positions)):
+            raise doc.error(f"{where}.attributes.POSITION", "positions must be finite")
+        return positions
+
+    def _morph_weights(self, node: int, mesh: int, count: int) -> np.ndarray:
+        for spec, where in (
+            (self.doc.items("nodes")[node], f"nodes[{node}]"),
+            (self.doc.items("meshes")[mesh], f"meshes[{mesh}]"),
+        ):
+            if "weights" in spec:
+                return self._numbers(spec, "weights", count, where)
+        return np.zeros(count)
+
+    def _attribute(self, accessor: int, width: int, where: str) -> np.ndarray:
+        values = self.doc.accessor(accessor)
+        if values.ndim != 2 or values.shape[1] != width:
+            raise self.doc.error(where, f"expected VEC{width}, got shape {values.shape[1:]}")
+        spec = self.doc.items("accessors")[accessor]
+        if spec["componentType"] != 5126 and not self.quantized:
+            raise self.doc.error(
+                where, "integer vertex data needs the KHR_mesh_quantization extension"
+            )
+        return values
+
+    def _triangles(self, primitive: dict, where: str, vertices: int) -> np.ndarray:
+        doc = self.doc
+        mode = doc.get(primitive, "mode", int, where, TRIANGLES)
+        if mode not in (TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN):
+            raise doc.error(f"{where}.mode", f"mode {mode} is not a triangle mode (4, 5 or 6)")
+        if "indices" in primitive:
+            accessor = doc.index(primitive, "indices", "accessors", where)
+            indices = doc.accessor(accessor, as_float=False)
+            if indices.shape[1:] != (1,):
+                raise doc.error(f"{where}.indices", "indices must be SCALAR")
+            indices = indices.ravel()
+            if indices.max() >= vertices:
+                raise doc.error(
+                    f"{where}.indices", f"index {indices.max()} beyond its {vertices} vertices"
+                )
+        else:
+            indices = np.arange(vertices)
+        if mode == TRIANGLES and len(indices) % 3:
+            raise doc.error(where, f"{len(indices)} indices do not make whole triangles")
+        return triangulate(indices, mode)
+
+    def _influences(self, primitive: dict, where: str, vertices: int, num_joints: int):
+        """(joints, weights) of every JOINTS_n / WEIGHTS_n set side by side: (N, 4 S)."""
+        doc = self.doc
+        attributes = doc.get(primitive, "attributes", dict, where)
+        joints, weights = [], []
+        while f"JOINTS_{len(joints)}" in attributes:
+            n = len(joints)
+            for key in (f"JOINTS_{n}", f"WEIGHTS_{n}"):
+                if key not in attributes:
+                    raise doc.error(f"{where}.attributes", f"{key} is missing beside its pair")
+            joint_set = doc.accessor(
+                doc.index(attributes, f"JOINTS_{n}", "accessors", f"{where}.attributes"),
+                as_float=False,
+            )
+            weight_set = doc.accessor(
+                doc.index(attributes, f"WEIGHTS_{n}", "accessors", f"{where}.attributes")
+            )
+            for key, values in ((f"JOINTS_{n}", joint_set), (f"WEIGHTS_{n}", weight_set)):
+                if values.shape != (vertices, 4):
+                    raise doc.error(
+                        f"{where}.attributes.{key}",
+                        f"expected {vertices} VEC4 values, got {values.shape}",
+                    )
+            joints.append(joint_set)
+            weights.append(weight_set)
+        if not joints:
+            raise doc.error(f"{where}.attributes", "a skinned primitive needs JOINTS_0/WEIGHTS_0")
+        joints, weights = np.hstack(joints), np.hstack(weights)
+        if not np.all(np.isfinite(weights)) or np.any(weights < 0):
+            raise doc.error(f"{where}.attributes", "weights must be finite and non-negative")
+        used = weights != 0
+        if np.any(used & ((joints < 0) | (joints >= num_joints))):
+            bad = int(joints[used & ((joints < 0) | (joints >= num_joints))].max())
+            raise doc.error(
+                f"{where}.attributes", f"joint index {bad} is beyond the skin's {num_joints} joints"
+            )
+        return np.where(used, joints, 0), weights
+
+    def _inverse_bind_matrices(self, skin: int, joints: list[int], skeleton: Skeleton):
+        doc, where = self.doc, f"skins[{skin}]"
+        spec = doc.items("skins")[skin]
+        # Non-joint ancestors carry no weight: the inverse of their rest transform keeps
+        # them at rest, as for any rig without given bind matrices.
+        rest = skeleton.rest_world_transforms
+        ibms = np.linalg.inv(rest) if np.any(skeleton.rest_scales != 1) else rigid_inverse(rest)
+        if "inverseBindMatrices" in spec:
+            accessor = doc.index(spec, "inverseBindMatrices", "accessors", where)
+            given = doc.accessor(accessor)
+            if given.shape[1:] != (4, 4) or len(given) < len(joints):
+                raise doc.error(
+                    f"{where}.inverseBindMatrices",
+                    f"expected {len(joints)} MAT4, got {len(given)} of shape {given.shape[1:]}",
+                )
+            ibms[: len(joints)] = given[: len(joints)]
+            bottom = ibms[: len(joints), 3]
+            if not np.allclose(bottom, [0.0, 0.0, 0.0, 1.0], atol=1e-6):
+                raise doc.error(f"{where}.inverseBindMatrices", "last rows must be 0 0 0 1")
+            ibms[: len(joints), 3] = [0.0, 0.0, 0.0, 1.0]
+        else:
+            ibms[: len(joints)] = np.eye(4)  # the spec's default
+        if not np.all(np.isfinite(ibms)):
+            raise doc.error(f"{where}.inverseBindMatrices", "must be finite")
+        return ibms
+
+
+def triangulate(indices: np.ndarray, mode: int) -> np.ndarray:
+    """(T, 3) triangles of an index list in glTF ``mode`` 4, 5 (strip) or 6 (fan)."""
+    indices = np.asarray(indices, dtype=np.int64)
+    if mode == TRIANGLES:
+        return indices.reshape(-1, 3)
+    count = max(len(indices) - 2, 0)
+    i = np.arange(count)
+    if mode == TRIANGLE_STRIP:  # spec 3.7.2.1: p_i, p_{i+(1+i%2)}, p_{i+(2-i%2)}
+        return np.column_stack([indices[i], indices[i + 1 + i % 2], indices[i + 2 - i % 2]])
+    return np.column_stack([indices[i + 1], indices[i + 2], np.full(count, indices[0])])
+
+
+def _unique(names: list[str]) -> list[str]:
+    """Names made unique by numbering repeats ("Bone", "Bone (2)"), so poses match by name."""
+    seen: dict[str, int] = {}
+    taken = set(names)
+    out = []
+    for name in names:
+        if name not in seen:
+            seen[name] = 1
+            out.append(name)
+            continue
+        while True:
+            seen[name] += 1
+            candidate = f"{name} ({seen[name]})"
+            if candidate not in taken:
+                break
+        taken.add(candidate)
+        out.append(candidate)
+    return out
+
+
+def is_gltf(path: str | os.PathLike) -> bool:
+    """Whether ``path`` names a .gltf or .glb file (by its suffix, any case)."""
+    return os.fspath(path).lower().endswith(GLTF_SUFFIXES)
