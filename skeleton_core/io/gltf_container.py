@@ -242,7 +242,8 @@ class GltfDocument:
             if dtype.kind == "f":
                 raise self.error(f"{where}.componentType", "expected integers, got floats")
             return values.astype(np.int64)
-        out = values.astype(np.float64)
+        with np.errstate(invalid="ignore"):  # NaNs in the file: the callers check values
+            out = values.astype(np.float64)
         if normalized:
             out /= NORMALIZED_DIVISORS[component]
             if dtype.kind == "i":

@@ -135,8 +135,9 @@ class _Reader:
             ],
             dtype=np.float64,
         )
-        if array.shape != (count,) or not np.all(np.isfinite(array)):
-            raise self.doc.error(f"{where}.{key}", f"expected {count} finite numbers")
+        # glTF numbers are float32 (spec 3.3): larger ones are a broken file.
+        if array.shape != (count,) or not np.all(np.abs(array) <= np.finfo(np.float32).max):
+            raise self.doc.error(f"{where}.{key}", f"expected {count} finite float32 numbers")
         return array
 
     def _decompose(self, matrix: np.ndarray, where: str):

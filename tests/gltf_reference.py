@@ -1,0 +1,270 @@
+"""A plain, slow glTF reading written from the specification, and a builder of small files.
+
+Nothing here imports skeleton_core. The reader decodes accessors one element at a
+time with ``struct`` and walks the node tree recursively; skinning is the spec's
+``sum_j w_j * G_j * IBM_j * v`` for every vertex of every skinned primitive, in order.
+"""
+
+from __future__ import annotations
+
+import base64
+import itertools
+import json
+import math
+import struct
+import urllib.parse
+from pathlib import Path
+
+import numpy as np
+
+FORMATS = {5120: "b", 5121: "B", 5122: "h", 5123: "H", 5125: "I", 5126: "f"}
+SIZES = {5120: 1, 5121: 1, 5122: 2, 5123: 2, 5125: 4, 5126: 4}
+COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
+DIVISORS = {5120: 127.0, 5121: 255.0, 5122: 32767.0, 5123: 65535.0}
+
+
+def load(path: Path) -> tuple[dict, list[bytes]]:
+    """(JSON document, buffers) of a .gltf with data URIs or external files, or a .glb."""
+    data = Path(path).read_bytes()
+    binary = None
+    if data[:4] == b"glTF":
+        json_length = struct.unpack_from("<I", data, 12)[0]
+        document = json.loads(data[20 : 20 + json_length])
+        rest = 20 + json_length
+        if rest < len(data):
+            bin_length = struct.unpack_from("<I", data, rest)[0]
+            binary = data[rest + 8 : rest + 8 + bin_length]
+    else:
+        document = json.loads(data)
+    buffers = []
+    for spec in document.get("buffers", []):
+        uri = spec.get("uri")
+        if uri is None:
+            buffers.append(binary)
+        elif uri.startswith("data:"):
+            buffers.append(base64.b64decode(uri.split(",", 1)[1]))
+        else:
+            buffers.append((Path(path).parent / urllib.parse.unquote(uri)).read_bytes())
+    return document, buffers
+
+
+def accessor(document: dict, buffers: list[bytes], index: int) -> list[list[float]]:
+    """Accessor ``index`` element by element, normalised integers decoded, sparse applied."""
+    spec = document["accessors"][index]
+    kind, count = spec["componentType"], spec["count"]
+    width = COMPONENTS[spec["type"]]
+    values = [[0.0] * width for _ in range(count)]
+    if "bufferView" in spec:
+        view = document["bufferViews"][spec["bufferView"]]
+        buffer = buffers[view["buffer"]]
+        start = view.get("byteOffset", 0) + spec.get("byteOffset", 0)
+        stride = view.get("byteStride", SIZES[kind] * width)
+        for i in range(count):
+            for c in range(width):
+                offset = start + i * stride + c * SIZES[kind]
+                values[i][c] = struct.unpack_from("<" + FORMATS[kind], buffer, offset)[0]
+    if "sparse" in spec:
+        sparse = spec["sparse"]
+        indices = _packed(document, buffers, sparse["indices"], sparse["count"], 1)
+        replacements = _packed(
+            document, buffers, {**sparse["values"], "componentType": kind}, sparse["count"], width
+        )
+        for k, i in enumerate(indices):
+            values[int(i[0])] = list(replacements[k])
+    if spec.get("normalized"):
+        values = [[max(c / DIVISORS[kind], -1.0) for c in row] for row in values]
+    return values
+
+
+def _packed(document, buffers, spec, count, width) -> list[list[float]]:
+    view = document["bufferViews"][spec["bufferView"]]
+    buffer = buffers[view["buffer"]]
+    kind = spec["componentType"]
+    start = view.get("byteOffset", 0) + spec.get("byteOffset", 0)
+    fmt = "<" + FORMATS[kind] * width
+    size = SIZES[kind] * width
+    return [list(struct.unpack_from(fmt, buffer, start + i * size)) for i in range(count)]
+
+
+def quaternion_matrix(q) -> np.ndarray:
+    x, y, z, w = q
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def local_matrix(node: dict, rotation_override: np.ndarray | None = None) -> np.ndarray:
+    """The node's local matrix: ``matrix`` (column-major), else T R S. With
+    ``rotation_override`` (3, 3), T R' S instead (a posed node)."""
+    if "matrix" in node and rotation_override is None:
+        return np.array(node["matrix"], dtype=float).reshape(4, 4).T
+    if "matrix" in node:
+        m = np.array(node["matrix"], dtype=float).reshape(4, 4).T
+        t, scale = m[:3, 3], np.linalg.norm(m[:3, :3], axis=0)
+    else:
+        t = np.array(node.get("translation", [0, 0, 0]), dtype=float)
+        scale = np.array(node.get("scale", [1, 1, 1]), dtype=float)
+    rotation = (
+        quaternion_matrix(node.get("rotation", [0, 0, 0, 1]))
+        if rotation_override is None
+        else rotation_override
+    )
+    out = np.eye(4)
+    out[:3, :3] = rotation @ np.diag(scale)
+    out[:3, 3] = t
+    return out
+
+
+def global_matrices(document: dict, rotations: dict[int, np.ndarray] | None = None) -> list:
+    """G of every node, recursively from the roots; ``rotations`` overrides nodes' R."""
+    nodes = document["nodes"]
+    rotations = rotations or {}
+    parent = {c: i for i, n in enumerate(nodes) for c in n.get("children", [])}
+    out: list = [None] * len(nodes)
+
+    def visit(i: int, above: np.ndarray) -> None:
+        out[i] = above @ local_matrix(nodes[i], rotations.get(i))
+        for child in nodes[i].get("children", []):
+            visit(child, out[i])
+
+    for i in range(len(nodes)):
+        if i not in parent:
+            visit(i, np.eye(4))
+    return out
+
+
+def skinned_positions(
+    document: dict, buffers: list[bytes], skin: int, rotations=None
+) -> np.ndarray:
+    """sum_j w_j G_j IBM_j v for every vertex of every primitive of the nodes using
+    ``skin``, in node and primitive order; default morph weights applied first."""
+    spec = document["skins"][skin]
+    joints = spec["joints"]
+    if "inverseBindMatrices" in spec:
+        flat = accessor(document, buffers, spec["inverseBindMatrices"])
+        ibms = [np.array(m).reshape(4, 4).T for m in flat]
+    else:
+        ibms = [np.eye(4)] * len(joints)
+    globals_ = global_matrices(document, rotations)
+    matrices = [globals_[j] @ ibms[k] for k, j in enumerate(joints)]
+    out = []
+    for node in document["nodes"]:
+        if node.get("skin") != skin or "mesh" not in node:
+            continue
+        mesh = document["meshes"][node["mesh"]]
+        for primitive in mesh["primitives"]:
+            attributes = primitive["attributes"]
+            positions = np.array(accessor(document, buffers, attributes["POSITION"]))
+            targets = primitive.get("targets", [])
+            morph = node.get("weights", mesh.get("weights", [0.0] * len(targets)))
+            for t, target in enumerate(targets):
+                positions += morph[t] * np.array(accessor(document, buffers, target["POSITION"]))
+            sets = 0
+            while f"JOINTS_{sets}" in attributes:
+                sets += 1
+            joint_sets = [
+                accessor(document, buffers, attributes[f"JOINTS_{s}"]) for s in range(sets)
+            ]
+            weight_sets = [
+                accessor(document, buffers, attributes[f"WEIGHTS_{s}"]) for s in range(sets)
+            ]
+            for i, v in enumerate(positions):
+                total = np.zeros(4)
+                for s in range(sets):
+                    for c in range(4):
+                        w = weight_sets[s][i][c]
+                        if w:
+                            total += w * (matrices[int(joint_sets[s][i][c])] @ np.append(v, 1.0))
+                out.append(total[:3])
+    return np.array(out)
+
+
+# --- building small files -----------------------------------------------------------
+
+
+class Builder:
+    """Assemble a glTF document and one binary buffer from numpy arrays."""
+
+    def __init__(self) -> None:
+        self.doc: dict = {"asset": {"version": "2.0"}, "buffers": [], "bufferViews": []}
+        self.doc["accessors"] = []
+        self.blob = bytearray()
+
+    def view(self, data: bytes, stride: int | None = None, target: int | None = None) -> int:
+        while len(self.blob) % 4:
+            self.blob.append(0)
+        spec = {"buffer": 0, "byteOffset": len(self.blob), "byteLength": len(data)}
+        if stride:
+            spec["byteStride"] = stride
+        if target:
+            spec["target"] = target
+        self.blob.extend(data)
+        self.doc["bufferViews"].append(spec)
+        return len(self.doc["bufferViews"]) - 1
+
+    def accessor(self, array, kind: int, type_: str, normalized: bool = False, **extra) -> int:
+        array = np.asarray(array)
+        dtype = {5120: "<i1", 5121: "<u1", 5122: "<i2", 5123: "<u2", 5125: "<u4", 5126: "<f4"}[kind]
+        data = np.ascontiguousarray(array, dtype=dtype)
+        spec = {
+            "bufferView": self.view(data.tobytes()),
+            "componentType": kind,
+            "count": len(array),
+            "type": type_,
+            **extra,
+        }
+        if normalized:
+            spec["normalized"] = True
+        if type_ == "VEC3" and kind == 5126:
+            spec["min"] = data.min(axis=0).tolist()
+            spec["max"] = data.max(axis=0).tolist()
+        self.doc["accessors"].append(spec)
+        return len(self.doc["accessors"]) - 1
+
+    def write(self, path: Path, glb: bool = False) -> Path:
+        self.doc["buffers"] = [{"byteLength": len(self.blob)}]
+        if glb:
+            text = json.dumps(self.doc).encode()
+            text += b" " * (-len(text) % 4)
+            blob = bytes(self.blob) + b"\0" * (-len(self.blob) % 4)
+            body = struct.pack("<II", len(text), 0x4E4F534A) + text
+            body += struct.pack("<II", len(blob), 0x004E4942) + blob
+            path.write_bytes(struct.pack("<4sII", b"glTF", 2, 12 + len(body)) + body)
+        else:
+            encoded = base64.b64encode(bytes(self.blob)).decode()
+            self.doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + encoded
+            path.write_text(json.dumps(self.doc))
+        return path
+
+
+def chain_document(builder: Builder, joints: int = 3, carrier: bool = False) -> dict:
+    """Nodes for a chain of ``joints`` joints along +y (each 1 unit), a quarter turn of
+    rest rotation on joint 1, optionally a non-joint node between joints 0 and 1."""
+    turn = [0.0, 0.0, math.sin(math.pi / 8), math.cos(math.pi / 8)]
+    nodes = [{"name": "mesh", "mesh": 0, "skin": 0}]
+    chain = []
+    for k in range(joints):
+        node = {"name": f"j{k}", "translation": [0.0, 1.0 if k else 0.0, 0.0]}
+        if k == 1:
+            node["rotation"] = turn
+        chain.append(len(nodes))
+        nodes.append(node)
+    if carrier:
+        nodes.append({"name": "carrier", "translation": [0.5, 0.0, 0.0], "scale": [1, 2, 1]})
+        carrier_index = len(nodes) - 1
+        nodes[chain[0]]["children"] = [carrier_index]
+        nodes[carrier_index]["children"] = [chain[1]]
+        for a, b in itertools.pairwise(chain[1:]):
+            nodes[a]["children"] = [b]
+    else:
+        for a, b in itertools.pairwise(chain):
+            nodes[a]["children"] = [b]
+    builder.doc["nodes"] = nodes
+    builder.doc["scenes"] = [{"nodes": [0, chain[0]]}]
+    builder.doc["scene"] = 0
+    builder.doc["skins"] = [{"joints": chain}]
+    return builder.doc

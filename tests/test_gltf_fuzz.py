@@ -1,0 +1,112 @@
+"""Mutated glTF files: a load either succeeds or raises RigFormatError, and never hangs."""
+
+from __future__ import annotations
+
+import copy
+import json
+import random
+import struct
+import time
+from pathlib import Path
+
+import gltf_reference as gref
+import pytest
+from test_gltf_format import SAMPLES, gltf_dir  # noqa: F401 - the fixture
+
+from skeleton_core import Rig, RigFormatError, load_rig
+
+MUTATIONS_PER_SAMPLE = 120
+SECONDS_PER_LOAD = 2.0
+ODD_VALUES = [
+    None,
+    -1,
+    0,
+    3,
+    2**31,
+    10**15,
+    -(10**15),
+    1.5,
+    float("-1e308"),
+    "x",
+    "",
+    [],
+    {},
+    True,
+    [0] * 20,
+    {"a": 1},
+]
+
+
+def paths_in(value, prefix=()):
+    """Every (path, value) in a JSON tree, containers included."""
+    yield prefix, value
+    if isinstance(value, dict):
+        for key, child in value.items():
+            if key != "uri":  # keep the buffers: their bytes get mutated below
+                yield from paths_in(child, (*prefix, key))
+    elif isinstance(value, list):
+        for k, child in enumerate(value):
+            yield from paths_in(child, (*prefix, k))
+
+
+def mutate_json(document: dict, rng: random.Random) -> dict:
+    document = copy.deepcopy(document)
+    for _ in range(rng.randint(1, 3)):
+        paths = [p for p, _ in paths_in(document) if p]
+        path = rng.choice(paths)
+        parent = document
+        for key in path[:-1]:
+            parent = parent[key]
+        if rng.random() < 0.25 and isinstance(parent, dict):
+            del parent[path[-1]]
+        else:
+            parent[path[-1]] = copy.deepcopy(rng.choice(ODD_VALUES))
+    return document
+
+
+def to_glb(document: dict, buffers: list[bytes]) -> bytes:
+    """The same file as a GLB, buffer 0 in the binary chunk."""
+    document = copy.deepcopy(document)
+    document["buffers"][0].pop("uri")
+    text = json.dumps(document).encode()
+    text += b" " * (-len(text) % 4)
+    blob = buffers[0] + b"\0" * (-len(buffers[0]) % 4)
+    body = struct.pack("<II", len(text), 0x4E4F534A) + text
+    body += struct.pack("<II", len(blob), 0x004E4942) + blob
+    return struct.pack("<4sII", b"glTF", 2, 12 + len(body)) + body
+
+
+def load_checked(path: Path) -> None:
+    start = time.perf_counter()
+    try:
+        assert isinstance(load_rig(path), Rig)
+    except RigFormatError as error:
+        assert str(error).startswith(str(path))
+    assert time.perf_counter() - start < SECONDS_PER_LOAD, "a mutated file took too long"
+
+
+@pytest.mark.parametrize("sample", SAMPLES)
+def test_json_mutations_raise_only_format_errors(gltf_dir, tmp_path, sample):  # noqa: F811
+    document = json.loads((gltf_dir / f"{sample}.gltf").read_text())
+    rng = random.Random(sample)
+    path = tmp_path / "mutant.gltf"
+    for _ in range(MUTATIONS_PER_SAMPLE):
+        path.write_text(json.dumps(mutate_json(document, rng)))
+        load_checked(path)
+
+
+@pytest.mark.parametrize("sample", SAMPLES)
+def test_byte_mutations_of_gltf_and_glb_raise_only_format_errors(gltf_dir, tmp_path, sample):  # noqa: F811
+    source = gltf_dir / f"{sample}.gltf"
+    document, buffers = gref.load(source)
+    rng = random.Random(f"bytes {sample}")
+    for suffix, original in ((".gltf", source.read_bytes()), (".glb", to_glb(document, buffers))):
+        path = tmp_path / f"mutant{suffix}"
+        for _ in range(MUTATIONS_PER_SAMPLE // 2):
+            data = bytearray(original)
+            for _ in range(rng.randint(1, 8)):
+                data[rng.randrange(len(data))] = rng.randrange(256)
+            if rng.random() < 0.2:
+                data = data[: rng.randrange(len(data))]
+            path.write_bytes(bytes(data))
+            load_checked(path)
