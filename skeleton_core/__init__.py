@@ -8,7 +8,7 @@ Pure numpy (with scipy and compiled C kernels): no Qt, no VTK.
 - ``native``: the compiled kernels' typed face.
 """
 
-from .deform import DEFORMERS, Deformer, SkinWeights, VertexNormals
+from .deform import DEFORMERS, Deformer, Influences, SkinWeights, VertexNormals
 from .deform.posed_mesh import PosedMesh
 from .errors import RigFormatError
 from .io import (
@@ -19,6 +19,7 @@ from .io import (
     read_skel,
     rig_paths,
     write_attach,
+    write_glb,
     write_obj,
     write_pose,
     write_skel,
@@ -31,6 +32,7 @@ __all__ = [
     "DEFORMERS",
     "BoneBoxes",
     "Deformer",
+    "Influences",
     "MatrixStack",
     "Mesh",
     "MeshPart",
@@ -51,6 +53,7 @@ __all__ = [
     "read_skel",
     "rig_paths",
     "write_attach",
+    "write_glb",
     "write_obj",
     "write_pose",
     "write_skel",

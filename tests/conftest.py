@@ -29,6 +29,7 @@ for _variable, _folder in (
     os.environ[_variable] = str(SANDBOX / _folder)
 os.environ.setdefault("QT_QPA_PLATFORM", "xcb")  # a real X server (Xvfb): VTK needs OpenGL
 MODEL_NAMES = ("Model1", "Model2", "Model3", "Model4")
+GLTF_SAMPLES = ("RiggedSimple", "RiggedFigure", "SimpleSkin")
 
 # The machine is shared and noisy: time limits per example would only flake.
 settings.register_profile(
@@ -52,6 +53,25 @@ def models_dir() -> Path:
         pytest.fail(
             f"the 6.837 rigs are missing from {path} ({', '.join(missing)}): "
             "set RIGSCOPE_DATA or place them in ../shared/data/models",
+            pytrace=False,
+        )
+    return path
+
+
+def real_gltf_dir() -> Path:
+    """The Khronos glTF samples: ``gltf`` beside the models folder."""
+    return real_models_dir().parent / "gltf"
+
+
+@pytest.fixture(scope="session")
+def gltf_dir() -> Path:
+    """The folder of the shared glTF samples. Missing data fails the test; it never skips."""
+    path = real_gltf_dir()
+    missing = [n for n in GLTF_SAMPLES if not (path / f"{n}.gltf").is_file()]
+    if missing:
+        pytest.fail(
+            f"the glTF samples are missing from {path} ({', '.join(missing)}): "
+            "place them in ../shared/data/gltf beside the models",
             pytrace=False,
         )
     return path
@@ -186,5 +206,7 @@ def dialogs(monkeypatch):
     monkeypatch.setattr(box, "critical", record("critical", box.StandardButton.Ok))
     monkeypatch.setattr(box, "question", record("question", box.StandardButton.No))
     monkeypatch.setattr(box, "information", record("information", box.StandardButton.Ok))
+    # A choice (which skin of a glTF file): recorded and cancelled.
+    monkeypatch.setattr(QtWidgets.QInputDialog, "getItem", record("getItem", ("", False)))
     yield shown
     assert not shown, f"unexpected dialogs: {shown}"

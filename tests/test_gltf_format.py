@@ -5,31 +5,18 @@ from __future__ import annotations
 import copy
 import json
 import math
-import os
 from pathlib import Path
 
 import gltf_reference as gref
 import numpy as np
 import pytest
 import reference as ref
+from conftest import GLTF_SAMPLES as SAMPLES
 
 from skeleton_core import RigFormatError, load_rig
 from skeleton_core.io.gltf_format import gltf_skins, triangulate
 
-SAMPLES = ("RiggedSimple", "RiggedFigure", "SimpleSkin")
 FLOAT, UBYTE, USHORT, UINT, SHORT, BYTE = 5126, 5121, 5123, 5125, 5122, 5120
-
-
-@pytest.fixture(scope="session")
-def gltf_dir() -> Path:
-    """The shared Khronos samples. Missing data fails the test; it never skips."""
-    env = os.environ.get("RIGSCOPE_DATA")
-    base = Path(env).parent if env else Path(__file__).resolve().parents[2] / "shared" / "data"
-    path = base / "gltf"
-    missing = [s for s in SAMPLES if not (path / f"{s}.gltf").is_file()]
-    if missing:
-        pytest.fail(f"the glTF samples are missing from {path}: {missing}", pytrace=False)
-    return path
 
 
 def node_of_joint(document: dict, rig) -> dict[int, int]:

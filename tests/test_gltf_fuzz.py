@@ -11,7 +11,7 @@ from pathlib import Path
 
 import gltf_reference as gref
 import pytest
-from test_gltf_format import SAMPLES, gltf_dir  # noqa: F401 - the fixture
+from conftest import GLTF_SAMPLES as SAMPLES
 
 from skeleton_core import Rig, RigFormatError, load_rig
 
@@ -86,7 +86,7 @@ def load_checked(path: Path) -> None:
 
 
 @pytest.mark.parametrize("sample", SAMPLES)
-def test_json_mutations_raise_only_format_errors(gltf_dir, tmp_path, sample):  # noqa: F811
+def test_json_mutations_raise_only_format_errors(gltf_dir, tmp_path, sample):
     document = json.loads((gltf_dir / f"{sample}.gltf").read_text())
     rng = random.Random(sample)
     path = tmp_path / "mutant.gltf"
@@ -96,7 +96,7 @@ def test_json_mutations_raise_only_format_errors(gltf_dir, tmp_path, sample):  #
 
 
 @pytest.mark.parametrize("sample", SAMPLES)
-def test_byte_mutations_of_gltf_and_glb_raise_only_format_errors(gltf_dir, tmp_path, sample):  # noqa: F811
+def test_byte_mutations_of_gltf_and_glb_raise_only_format_errors(gltf_dir, tmp_path, sample):
     source = gltf_dir / f"{sample}.gltf"
     document, buffers = gref.load(source)
     rng = random.Random(f"bytes {sample}")

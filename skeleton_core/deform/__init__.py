@@ -10,7 +10,7 @@ import importlib
 
 from .base import Deformer
 from .normals import VertexNormals
-from .skin_weights import SkinWeights
+from .skin_weights import Influences, SkinWeights
 
 # method name -> "module:class"; a leading dot means a module of this package.
 DEFORMERS: dict[str, str] = {
@@ -27,4 +27,4 @@ def deformer_class(method: str) -> type[Deformer]:
     return getattr(importlib.import_module(module, __name__), cls)
 
 
-__all__ = ["DEFORMERS", "Deformer", "SkinWeights", "VertexNormals", "deformer_class"]
+__all__ = ["DEFORMERS", "Deformer", "Influences", "SkinWeights", "VertexNormals", "deformer_class"]

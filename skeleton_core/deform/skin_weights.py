@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..sparse import csr_parts
@@ -14,6 +16,37 @@ FIXED_WIDTH = 4
 TABLE_STRIDE = 16
 
 
+@dataclass(frozen=True)
+class Influences:
+    """Per-vertex influence lists, as glTF stores them: ``joints`` (N, K) int and
+    ``weights`` (N, K) float, zero weights being padding, for ``num_joints`` joints.
+
+    Equivalent to the (N, J) matrix with w_ij summed over i's entries for joint j, and
+    bound without building it.
+    """
+
+    joints: np.ndarray
+    weights: np.ndarray
+    num_joints: int
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (len(self.joints), self.num_joints)
+
+    def to_csr(self):
+        """The (N, J) scipy.sparse.csr_array: repeated joints summed, zeros dropped."""
+        import scipy.sparse
+
+        rows = np.repeat(np.arange(len(self.joints)), self.joints.shape[1])
+        matrix = scipy.sparse.csr_array(
+            (self.weights.ravel().astype(np.float64), (rows, self.joints.ravel())),
+            shape=self.shape,
+        )
+        matrix.sum_duplicates()
+        matrix.eliminate_zeros()
+        return matrix
+
+
 class SkinWeights:
     """(N, J) weights laid out for the kernel, zeros dropped.
 
@@ -22,11 +55,17 @@ class SkinWeights:
     With at most FIXED_WIDTH influences per vertex (layout "fixed4") the pairs sit
     in (N, 4) arrays padded with zero weights; otherwise (layout "csr") in CSR rows.
 
-    weights: (N, J) dense ndarray or scipy.sparse.
+    weights: (N, J) dense ndarray or scipy.sparse, or Influences.
     """
 
     def __init__(self, weights) -> None:
-        indptr, indices, data, shape = csr_parts(weights)
+        if isinstance(weights, Influences) and weights.joints.shape[1] <= FIXED_WIDTH:
+            self._fixed_from_influences(weights)
+            return
+        if isinstance(weights, Influences):
+            indptr, indices, data, shape = _influence_parts(weights)
+        else:
+            indptr, indices, data, shape = csr_parts(weights)
         # Checked in float64, before the float32 copy could turn -1e-50 into -0.0.
         if not np.all(np.isfinite(data)) or np.any(data < 0):
             raise ValueError("weights must be finite and non-negative")
@@ -59,6 +98,36 @@ class SkinWeights:
             if array is not None:
                 array.flags.writeable = False
 
+    def _fixed_from_influences(self, influences: Influences) -> None:
+        """Up to 4 influences per vertex are already the fixed layout: no CSR detour
+        (a million-vertex glTF binds several times faster)."""
+        joints = np.asarray(influences.joints)
+        weights = np.asarray(influences.weights)
+        if joints.shape != weights.shape or joints.ndim != 2:
+            raise ValueError(f"influence joints {joints.shape} and weights {weights.shape} differ")
+        if not np.all(np.isfinite(weights)) or np.any(weights < 0):
+            raise ValueError("weights must be finite and non-negative")
+        if np.any(weights > np.finfo(np.float32).max):
+            raise ValueError("weights must lie within float32 range (|w| < 3.4e38)")
+        used = weights != 0
+        joints = np.where(used, joints, 0)
+        if joints.size and (joints.min() < 0 or joints.max() >= influences.num_joints):
+            raise ValueError(f"influence joints must lie in 0..{influences.num_joints - 1}")
+        count, width = joints.shape
+        self.shape = influences.shape
+        self.layout = "fixed4"
+        self.indptr = None
+        self.table_offsets = np.zeros((count, FIXED_WIDTH), dtype=np.uint32)
+        self.table_offsets[:, :width] = joints * TABLE_STRIDE
+        self.weights = np.zeros((count, FIXED_WIDTH), dtype=np.float32)
+        self.weights[:, :width] = weights
+        counts = used.sum(axis=1)
+        self.nnz = int(counts.sum())
+        self.max_influences = int(counts.max()) if count else 0
+        self.row_sums = weights.sum(axis=1, dtype=np.float64)
+        for array in (self.table_offsets, self.weights):
+            array.flags.writeable = False
+
     def rows_using(self, joints: np.ndarray) -> np.ndarray:
         """(N,) bool: the vertices with non-zero weight on any of the (J,) bool ``joints``."""
         used = joints[self.table_offsets // TABLE_STRIDE] & (self.weights > 0)
@@ -72,3 +141,18 @@ class SkinWeights:
         """Bytes of weights the kernel reads per pose: offsets, weights, row pointers."""
         extra = self.indptr.nbytes if self.indptr is not None else 0
         return self.table_offsets.nbytes + self.weights.nbytes + extra
+
+
+def _influence_parts(influences: Influences):
+    """CSR parts (indptr, indices, data, shape) of influence lists, zeros dropped and
+    repeated joints kept (the kernels add them up)."""
+    joints = np.asarray(influences.joints)
+    weights = np.asarray(influences.weights, dtype=np.float64)
+    if joints.shape != weights.shape or joints.ndim != 2:
+        raise ValueError(f"influence joints {joints.shape} and weights {weights.shape} differ")
+    used = weights != 0
+    if np.any(used & ((joints < 0) | (joints >= influences.num_joints))):
+        raise ValueError(f"influence joints must lie in 0..{influences.num_joints - 1}")
+    counts = used.sum(axis=1)
+    indptr = np.concatenate([[0], np.cumsum(counts)])
+    return indptr, joints[used].astype(np.int64), weights[used], influences.shape

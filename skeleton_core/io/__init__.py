@@ -1,6 +1,7 @@
 """File formats: the 6.837 rig files (.skel, .obj, .attach), glTF 2.0, and pose files."""
 
 from .attach_format import read_attach, write_attach
+from .gltf_export import write_glb
 from .gltf_format import GLTF_SUFFIXES, GltfSkin, gltf_skins, read_gltf
 from .obj_format import read_obj, write_obj
 from .pose_file import read_pose, write_pose
@@ -20,6 +21,7 @@ __all__ = [
     "read_skel",
     "rig_paths",
     "write_attach",
+    "write_glb",
     "write_obj",
     "write_pose",
     "write_skel",

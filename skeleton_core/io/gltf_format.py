@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..deform.skin_weights import Influences
 from ..model.mesh import Mesh, MeshPart
 from ..model.rig import Rig
 from ..model.skeleton import Skeleton
@@ -263,7 +264,7 @@ class _Reader:
         return skeleton, nodes
 
     def _mesh(self, meshes: list[tuple[int, int]], num_joints: int, num_columns: int):
-        points, faces, parts, rows, columns, values = [], [], [], [], [], []
+        points, faces, parts, joint_lists, weight_lists = [], [], [], [], []
         vertex_count = face_count = 0
         for node, mesh in meshes:
             mesh_spec = self.doc.items("meshes")[mesh]
@@ -275,9 +276,8 @@ class _Reader:
                 joints, weights = self._influences(primitive, where, len(position), num_joints)
                 points.append(position)
                 faces.append(triangles + vertex_count)
-                rows.append(np.repeat(np.arange(len(position)) + vertex_count, joints.shape[1]))
-                columns.append(joints.ravel())
-                values.append(weights.ravel())
+                joint_lists.append(joints)
+                weight_lists.append(weights)
                 name = f"{mesh_name or f'mesh {mesh}'}/{k}"
                 parts.append(
                     MeshPart(
@@ -290,15 +290,13 @@ class _Reader:
                 )
                 vertex_count += len(position)
                 face_count += len(triangles)
-        import scipy.sparse  # only glTF rigs need it, and its import takes a while
-
-        weights = scipy.sparse.csr_array(
-            (np.concatenate(values), (np.concatenate(rows), np.concatenate(columns))),
-            shape=(vertex_count, num_columns),
+        width = max(j.shape[1] for j in joint_lists)  # primitives may have fewer sets
+        influences = Influences(
+            np.concatenate([_padded(j, width) for j in joint_lists]),
+            np.concatenate([_padded(w, width) for w in weight_lists]),
+            num_columns,
         )
-        weights.sum_duplicates()  # a joint listed twice for one vertex: the weights add
-        weights.eliminate_zeros()
-        return Mesh(np.concatenate(points), np.concatenate(faces), parts), weights
+        return Mesh(np.concatenate(points), np.concatenate(faces), parts), influences
 
     def _positions(self, primitive: dict, where: str, node: int, mesh: int) -> np.ndarray:
         doc = self.doc
@@ -428,6 +426,13 @@ class _Reader:
         if not np.all(np.isfinite(ibms)):
             raise doc.error(f"{where}.inverseBindMatrices", "must be finite")
         return ibms
+
+
+def _padded(values: np.ndarray, width: int) -> np.ndarray:
+    """(N, K) values widened with zero columns to (N, width)."""
+    if values.shape[1] == width:
+        return values
+    return np.hstack([values, np.zeros((len(values), width - values.shape[1]), values.dtype)])
 
 
 def triangulate(indices: np.ndarray, mode: int) -> np.ndarray:

@@ -8,6 +8,7 @@ from functools import cached_property
 import numpy as np
 
 from ..deform import Deformer, SkinWeights, VertexNormals, deformer_class
+from ..deform.skin_weights import Influences
 from ..sparse import issparse
 from .mesh import Mesh
 from .pose import Pose
@@ -44,7 +45,8 @@ class Rig:
     """A skeleton, a skin mesh, (N, J) weights (root column included) and the
     (J, 4, 4) inverse bind matrices: skinning matrices are M_j = W_j(pose) IBM_j.
 
-    ``weights`` is kept as given (dense ndarray or scipy.sparse); the kernels
+    ``weights`` is kept as given (dense ndarray or scipy.sparse, or per-vertex
+    ``Influences``, which ``rig.weights`` turns into a sparse matrix); the kernels
     use their own compact copy, ``skin_weights``. Weights are used as loaded: see
     ``normalized``. ``inverse_bind_matrices`` are general affine; by default the
     inverse of the rest pose's world transforms, so the rest pose leaves the skin
@@ -60,7 +62,7 @@ class Rig:
         *,
         inverse_bind_matrices: np.ndarray | None = None,
     ) -> None:
-        if not issparse(weights):
+        if not (issparse(weights) or isinstance(weights, Influences)):
             weights = np.asarray(weights, dtype=np.float64)
         shape = (mesh.num_vertices, skeleton.num_joints)
         if weights.shape != shape:
@@ -69,7 +71,7 @@ class Rig:
             )
         self.skeleton = skeleton
         self.mesh = mesh
-        self.weights = weights
+        self._weights = weights
         self.name = name
         self.skin_weights = SkinWeights(weights)
         if np.any(np.abs(mesh.vertices) > np.finfo(np.float32).max):
@@ -82,6 +84,14 @@ class Rig:
 
     def __repr__(self) -> str:
         return f"Rig({self.name!r}, {self.skeleton.num_joints} joints, {self.mesh!r})"
+
+    @property
+    def weights(self):
+        """The (N, J) weights: as given, or a scipy.sparse matrix of given Influences
+        (built on first use)."""
+        if isinstance(self._weights, Influences):
+            self._weights = self._weights.to_csr()
+        return self._weights
 
     @property
     def num_vertices(self) -> int:
