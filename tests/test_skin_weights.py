@@ -1,0 +1,71 @@
+"""Influences (per-vertex lists, as glTF stores them) bind like the (N, J) matrix they mean."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from skeleton_core import Influences, Mesh, Rig, Skeleton
+from skeleton_core.deform.skin_weights import SkinWeights
+
+
+def matrix_of(joints: np.ndarray, weights: np.ndarray, num_joints: int) -> np.ndarray:
+    """The (N, J) matrix the lists mean, summed entry by entry."""
+    out = np.zeros((len(joints), num_joints))
+    for i in range(len(joints)):
+        for j, w in zip(joints[i], weights[i], strict=True):
+            out[i, j] += w
+    return out
+
+
+@given(st.integers(0, 2**32 - 1), st.integers(1, 8))
+def test_influences_skin_like_their_matrix(seed, width):
+    rng = np.random.default_rng(seed)
+    count, num_joints = 30, 5
+    joints = rng.integers(0, num_joints, size=(count, width))
+    weights = rng.random((count, width)) * (rng.random((count, width)) < 0.7)
+    influences = Influences(joints, weights, num_joints)
+    dense = matrix_of(joints, weights, num_joints)
+    np.testing.assert_allclose(influences.to_csr().toarray(), dense)
+
+    skeleton = Skeleton(rng.normal(size=(num_joints, 3)), [-1, 0, 1, 1, 3])
+    mesh = Mesh(rng.normal(size=(count, 3)), [])
+    angles = rng.uniform(-2, 2, size=(num_joints, 3))
+    from_lists = Rig(skeleton, mesh, influences)
+    from_matrix = Rig(skeleton, mesh, dense)
+    np.testing.assert_allclose(from_lists.skin(angles), from_matrix.skin(angles), atol=1e-5)
+    np.testing.assert_allclose(from_lists.skin_weights.row_sums, dense.sum(axis=1))
+    np.testing.assert_allclose(from_lists.weights.toarray(), dense)
+    moved = np.array([False, True, False, False, False])
+    np.testing.assert_array_equal(
+        from_lists.skin_weights.rows_using(moved), from_matrix.skin_weights.rows_using(moved)
+    )
+
+
+def test_up_to_four_influences_take_the_fixed_layout():
+    weights = SkinWeights(Influences(np.array([[0, 1, 0]]), np.array([[0.5, 0.5, 0.0]]), 2))
+    assert weights.layout == "fixed4" and weights.max_influences == 2 and weights.nnz == 2
+    np.testing.assert_array_equal(weights.table_offsets, [[0, 16, 0, 0]])
+
+
+@pytest.mark.parametrize(
+    ("joints", "weights", "match"),
+    [
+        ([[0, 7]], [[0.5, 0.5]], "influence joints must lie in 0..1"),
+        ([[0, 1]], [[0.5, -0.5]], "finite and non-negative"),
+        ([[0, 1]], [[np.nan, 0.5]], "finite and non-negative"),
+        ([[0, 1, 0, 1, 0]], [[0.1, 0.1, 0.1, 0.1, -1]], "finite and non-negative"),
+        ([[0, 9, 0, 1, 0]], [[0.1, 0.1, 0.1, 0.1, 0.1]], "influence joints must lie"),
+    ],
+)
+def test_bad_influences_are_refused(joints, weights, match):
+    with pytest.raises(ValueError, match=match):
+        SkinWeights(Influences(np.array(joints), np.array(weights), 2))
+
+
+def test_a_padding_joint_index_is_ignored():
+    # Zero weights are padding, whatever joint they name.
+    weights = SkinWeights(Influences(np.array([[1, 99]]), np.array([[1.0, 0.0]]), 2))
+    np.testing.assert_array_equal(weights.table_offsets, [[16, 0, 0, 0]])
