@@ -12,6 +12,11 @@ GUI_PACKAGES := libxcb-cursor0 libxcb-icccm4 libxcb-image0 libxcb-keysyms1 libxc
 BUILD_PACKAGES := gcc libc6-dev
 # ...and the virtual X server the tests run under.
 TEST_PACKAGES := $(GUI_PACKAGES) xvfb xauth
+# Node.js and npm run the Khronos glTF validator the export tests use. Asked of apt only
+# when `node` or `npm` is missing: NodeSource's nodejs bundles npm and conflicts with
+# Debian's npm package, so requiring both packages would replace a working Node.js.
+NODE_PACKAGES := nodejs npm
+GLTF_VALIDATOR := gltf-validator@2.0.0-dev.3.10
 
 .PHONY: run test bench lint sample clean
 
@@ -32,11 +37,19 @@ $(VENV)/.installed-test: pyproject.toml $(KERNELS) | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $@ $(VENV)/.installed-run
 
+# The validator goes into the venv (.venv/node_modules), outside the tracked files;
+# scripts/validate_gltf.mjs finds it there.
+$(VENV)/.installed-validator: Makefile | $(BIN)/python
+	@command -v node >/dev/null && command -v npm >/dev/null \
+		|| scripts/system-packages $(NODE_PACKAGES)
+	npm install --prefix $(VENV) --no-save --no-audit --no-fund --loglevel=error $(GLTF_VALIDATOR)
+	touch $@
+
 run: $(VENV)/.installed-run
 	@scripts/system-packages $(GUI_PACKAGES)
 	$(BIN)/rigscope $(ARGS)
 
-test: $(VENV)/.installed-test
+test: $(VENV)/.installed-test $(VENV)/.installed-validator
 	@scripts/system-packages $(TEST_PACKAGES)
 	xvfb-run --auto-servernum --server-args="-screen 0 1280x1024x24" \
 		$(BIN)/python -m pytest $(PYTEST_ARGS)

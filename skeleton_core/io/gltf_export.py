@@ -13,9 +13,10 @@
   face gives one), and JOINTS_n / WEIGHTS_n in as many sets of four as the part's most
   influenced vertex needs, largest weight first, padded with joint 0 and weight 0.
   Every non-zero weight is written (as float32, what the skinning kernels use).
-- Weights are written as the rig has them. glTF requires each vertex's weights to sum
-  to 1 (the Khronos validator's ACCESSOR_WEIGHTS_NON_NORMALIZED error, within 2e-7 per
-  weight); export ``rig.normalized()`` for a file that validates when they do not.
+- glTF requires each vertex's weights to sum to 1 (the Khronos validator's
+  ACCESSOR_WEIGHTS_NON_NORMALIZED error, within 2e-7 per weight), so ``write_glb``
+  normalises the rows as it writes them (the 6.837 rows drift from 1 by up to 4e-4);
+  ``normalize_weights=False`` writes them exactly as the rig has them.
 - Every accessor has its own buffer view, 4-byte aligned, in the GLB's one BIN chunk.
 
 Skinning the file as the spec says, ``sum_j w_j * G_joint_j * IBM_j * v``, gives
@@ -57,14 +58,22 @@ MAX_UNSIGNED_BYTE_JOINTS = 256
 MAX_UNSIGNED_SHORT_JOINTS = 65536
 
 
-def write_glb(path: str | os.PathLike, rig: Rig, pose: Pose | np.ndarray | None = None) -> None:
+def write_glb(
+    path: str | os.PathLike,
+    rig: Rig,
+    pose: Pose | np.ndarray | None = None,
+    normalize_weights: bool = True,
+) -> None:
     """Write ``rig`` as a skinned .glb, its nodes at ``pose`` (a Pose, (J, 3) Euler
-    radians, or None for the rest pose).
+    radians, or None for the rest pose), its weight rows normalised to sum to 1 as glTF
+    requires (unless ``normalize_weights`` is False).
 
     The write is atomic: a failure leaves an existing file at ``path`` untouched.
     ValueError if the rig cannot be expressed in glTF (weight on a non-joint node, no
     joints, more than 65,536 of them, a mesh part whose faces leave its vertex range).
     """
+    if normalize_weights:
+        rig = rig.normalized()
     atomic_write_bytes(path, glb_bytes(rig, pose))
 
 
@@ -128,7 +137,9 @@ def gltf_document(rig: Rig, pose: Pose | np.ndarray | None = None) -> tuple[dict
     }
 
     points = np.asarray(rig.rest_points, dtype="<f4")
-    normals = rig.vertex_normals.compute(rig.rest_points)
+    # A scratch buffer of our own: the shared default may be in use on another thread.
+    scratch = np.empty((len(rig.mesh.faces), 3), dtype=np.float32)
+    normals = rig.vertex_normals.compute(rig.rest_points, face_normals=scratch)
     normals[~np.any(normals != 0, axis=1)] = (0.0, 0.0, 1.0)  # the spec wants unit normals
     influence_joints, influence_weights, counts = _influence_table(rig, skin_index, joint_dtype)
 
