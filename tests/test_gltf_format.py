@@ -485,8 +485,8 @@ def broken(tmp_path: Path, change) -> Path:
             r"nodes\[1\]\.translation: expected 3 finite float32 numbers",
         ),
         (
-            lambda d: d["meshes"][0]["primitives"][0].update(mode=1),
-            r"meshes\[0\]\.primitives\[0\]\.mode: mode 1 is not a triangle mode",
+            lambda d: d["meshes"][0]["primitives"][0].update(mode=7),
+            r"meshes\[0\]\.primitives\[0\]\.mode: mode 7 is not a glTF primitive mode",
         ),
         (
             lambda d: d["meshes"][0]["primitives"][0]["attributes"].pop("JOINTS_0"),
@@ -542,3 +542,18 @@ def test_truncated_or_garbage_files_are_format_errors(tmp_path, data):
     path.write_bytes(data)
     with pytest.raises(RigFormatError, match=str(path)):
         load_rig(path)
+
+
+def test_points_and_lines_add_vertices_but_no_faces(tmp_path):
+    builder = gref.Builder()
+    doc = gref.chain_document(builder)
+    strip_mesh(builder)
+    points = copy.deepcopy(doc["meshes"][0]["primitives"][0])
+    points["mode"] = 0
+    del points["indices"]
+    doc["meshes"][0]["primitives"].append(points)
+    path = write(tmp_path, builder)
+    rig = load_rig(path)
+    assert rig.num_vertices == 16 and len(rig.mesh.faces) == 6
+    assert rig.mesh.parts[1].face_start == rig.mesh.parts[1].face_stop == 6
+    check_against_reference(path)

@@ -6,7 +6,10 @@ baselines.
     memory floor (``np.copyto`` of as many bytes as skinning reads and writes);
 (b) FK alone on a 1,000-joint skeleton with rest rotations and scales, and the
     comparisons of (a) on a synthetic rig of 1,000,000 vertices and 64 joints;
-(c) loading Model1 against ``trimesh.load`` of its .obj alone;
+(c) loading Model1 against ``trimesh.load`` of its .obj alone; RiggedFigure.gltf against
+    ``trimesh.load`` of the same file (which skips the skin); a 1,000,000-vertex,
+    64-joint .glb from our exporter against the floor: reading its bytes plus one
+    ``np.frombuffer`` copy of each accessor it uses;
 (d) start-up in a fresh process: what importing skeleton_core adds.
 
 Uses skeleton_core's public names only, and never imports Qt, VTK or pyvista.
@@ -18,6 +21,7 @@ import itertools
 import json
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import replace
@@ -36,7 +40,7 @@ from common import (
     one_line,
 )
 
-from skeleton_core import Mesh, Rig, Skeleton, load_rig
+from skeleton_core import Mesh, Rig, Skeleton, load_rig, write_glb
 
 LOOP_SAMPLE = 500  # vertices the Python loop runs on before extrapolating to N
 POSE_RANGE = 0.5  # radians: poses are uniform in [-POSE_RANGE, POSE_RANGE] per axis
@@ -63,7 +67,11 @@ def random_parents(rng: np.random.Generator, num_joints: int) -> np.ndarray:
 
 
 def synthetic_rig(
-    num_vertices: int, num_joints: int = 64, influences: int = 4, seed: int = 0
+    num_vertices: int,
+    num_joints: int = 64,
+    influences: int = 4,
+    seed: int = 0,
+    faces: bool = False,
 ) -> Rig:
     """A deterministic random rig: a random joint tree, vertices uniform in [-1, 1]^3, and
     each vertex bound to ``influences`` distinct random joints by positive weights summing to 1.
@@ -89,7 +97,9 @@ def synthetic_rig(
         shape=(num_vertices, num_joints),
     )
     skeleton = Skeleton(offsets, parents)
-    return Rig(skeleton, Mesh(vertices, np.zeros((0, 3), dtype=np.int64)), csr, name="synthetic")
+    # With ``faces``, two random triangles per vertex (a mesh's usual ratio).
+    triangles = rng.integers(0, num_vertices, size=(2 * num_vertices if faces else 0, 3))
+    return Rig(skeleton, Mesh(vertices, triangles), csr, name="synthetic")
 
 
 def synthetic_skeleton(num_joints: int = BIG_SKELETON_JOINTS, seed: int = 0) -> Skeleton:
@@ -354,6 +364,72 @@ def load_rows(base: Path, config: BenchConfig) -> list[Row]:
     return [Row(section, case, ours, baseline, "> 1×", baseline > ours, note)]
 
 
+def gltf_load_rows(base: Path, config: BenchConfig) -> list[Row]:
+    """(c): loading glTF rigs: a shared sample against trimesh, and a big .glb of our
+    exporter against the floor of reading it (target ≤ 2×)."""
+    found = []
+    sample = base.parent.parent / "gltf" / "RiggedFigure.gltf"
+    section = "(c) load RiggedFigure.gltf"
+    case = "`load_rig` (skeleton, skin, weights) vs `trimesh.load(gltf)` (mesh only)"
+    fns: dict[str, Callable[[], object]] = {"ours": lambda: load_rig(sample)}
+    try:
+        import trimesh
+    except ImportError:
+        ours = median_times(fns, config.rounds_load, warmup=1)["ours"]
+        found.append(Row(section, case, ours, "trimesh not installed"))
+    else:
+        fns["trimesh"] = lambda: trimesh.load(str(sample))
+        times = median_times(fns, config.rounds_load, warmup=1)
+        note = f"trimesh {trimesh.__version__}; the file in the OS cache"
+        found.append(
+            Row(
+                section,
+                case,
+                times["ours"],
+                times["trimesh"],
+                "> 1×",
+                times["trimesh"] > times["ours"],
+                note,
+            )
+        )
+
+    rig = synthetic_rig(config.synthetic_vertices, faces=True)
+    with tempfile.TemporaryDirectory(prefix="rigscope-bench-") as folder:
+        path = Path(folder) / "synthetic.glb"
+        write_glb(path, rig)
+        fns = {"ours": lambda: load_rig(path), "floor": glb_floor(path)}
+        times = median_times(fns, max(config.rounds_load // 2, 3), warmup=1)
+        size = path.stat().st_size
+    section = f"(c) load {rig.num_vertices:,} v, {rig.num_joints} j .glb"
+    case = "`load_rig` vs the floor (read the bytes, one `np.frombuffer` copy per accessor)"
+    factor = times["ours"] / times["floor"]
+    note = f"{format_size(size)} written by `write_glb`; {factor:.2f}× the floor"
+    found.append(
+        Row(section, case, times["ours"], times["floor"], "ours ≤ 2× floor", factor <= 2.0, note)
+    )
+    return found
+
+
+def glb_floor(path: Path) -> Callable[[], None]:
+    """Read the file, then copy out every accessor's bytes with one np.frombuffer each."""
+    data = path.read_bytes()
+    json_length = int.from_bytes(data[12:16], "little")
+    document = json.loads(data[20 : 20 + json_length])
+    body = 20 + json_length + 8  # the BIN chunk's data
+    ranges = []
+    for accessor in document["accessors"]:
+        view = document["bufferViews"][accessor["bufferView"]]
+        start = body + view.get("byteOffset", 0) + accessor.get("byteOffset", 0)
+        ranges.append((start, view["byteLength"]))
+
+    def floor() -> None:
+        raw = path.read_bytes()
+        for start, length in ranges:
+            np.frombuffer(raw, np.uint8, length, start).copy()
+
+    return floor
+
+
 # Runs in a fresh interpreter, ``python -c SCRIPT MODEL_BASE BENCH_DIR``: times the imports
 # and the first calls, then (with common's timer, imported only then) steady calls.
 _STARTUP_SCRIPT = r"""
@@ -448,5 +524,6 @@ def rows(base: Path, config: BenchConfig) -> list[Row]:
     found += skeleton_fk_rows(config)
     found += synthetic_rows(config)
     found += load_rows(base, config)
+    found += gltf_load_rows(base, config)
     found += startup_rows(base, config)
     return found

@@ -121,10 +121,14 @@ class SkinWeights:
         self.table_offsets[:, :width] = joints * TABLE_STRIDE
         self.weights = np.zeros((count, FIXED_WIDTH), dtype=np.float32)
         self.weights[:, :width] = weights
-        counts = used.sum(axis=1)
+        # Column by column: numpy's reductions along a 4-wide axis are slow.
+        counts = np.zeros(count, dtype=np.int64)
+        self.row_sums = np.zeros(count)
+        for column in range(width):
+            counts += used[:, column]
+            self.row_sums += weights[:, column]
         self.nnz = int(counts.sum())
         self.max_influences = int(counts.max()) if count else 0
-        self.row_sums = weights.sum(axis=1, dtype=np.float64)
         for array in (self.table_offsets, self.weights):
             array.flags.writeable = False
 

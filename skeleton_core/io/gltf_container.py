@@ -61,7 +61,7 @@ class GltfDocument:
     def __init__(self, path: str | os.PathLike) -> None:
         self.path = Path(path)
         data = read_bytes(path)
-        self._bin_chunk: bytes | None = None
+        self._bin_chunk: memoryview | None = None
         if data[:4] == GLB_MAGIC:
             text = self._split_glb(data)
         else:
@@ -126,7 +126,9 @@ class GltfDocument:
     # --- GLB ----------------------------------------------------------------------
 
     def _split_glb(self, data: bytes) -> bytes:
-        """The JSON chunk of a binary glTF; keeps the BIN chunk for buffer 0."""
+        """The JSON chunk of a binary glTF; keeps the BIN chunk (a view, not a copy) for
+        buffer 0."""
+        view = memoryview(data)
         if len(data) < 20:
             raise self.error(None, "a GLB file needs a 12-byte header and a JSON chunk")
         _, version, length = struct.unpack_from("<4sII", data, 0)
@@ -134,19 +136,19 @@ class GltfDocument:
             raise self.error(None, f"GLB version {version}, not 2")
         if length > len(data):
             raise self.error(None, f"the GLB header says {length} bytes; the file has {len(data)}")
-        chunks: list[tuple[int, bytes]] = []
+        chunks: list[tuple[int, memoryview]] = []
         offset = 12
         while offset + 8 <= length:
             size, kind = struct.unpack_from("<II", data, offset)
             if offset + 8 + size > length:
                 raise self.error(None, f"GLB chunk {len(chunks)} runs past the end of the file")
-            chunks.append((kind, data[offset + 8 : offset + 8 + size]))
+            chunks.append((kind, view[offset + 8 : offset + 8 + size]))
             offset += 8 + size
         if not chunks or chunks[0][0] != GLB_JSON_CHUNK:
             raise self.error(None, "a GLB file must start with a JSON chunk")
         if len(chunks) > 1 and chunks[1][0] == GLB_BIN_CHUNK:
             self._bin_chunk = chunks[1][1]
-        return chunks[0][1]
+        return bytes(chunks[0][1])
 
     # --- buffers and views -------------------------------------------------------
 
@@ -210,10 +212,11 @@ class GltfDocument:
 
     # --- accessors -----------------------------------------------------------------
 
-    def accessor(self, index: int, as_float: bool = True) -> np.ndarray:
+    def accessor(self, index: int, as_float: bool = True, float_dtype=np.float64) -> np.ndarray:
         """Accessor ``index`` decoded: (count, n) for scalars and vectors, (count, n, n)
-        row-major for matrices. Floats (normalised integers decoded, as float64) when
-        ``as_float``; else the integer components as int64."""
+        row-major for matrices. Floats of ``float_dtype`` (normalised integers decoded) when
+        ``as_float``; else the integer components as stored (possibly a read-only view
+        of the file's bytes)."""
         where = f"accessors[{index}]"
         spec = self.items("accessors")[index]
         component = self.get(spec, "componentType", int, where)
@@ -241,9 +244,9 @@ class GltfDocument:
         if not as_float:
             if dtype.kind == "f":
                 raise self.error(f"{where}.componentType", "expected integers, got floats")
-            return values.astype(np.int64)
+            return values
         with np.errstate(invalid="ignore"):  # NaNs in the file: the callers check values
-            out = values.astype(np.float64)
+            out = values.astype(float_dtype)
         if normalized:
             out /= NORMALIZED_DIVISORS[component]
             if dtype.kind == "i":

@@ -6,7 +6,8 @@
   marked ``is_joint = False``.
 - The skinned mesh node's own transform is ignored (spec 3.7.3); every mesh node
   bound to the skin, and each of its primitives, is merged into one Mesh whose
-  ``parts`` remember them. Strips and fans become triangles.
+  ``parts`` remember them. Strips and fans become triangles; points and lines add
+  their vertices (skinned and coloured like any) but no faces.
 - Default morph weights (the node's, else the mesh's) are applied before skinning.
 - Skinning is ``sum_j w_j * G_joint_j * IBM_j * v``: G from the node graph, the IBMs from
   the file (identity when absent).
@@ -29,6 +30,7 @@ from .gltf_container import GltfDocument
 GLTF_SUFFIXES = (".gltf", ".glb")
 SUPPORTED_REQUIRED_EXTENSIONS = {"KHR_mesh_quantization"}
 TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN = 4, 5, 6
+POINTS_AND_LINES = (0, 1, 2, 3)  # their vertices are skinned, but they make no faces
 # Quaternions this far from unit length are renormalised (float32 exporters); further
 # off, the file is wrong.
 QUATERNION_TOLERANCE = 1e-3
@@ -275,7 +277,7 @@ class _Reader:
                 triangles = self._triangles(primitive, where, len(position))
                 joints, weights = self._influences(primitive, where, len(position), num_joints)
                 points.append(position)
-                faces.append(triangles + vertex_count)
+                faces.append(triangles + vertex_count if vertex_count else triangles)
                 joint_lists.append(joints)
                 weight_lists.append(weights)
                 name = f"{mesh_name or f'mesh {mesh}'}/{k}"
@@ -292,11 +294,12 @@ class _Reader:
                 face_count += len(triangles)
         width = max(j.shape[1] for j in joint_lists)  # primitives may have fewer sets
         influences = Influences(
-            np.concatenate([_padded(j, width) for j in joint_lists]),
-            np.concatenate([_padded(w, width) for w in weight_lists]),
+            _joined([_padded(j, width) for j in joint_lists]),
+            _joined([_padded(w, width) for w in weight_lists]),
             num_columns,
         )
-        return Mesh(np.concatenate(points), np.concatenate(faces), parts), influences
+        # Fresh arrays of ours (decoded, offset or joined): the Mesh may keep them.
+        return Mesh(_joined(points), _joined(faces), parts, copy=False), influences
 
     def _positions(self, primitive: dict, where: str, node: int, mesh: int) -> np.ndarray:
         doc = self.doc
@@ -345,8 +348,10 @@ class _Reader:
     def _triangles(self, primitive: dict, where: str, vertices: int) -> np.ndarray:
         doc = self.doc
         mode = doc.get(primitive, "mode", int, where, TRIANGLES)
+        if mode in POINTS_AND_LINES:
+            return np.zeros((0, 3), dtype=np.int64)
         if mode not in (TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN):
-            raise doc.error(f"{where}.mode", f"mode {mode} is not a triangle mode (4, 5 or 6)")
+            raise doc.error(f"{where}.mode", f"mode {mode} is not a glTF primitive mode (0 to 6)")
         if "indices" in primitive:
             accessor = doc.index(primitive, "indices", "accessors", where)
             indices = doc.accessor(accessor, as_float=False)
@@ -378,7 +383,8 @@ class _Reader:
                 as_float=False,
             )
             weight_set = doc.accessor(
-                doc.index(attributes, f"WEIGHTS_{n}", "accessors", f"{where}.attributes")
+                doc.index(attributes, f"WEIGHTS_{n}", "accessors", f"{where}.attributes"),
+                float_dtype=np.float32,  # what the kernels use
             )
             for key, values in ((f"JOINTS_{n}", joint_set), (f"WEIGHTS_{n}", weight_set)):
                 if values.shape != (vertices, 4):
@@ -390,16 +396,20 @@ class _Reader:
             weights.append(weight_set)
         if not joints:
             raise doc.error(f"{where}.attributes", "a skinned primitive needs JOINTS_0/WEIGHTS_0")
-        joints, weights = np.hstack(joints), np.hstack(weights)
-        if not np.all(np.isfinite(weights)) or np.any(weights < 0):
+        joints = joints[0] if len(joints) == 1 else np.hstack(joints)
+        weights = weights[0] if len(weights) == 1 else np.hstack(weights)
+        if not (np.isfinite(weights).all() and weights.min() >= 0):
             raise doc.error(f"{where}.attributes", "weights must be finite and non-negative")
-        used = weights != 0
-        if np.any(used & ((joints < 0) | (joints >= num_joints))):
-            bad = int(joints[used & ((joints < 0) | (joints >= num_joints))].max())
-            raise doc.error(
-                f"{where}.attributes", f"joint index {bad} is beyond the skin's {num_joints} joints"
-            )
-        return np.where(used, joints, 0), weights
+        if joints.max() >= num_joints or joints.min() < 0:
+            beyond = ((joints >= num_joints) | (joints < 0)) & (weights != 0)
+            if beyond.any():
+                raise doc.error(
+                    f"{where}.attributes",
+                    f"joint index {int(joints[beyond].max())} is beyond the skin's "
+                    f"{num_joints} joints",
+                )
+            joints = np.where(weights != 0, joints, 0)  # padding may name any joint
+        return joints, weights
 
     def _inverse_bind_matrices(self, skin: int, joints: list[int], skeleton: Skeleton):
         doc, where = self.doc, f"skins[{skin}]"
@@ -426,6 +436,11 @@ class _Reader:
         if not np.all(np.isfinite(ibms)):
             raise doc.error(f"{where}.inverseBindMatrices", "must be finite")
         return ibms
+
+
+def _joined(arrays: list[np.ndarray]) -> np.ndarray:
+    """The arrays one after another (the one array itself when alone: no copy)."""
+    return arrays[0] if len(arrays) == 1 else np.concatenate(arrays)
 
 
 def _padded(values: np.ndarray, width: int) -> np.ndarray:

@@ -24,14 +24,23 @@ class Mesh:
     """A triangle mesh. vertices: (N, 3) float64; faces: (F, 3) int64, 0-based.
 
     parts: the MeshParts it was merged from, in order, covering every vertex and face;
-    by default one part holding everything.
+    by default one part holding everything. The arrays are copied unless ``copy`` is
+    False.
     """
 
     def __init__(
-        self, vertices: np.ndarray, faces: np.ndarray, parts: Sequence[MeshPart] | None = None
+        self,
+        vertices: np.ndarray,
+        faces: np.ndarray,
+        parts: Sequence[MeshPart] | None = None,
+        *,
+        copy: bool = True,
     ) -> None:
-        vertices = np.array(vertices, dtype=np.float64)
-        faces = np.array(faces, dtype=np.int64)
+        # copy=False: a reader hands over arrays it made and drops (no second copy of a
+        # million-vertex mesh); they become read-only here.
+        take = np.array if copy else np.asarray
+        vertices = take(vertices, dtype=np.float64)
+        faces = take(faces, dtype=np.int64)
         if faces.size == 0:
             faces = faces.reshape(0, 3)
         if vertices.ndim != 2 or vertices.shape[1] != 3:
