@@ -36,7 +36,7 @@ from common import (
     one_line,
 )
 
-from skeleton_core import Mesh, Rig, Skeleton, load_rig
+from skeleton_core import Mesh, Rig, Skeleton, load_rig, write_glb
 
 SECTION = "(e) app"
 WINDOW_SIZE = (1024, 768)
@@ -147,9 +147,14 @@ def measure_window() -> list[Row]:
     width, height = viewport.plotter.width(), viewport.plotter.height()
 
     model1, big = load_rig(models_dir() / MODEL), big_rig()
+    # The same rig as a glTF file of our exporter, read back: glTF rest TRS and IBMs.
+    gltf_path = Path(tempfile.mkdtemp(prefix="rigscope-bench-")) / f"{MODEL}.glb"
+    write_glb(gltf_path, model1)
+    model1_gltf = load_rig(gltf_path)
     first_child = 1  # the pelvis-like joint: in both rigs it moves nearly every vertex
     for label, rig, joint, target_ms, draw in (
         (f"{MODEL}, a hip", model1, 8, 2.0, True),
+        (f"{MODEL} as .glb (glTF rest TRS and IBMs), a hip", model1_gltf, 8, 2.0, False),
         (f"{BIG_VERTICES:,}-vertex rig, its first joint", big, first_child, 50.0, True),
         (
             f"{BIG_VERTICES:,}-vertex rig, a joint near the tip",
