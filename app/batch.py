@@ -12,7 +12,7 @@ from app.scene import Scene, configure_plotter
 from app.state import ViewerState
 from skeleton_core import Mesh, write_obj
 
-EXPORT_SUFFIXES = (".obj", ".ply", ".stl", ".vtp")
+EXPORT_SUFFIXES = (".obj", ".ply", ".stl", ".vtp", ".glb")
 
 
 def render_screenshot(
@@ -55,12 +55,20 @@ def _keep_visible(camera: pv.Camera, shown_aspect: float, image_aspect: float) -
 
 
 def export_posed_mesh(state: ViewerState, path: str | os.PathLike) -> None:
-    """Write the state's posed skin as OBJ (original vertex order and faces), PLY, STL or VTP."""
+    """Write the state's posed skin as OBJ (original vertex order and faces), PLY, STL or
+    VTP; or, as .glb, the whole rig (skeleton, skin, weights) in its pose."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in EXPORT_SUFFIXES:
         raise ValueError(f"cannot export {path.name}: use one of {', '.join(EXPORT_SUFFIXES)}")
     rig = state.rig
+    if suffix == ".glb":
+        try:
+            from skeleton_core import write_glb  # imported here: the exporter is optional
+        except ImportError:
+            raise ValueError("this version of skeleton_core cannot write .glb files") from None
+        write_glb(path, rig, state.pose)
+        return
     points = rig.skin(state.pose)
     if suffix == ".obj":
         write_obj(path, Mesh(points, rig.mesh.faces))

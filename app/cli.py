@@ -31,23 +31,44 @@ def _size(text: str) -> tuple[int, int]:
     return width, height
 
 
+def _skin_index(text: str) -> int:
+    try:
+        index = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a skin is an index from 0, not {text!r}") from None
+    if index < 0:
+        raise argparse.ArgumentTypeError(f"a skin is an index from 0, not {index}")
+    return index
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="rigscope",
-        description="Look inside a skinned character: skeleton, skin and weights (6.837 rigs).",
+        description="Look inside a skinned character: skeleton, skin and weights "
+        "(6.837 rigs and glTF 2.0 files).",
         epilog="With --screenshot or --export, nothing is shown: the work is done off-screen "
         "and rigscope exits (0 on success, 2 on any error).",
     )
     parser.add_argument(
         "model",
         nargs="?",
-        help="rig to open: base path (path/Model1) or any of its "
-        ".skel/.obj/.attach files (default: the bundled sample)",
+        help="rig to open: a 6.837 rig's base path (path/Model1) or any of its "
+        ".skel/.obj/.attach files, or a .gltf/.glb file (default: the bundled sample)",
+    )
+    parser.add_argument(
+        "--skin",
+        type=_skin_index,
+        metavar="K",
+        help="which skin of a glTF file holding several, by index from 0 (default: the "
+        "window asks; batch mode takes the one with the most skinned vertices)",
     )
     parser.add_argument("--pose", metavar="POSE.json", help="pose file to apply")
     parser.add_argument("--screenshot", metavar="OUT.png", help="render an image and exit")
     parser.add_argument(
-        "--export", metavar="OUT", help="write the posed mesh (.obj, .ply, .stl or .vtp) and exit"
+        "--export",
+        metavar="OUT",
+        help="write the posed mesh (.obj, .ply, .stl or .vtp) or the posed rig (.glb, "
+        "binary glTF) and exit",
     )
     parser.add_argument(
         "--size",
@@ -94,12 +115,21 @@ def main(argv: list[str] | None = None) -> int:
 
 def load_state(args: argparse.Namespace):
     """The ViewerState the flags describe. Raises UsageError with a one-line reason."""
+    from app import rig_source
     from app.resources import SAMPLE_RIG
     from app.state import ViewerState, to_radians
-    from skeleton_core import RigFormatError, load_rig, read_pose
+    from skeleton_core import RigFormatError, read_pose
 
+    model = args.model or SAMPLE_RIG
+    skin = getattr(args, "skin", None)
     try:
-        rig = load_rig(args.model or SAMPLE_RIG)
+        if skin is not None:
+            found = rig_source.skins(model)
+            try:
+                rig_source.check_skin(model, skin, found)
+            except RigFormatError as error:
+                raise UsageError(f"--skin: {error}") from None
+        rig = rig_source.load(model, skin)
         state = ViewerState()
         state.set_rig(rig)
         if args.pose:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 
 from PySide6 import QtCore, QtWidgets
@@ -13,7 +14,19 @@ from app.pose_document import PoseDocument
 from app.state import ViewerState
 from app.viewport import Viewport
 
-MESH_FILTER = "Wavefront OBJ (*.obj);;Stanford PLY (*.ply);;STL (*.stl);;VTK PolyData (*.vtp)"
+MESH_FILTER = (
+    "Wavefront OBJ (*.obj);;Stanford PLY (*.ply);;STL (*.stl);;VTK PolyData (*.vtp);;"
+    "Binary glTF (*.glb)"
+)
+
+
+def with_filter_suffix(path: str, chosen_filter: str) -> str:
+    """``path``, given the chosen filter's suffix if it was typed without one
+    ("posed" with "Binary glTF (*.glb)" is "posed.glb")."""
+    found = re.search(r"\(\*(\.\w+)", chosen_filter or "")
+    if Path(path).suffix or not found:
+        return path
+    return path + found.group(1)
 
 
 class ExportCommands(QtCore.QObject):
@@ -40,11 +53,11 @@ class ExportCommands(QtCore.QObject):
         if self.state.rig is None:
             return
         suggested = str(Path(self.document.folder()) / f"{self.state.rig.name}-posed.obj")
-        path, _ = QtWidgets.QFileDialog.getSaveFileName(
+        path, chosen = QtWidgets.QFileDialog.getSaveFileName(
             self.window, "Export Posed Mesh", suggested, MESH_FILTER
         )
         if path:
-            self.export_mesh(path)
+            self.export_mesh(with_filter_suffix(path, chosen))
 
     def export_mesh(self, path: str | os.PathLike) -> bool:
         try:

@@ -72,7 +72,8 @@ def run_window(args: argparse.Namespace) -> int:
     # and the rig is fitted to the real window size, not a 0x0 one. The screen gets
     # its first frame from the event loop, after the rig is in.
     window.show()
-    if not (args.model and window.open_rig(args.model)):
+    skin = getattr(args, "skin", None)
+    if not (args.model and window.open_rig(args.model, skin)):
         window.open_rig(SAMPLE_RIG)
     if args.mode:
         window.state.set_display_mode(DisplayMode(args.mode))

@@ -1,12 +1,18 @@
-"""The joint hierarchy as a tree: one row per joint, showing its name and index."""
+"""The joint hierarchy as a tree: one row per joint, showing its name and index.
+
+Nodes that are not joints of the skin (``skeleton.is_joint`` False: a glTF ancestor
+such as a Z_UP or Armature node) are greyed, with a tooltip saying why, but stay
+selectable and editable: rotating one moves every joint below it.
+"""
 
 from __future__ import annotations
 
-from PySide6 import QtCore, QtWidgets
+from PySide6 import QtCore, QtGui, QtWidgets
 
 from app.state import ViewerState
 
 JOINT_ROLE = QtCore.Qt.ItemDataRole.UserRole
+NOT_A_JOINT_TIP = "not a joint of the skin: moves its children, has no weights"
 
 
 class JointTree(QtWidgets.QTreeWidget):
@@ -37,12 +43,19 @@ class JointTree(QtWidgets.QTreeWidget):
         self.blockSignals(True)
         self.clear()
         self._items = [None] * skeleton.num_joints  # type: ignore[list-item]
+        greyed = self.palette().brush(
+            QtGui.QPalette.ColorGroup.Disabled, QtGui.QPalette.ColorRole.Text
+        )
         for joint in skeleton.order:  # parents first, so every parent item exists
             parent = skeleton.parents[joint]
             owner = self._items[parent] if parent >= 0 else self.invisibleRootItem()
             item = QtWidgets.QTreeWidgetItem(owner, [skeleton.names[joint], str(joint)])
             item.setData(0, JOINT_ROLE, int(joint))
             item.setTextAlignment(1, QtCore.Qt.AlignmentFlag.AlignRight)
+            if not skeleton.is_joint[joint]:
+                for column in (0, 1):
+                    item.setForeground(column, greyed)
+                    item.setToolTip(column, NOT_A_JOINT_TIP)
             self._items[joint] = item
         self.expandAll()
         self.blockSignals(False)

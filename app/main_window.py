@@ -13,6 +13,7 @@ from pathlib import Path
 
 from PySide6 import QtCore, QtGui, QtWidgets
 
+from app import rig_source
 from app.actions import build_menus, help_text
 from app.export_commands import ExportCommands
 from app.joint_tree import JointTree
@@ -24,9 +25,12 @@ from app.resources import SAMPLE_RIG
 from app.rotation_editor import RotationEditor
 from app.state import COLORMAPS, DisplayMode, ViewerState
 from app.viewport import Viewport
-from skeleton_core import RigFormatError, load_rig
+from skeleton_core import RigFormatError
 
-RIG_FILTER = "6.837 rigs (*.skel *.obj *.attach);;All files (*)"
+RIG_FILTER = (
+    "Rigs (*.skel *.obj *.attach *.gltf *.glb);;6.837 rigs (*.skel *.obj *.attach);;"
+    "glTF (*.gltf *.glb);;All files (*)"
+)
 STATUS_MS = 5000  # how long a status-bar message stays
 
 
@@ -59,6 +63,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
     # The pose document's entry points.
     rig_path = _Forward("document")
+    rig_skin = _Forward("document")
     pose_path = _Forward("document")
     ask_before_discarding = _Forward("document", writable=True)
     choose_pose = _Forward("document")
@@ -178,13 +183,22 @@ class MainWindow(QtWidgets.QMainWindow):
         if path:
             self.open_rig(path)
 
-    def open_rig(self, path: str | os.PathLike) -> bool:
-        """Load and show a rig (base path or any of its three files).
+    def open_rig(self, path: str | os.PathLike, skin: int | None = None) -> bool:
+        """Load and show a rig: a base path or any of a 6.837 rig's three files, or a
+        .gltf / .glb file. ``skin`` picks one of a glTF file's skins by index; left None,
+        a file with several asks which (cancelling keeps the current rig).
 
         On failure, show why in a message box and keep the current rig unchanged.
         """
         try:
-            rig = load_rig(path)
+            found = rig_source.skins(path)
+            if skin is None and len(found) > 1:
+                skin = self.choose_skin(path, found)
+                if skin is None:
+                    return False
+            elif skin is not None:
+                rig_source.check_skin(path, skin, found)
+            rig = rig_source.load(path, skin)
         except RigFormatError as error:
             QtWidgets.QMessageBox.critical(self, "Cannot open rig", str(error))
             return False
@@ -207,7 +221,9 @@ class MainWindow(QtWidgets.QMainWindow):
                 state.select_joint(previous[2])
             QtWidgets.QMessageBox.critical(self, "Cannot show rig", f"{path}: {error}")
             return False
-        self.document.begin(Path(path))
+        # The skin is part of the document's name only where there was a choice, so a
+        # one-skin file is one document however it was opened.
+        self.document.begin(Path(path), skin if len(found) > 1 else None)
         self.preferences.add_recent_model(str(path))
         report = rig.weights_report()
         self.weights_label.setText(str(report))
@@ -217,6 +233,21 @@ class MainWindow(QtWidgets.QMainWindow):
         )
         self.document.offer_recovery()
         return True
+
+    def choose_skin(self, path: str | os.PathLike, found: list) -> int | None:
+        """Ask which of a file's skins to open; its index, or None if cancelled."""
+        labels = rig_source.skin_labels(found)
+        text, ok = QtWidgets.QInputDialog.getItem(
+            self,
+            "Choose a skin",
+            f"{Path(path).name} holds {len(found)} skins. Open which one?",
+            labels,
+            rig_source.default_skin(found),
+            False,
+        )
+        if not ok or text not in labels:
+            return None
+        return found[labels.index(text)].index
 
     def fill_recent_menu(self, menu: QtWidgets.QMenu) -> None:
         """File → Open Recent, filled as it opens."""

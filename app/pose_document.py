@@ -21,8 +21,9 @@ class PoseDocument(QtCore.QObject):
     """The open rig's pose and the file it is saved to.
 
     The document owns the undo stack, and the stack's clean state is the document's:
-    clean means saved (or never edited). ``rig_path`` is the rig's file, ``pose_path``
-    the pose file "Save" writes to (None until one is opened or saved). Dialogs open
+    clean means saved (or never edited). ``rig_path`` is the rig's file (``rig_skin`` the
+    skin chosen from it, when it holds several), ``pose_path`` the pose file "Save"
+    writes to (None until one is opened or saved). Dialogs open
     over ``window``; the window shows ``title_changed`` and ``status_message``.
     """
 
@@ -38,6 +39,7 @@ class PoseDocument(QtCore.QObject):
         self.recovery = recovery
         self.window = window
         self.rig_path: Path | None = None
+        self.rig_skin: int | None = None
         self.pose_path: Path | None = None
         self.ask_before_discarding = True  # tests switch the Save/Discard/Cancel prompt off
         state.rig_changed.connect(self._update_title)
@@ -67,17 +69,20 @@ class PoseDocument(QtCore.QObject):
 
     # --- a rig opens, a rig closes ---------------------------------------------------
 
-    def begin(self, rig_path: str | os.PathLike) -> None:
-        """A new rig is shown: the old one's document ends, the new one starts clean."""
+    def begin(self, rig_path: str | os.PathLike, skin: int | None = None) -> None:
+        """A new rig is shown: the old one's document ends, the new one starts clean.
+        ``skin``: which of the file's skins, if it holds several (part of the document's
+        identity: each skin has its own recovery file)."""
         self.leave()
         self.rig_path = Path(rig_path)
+        self.rig_skin = skin
         self.undo_stack.clear()
         self._update_title()
 
     def leave(self) -> None:
         """The current rig's edits are saved or discarded: drop its recovery file."""
         if self.rig_path is not None:
-            self.recovery.discard(self.rig_path)
+            self.recovery.discard(self.rig_path, self.rig_skin)
         self.pose_path = None
 
     def maybe_keep_changes(self) -> bool:
@@ -159,21 +164,21 @@ class PoseDocument(QtCore.QObject):
         if self.state.rig is None or self.rig_path is None:
             return
         if self.undo_stack.isClean():
-            self.recovery.discard(self.rig_path)
+            self.recovery.discard(self.rig_path, self.rig_skin)
         else:
             self.recovery.schedule(
-                self.rig_path, self.state.rig.skeleton, self.state.pose_degrees()
+                self.rig_path, self.state.rig.skeleton, self.state.pose_degrees(), self.rig_skin
             )
 
     def offer_recovery(self) -> None:
         """If a crash left an unsaved pose for this rig, offer to restore it."""
-        found = self.recovery.find(self.rig_path)
+        found = self.recovery.find(self.rig_path, self.rig_skin)
         if found is None:
             return
         try:
             degrees = read_pose(found, self.state.rig.skeleton)
         except RigFormatError:
-            self.recovery.discard(self.rig_path)  # unreadable: nothing to offer
+            self.recovery.discard(self.rig_path, self.rig_skin)  # unreadable: nothing to offer
             return
         stamp = QtCore.QDateTime.fromSecsSinceEpoch(int(found.stat().st_mtime)).toString()
         answer = QtWidgets.QMessageBox.question(
@@ -187,4 +192,4 @@ class PoseDocument(QtCore.QObject):
         if answer == Button.Yes:
             self.undo_stack.push(SetPoseCommand(self.state, to_radians(degrees), "Restore pose"))
         else:
-            self.recovery.discard(self.rig_path)
+            self.recovery.discard(self.rig_path, self.rig_skin)

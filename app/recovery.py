@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 from PySide6 import QtCore
 
+from app.rig_source import is_gltf
 from skeleton_core import Skeleton, write_pose
 
 DEBOUNCE_MS = 2000
@@ -39,18 +40,30 @@ class Recovery:
         self._timer.setInterval(interval_ms)
         self._timer.timeout.connect(self._write_pending)
 
-    def path_for(self, model: str | os.PathLike) -> Path:
-        key = str(Path(model).resolve().with_suffix(""))
+    def path_for(self, model: str | os.PathLike, skin: int | None = None) -> Path:
+        """The recovery file of a rig: a 6.837 rig by its base path (any of its three
+        files names it), a .gltf / .glb file by its whole path, and ``skin`` when the
+        file holds several."""
+        model = Path(model).resolve()
+        key = str(model if is_gltf(model) else model.with_suffix(""))
+        if skin is not None:
+            key += f"#skin{skin}"
         digest = hashlib.sha1(key.encode("utf-8")).hexdigest()[:16]
-        return self.directory / f"{Path(key).name}-{digest}.pose.json"
+        return self.directory / f"{model.stem}-{digest}.pose.json"
 
-    def find(self, model: str | os.PathLike) -> Path | None:
-        path = self.path_for(model)
+    def find(self, model: str | os.PathLike, skin: int | None = None) -> Path | None:
+        path = self.path_for(model, skin)
         return path if path.is_file() else None
 
-    def schedule(self, model: str | os.PathLike, skeleton: Skeleton, degrees: np.ndarray) -> None:
+    def schedule(
+        self,
+        model: str | os.PathLike,
+        skeleton: Skeleton,
+        degrees: np.ndarray,
+        skin: int | None = None,
+    ) -> None:
         """Remember this pose; write it within DEBOUNCE_MS unless a newer one replaces it."""
-        self._pending = (self.path_for(model), skeleton, np.array(degrees, dtype=np.float64))
+        self._pending = (self.path_for(model, skin), skeleton, np.array(degrees, dtype=np.float64))
         if not self._timer.isActive():
             self._timer.start()
 
@@ -60,11 +73,11 @@ class Recovery:
             self._pending = None
             self._worker.submit(_write, path, skeleton, degrees)
 
-    def discard(self, model: str | os.PathLike) -> None:
+    def discard(self, model: str | os.PathLike, skin: int | None = None) -> None:
         """Forget any pending write and remove the model's recovery file."""
         self._timer.stop()
         self._pending = None
-        self._worker.submit(_remove, self.path_for(model))
+        self._worker.submit(_remove, self.path_for(model, skin))
 
     def wait(self) -> None:
         """Block until queued writes and removals are done (for tests and shutdown)."""

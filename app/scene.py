@@ -18,6 +18,10 @@ from skeleton_core import BoneBoxes, PosedMesh, Rig
 
 SKIN_COLOR = (0.87, 0.80, 0.74)
 JOINT_COLOR = np.array([205, 214, 232], dtype=np.uint8)
+# Non-joint nodes (glTF ancestors that carry the joints): smaller and dim, as the tree
+# greys them; no bone is drawn from them.
+CARRIER_COLOR = np.array([110, 116, 128], dtype=np.uint8)
+CARRIER_SCALE = 0.6
 BONE_COLOR = np.array([140, 160, 190], dtype=np.uint8)
 HIGHLIGHT_COLOR = np.array([255, 160, 40], dtype=np.uint8)
 ZERO_WEIGHT_COLOR = (0.75, 0.75, 0.75)  # neutral, 76+ RGB units from every offered map
@@ -29,12 +33,21 @@ BONE_WIDTH_FRACTION = 0.5  # of the joint radius
 HIGHLIGHT_SCALE = 1.35
 TRANSLUCENT_OPACITY = 0.35
 FIT_MARGIN = 0.92  # the fitted model spans this much of the view's half-width or height
-VIEWS = {  # direction from the model to the camera, and the camera's up
+# The views of a y-up model (6.837 rigs, and glTF, whose world is y-up with the front
+# facing +z): direction from the model to the camera, and the camera's up. "front"
+# looks along -z with +y up.
+VIEWS = {
     "front": ((0, 0, 1), (0, 1, 0)),
     "side": ((1, 0, 0), (0, 1, 0)),
     "top": ((0, 1, 0), (0, 0, -1)),
     "iso": ((1, 0.6, 1.4), (0, 1, 0)),
 }
+# A rig whose bind pose is this many times taller in z than in y is taken as z-up
+# (Blender's convention, front facing -y: a z-up file without a correcting node), and
+# its views are the same turned by +90 degrees about x: +y up becomes +z up, and the
+# front camera sits on -y.
+Z_UP_RATIO = 1.5
+Y_UP_TO_Z_UP = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]])
 # Weights mode: the first of this many colour-table entries is the zero-weight
 # colour, so only weights below 1/WEIGHT_TABLE_SIZE (1.5e-5) show as "none".
 WEIGHT_TABLE_SIZE = 65536
@@ -57,6 +70,21 @@ def configure_plotter(
             renderer.SetUseFXAA(True)
     else:
         plotter.enable_anti_aliasing(anti_aliasing)
+
+
+def up_axis(bounds: tuple[float, ...]) -> str:
+    """ "z" if the box (x0, x1, y0, y1, z0, z1) is Z_UP_RATIO times taller in z than in
+    y, else "y"."""
+    height_y, height_z = bounds[3] - bounds[2], bounds[5] - bounds[4]
+    return "z" if height_z > Z_UP_RATIO * height_y else "y"
+
+
+def view_frame(direction: str, up: str = "y") -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """(direction to the camera, camera up) of a named view, for a y-up or z-up model."""
+    to_camera, camera_up = VIEWS[direction]
+    if up == "z":
+        to_camera, camera_up = Y_UP_TO_Z_UP @ to_camera, Y_UP_TO_Z_UP @ camera_up
+    return tuple(map(float, to_camera)), tuple(map(float, camera_up))
 
 
 def joint_radius(rig: Rig) -> float:
@@ -215,6 +243,7 @@ class Scene:
         )
         self.show_pose(np.zeros((rig.num_joints, 3)))
         self._apply_display()
+        self.up_axis = up_axis(self.bounds())
 
     # --- updates ---------------------------------------------------------------
 
@@ -267,11 +296,14 @@ class Scene:
         # faces are most of that overlap, and culling them is free.
         self.mesh_actor.prop.backface_culling = translucent
 
+        carriers = ~self.rig.skeleton.is_joint
         colors = self.joints.point_data["color"]
         colors[:] = JOINT_COLOR
+        colors[carriers] = CARRIER_COLOR
         colors[joint] = HIGHLIGHT_COLOR
         scale = self.joints.point_data["scale"]
         scale[:] = self.radius
+        scale[carriers] = self.radius * CARRIER_SCALE
         scale[joint] = self.radius * HIGHLIGHT_SCALE
         if len(self._bones):
             bone_colors = self.bones.point_data["color"]
@@ -308,7 +340,7 @@ class Scene:
         renderer = self.plotter.renderer
         # The renderer's own methods: the plotter's would each draw a frame.
         if direction in VIEWS:
-            renderer.view_vector(*VIEWS[direction], render=False)
+            renderer.view_vector(*view_frame(direction, self.up_axis), render=False)
         renderer.reset_camera(render=False, bounds=self.bounds())
         # reset_camera fits the bounding sphere, which leaves a tall figure small:
         # zoom until the box's projected corners reach FIT_MARGIN of the view.

@@ -88,12 +88,17 @@ class ViewerState:
         return self._rig
 
     def set_rig(self, rig: Rig) -> None:
-        """Show ``rig`` in its bind pose with its first non-root joint selected."""
+        """Show ``rig`` in its bind pose with its root's first child selected, or, if
+        that is not a joint of the skin (a glTF carrier node), the first joint below."""
         pose = np.zeros((rig.num_joints, 3))
         skeleton = rig.skeleton
         children = skeleton.children[skeleton.root]
+        selected = int(children[0] if children else skeleton.root)
+        if not skeleton.is_joint[selected]:
+            joints = [j for j in skeleton.order if skeleton.is_joint[j] and j != skeleton.root]
+            selected = int(joints[0]) if joints else selected
         self._rig, self._pose = rig, pose
-        self._selected_joint = int(children[0] if children else skeleton.root)
+        self._selected_joint = selected
         self.rig_changed.emit()
         self.selection_changed.emit(self._selected_joint)
 

@@ -12,6 +12,7 @@ import matplotlib
 import numpy as np
 import pytest
 import pyvista as pv
+from handmade_rigs import write_two_skin_gltf
 from PIL import Image
 
 from app.cli import main
@@ -193,6 +194,12 @@ def _malformed(tmp_path: Path, models_dir: Path) -> Path:
     return base
 
 
+def _bad_gltf(tmp_path: Path) -> Path:
+    path = tmp_path / "Bad.gltf"
+    path.write_text('{"asset": {"version": "2.0"}, "nodes": [{"children": [7]}]}')
+    return path
+
+
 def _bad_pose(tmp_path: Path) -> Path:
     path = tmp_path / "pose.json"
     path.write_text('{"rotations_deg": [[1, 2]]}')
@@ -210,6 +217,13 @@ def _bad_pose(tmp_path: Path) -> Path:
         ["--joint", "99"],
         ["--joint", "-1"],
         ["--frobnicate"],
+        ["--skin", "-1"],
+        ["--skin", "two"],
+        ["--skin", "1"],  # a 6.837 rig has the one skin 0
+        ["MODEL={twins}", "--skin", "2"],
+        ["MODEL={tmp}/Missing.gltf"],
+        ["MODEL={bad_gltf}"],
+        ["MODEL={bad_gltf}", "--skin", "0"],
         ["--pose", "{bad_pose}"],
         ["--pose", "{tmp}/no-such-pose.json"],
         ["MODEL={tmp}/Missing"],
@@ -224,6 +238,8 @@ def test_bad_flags_and_files_give_one_line_and_status_2(capsys, models_dir, mode
         "tmp": str(tmp_path),
         "bad_pose": str(_bad_pose(tmp_path)),
         "malformed": str(_malformed(tmp_path, models_dir)),
+        "twins": str(write_two_skin_gltf(tmp_path / "Twins.gltf")),
+        "bad_gltf": str(_bad_gltf(tmp_path)),
     }
     flags = [flag.format(**fill) for flag in flags]
     chosen_model, out = str(model), str(tmp_path / "out.png")
@@ -265,3 +281,79 @@ def test_batch_needs_no_x_server(model, tmp_path):
     assert done.returncode == 0, done.stderr
     with Image.open(out) as picture:
         assert picture.size == (96, 64)
+
+
+def test_skin_errors_name_the_flag_and_the_choices(capsys, model, tmp_path):
+    twins = write_two_skin_gltf(tmp_path / "Twins.gltf")
+    out = tmp_path / "out.png"
+    code, _, err = shoot(capsys, twins, "--skin", "5", "--screenshot", out)
+    assert code == 2
+    assert err.startswith("rigscope: error: --skin:") and err.count("\n") == 1
+    assert "Twins.gltf" in err and "no skin 5" in err and "2 skins (indices 0..1)" in err
+    code, _, err = shoot(capsys, model, "--skin", "1", "--screenshot", out)
+    assert code == 2 and "1 skin (index 0)" in err
+    assert not out.exists()
+
+
+def test_skin_picks_one_of_several_in_batch_mode(capsys, tmp_path):
+    twins = write_two_skin_gltf(tmp_path / "Twins.gltf")
+    for skin, vertices in ((None, 6), (0, 4), (1, 6)):
+        out = tmp_path / f"skin-{skin}.obj"
+        flags = [] if skin is None else ["--skin", skin]
+        assert shoot(capsys, twins, *flags, "--export", out) == (0, "", "")
+        assert read_obj(out).num_vertices == vertices, f"--skin {skin}"
+    assert shoot(capsys, twins, "--skin", "0", "--screenshot", tmp_path / "a.png")[0] == 0
+    assert shoot(capsys, twins, "--skin", "1", "--screenshot", tmp_path / "b.png")[0] == 0
+    assert np.abs(image(tmp_path / "a.png") - image(tmp_path / "b.png")).sum() > 0
+
+
+def model_mask(path: Path) -> np.ndarray:
+    """Where a transparent-background screenshot shows the model."""
+    return image(path)[:, :, 3] > 0
+
+
+@pytest.mark.parametrize("name", ["RiggedSimple", "RiggedFigure", "SimpleSkin"])
+@pytest.mark.parametrize("mode", ["mesh", "weights"])
+def test_gltf_samples_in_batch_mode(capsys, gltf_dir, tmp_path, shot, name, mode):
+    """Each sample, upright and fitted in front view; and kept for people in iso view."""
+    rig = _load(str(gltf_dir / f"{name}.gltf"))
+    joint = 1 if name != "RiggedFigure" else rig.skeleton.names.index("arm_joint_L_2")
+    common = ["--mode", mode, "--joint", joint, "--size", "280x320"]
+    front = tmp_path / "front.png"
+    code, _, err = shoot(
+        capsys, gltf_dir / f"{name}.gltf", "--screenshot", front, *common, "--transparent"
+    )
+    assert (code, err) == (0, "")
+    mask = model_mask(front)
+    rows, columns = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    height, width = rows[-1] - rows[0], columns[-1] - columns[0]
+    assert height > 0.7 * mask.shape[0], f"{name} is not fitted to the image's height"
+    assert height > width, f"{name} does not stand upright"
+    assert rows[0] > 0 and rows[-1] < mask.shape[0] - 1, f"{name} is cut off"
+    iso = shot(f"{name}_{mode}_iso.png")
+    code, _, err = shoot(
+        capsys, gltf_dir / f"{name}.gltf", "--screenshot", iso, "--view", "iso", *common
+    )
+    assert (code, err) == (0, "")
+    pixels = image(iso)[:, :, :3]
+    assert len(np.unique(pixels.reshape(-1, 3), axis=0)) > 50, "the image is blank"
+    if mode == "weights":
+        top = np.array(matplotlib.colormaps["viridis"](1.0)[:3]) * 255
+        near_top = (np.abs(pixels - top).sum(axis=2) < 90).sum()
+        assert near_top > 50, "no skin is drawn in the colours of heavy weights"
+
+
+def test_rigged_figure_is_head_up_in_front_view(capsys, gltf_dir, tmp_path):
+    """The head box is at the top of the picture, the feet at the bottom: wider than the
+    neck at the top rows, and two separate feet at the bottom."""
+    out = tmp_path / "front.png"
+    args = ["--mode", "mesh", "--size", "280x320", "--transparent"]
+    assert shoot(capsys, gltf_dir / "RiggedFigure.gltf", "--screenshot", out, *args)[0] == 0
+    mask = model_mask(out)
+    rows = np.flatnonzero(mask.any(axis=1))
+    span = rows[-1] - rows[0]
+    head_row = mask[rows[0] + span // 20]
+    feet_row = mask[rows[-1] - span // 40]
+    runs = np.flatnonzero(np.diff(feet_row.astype(int)) == 1)
+    assert len(runs) == 2, "the two feet are at the bottom"
+    assert head_row.sum() > 0.15 * span, "the head is at the top"

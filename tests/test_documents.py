@@ -141,6 +141,61 @@ def test_recovery_file_follows_edits_and_a_clean_save_removes_it(
     assert not path.exists()
 
 
+def test_recovery_files_name_a_gltf_file_by_its_whole_path_and_skin(tmp_path):
+    from app.recovery import Recovery
+
+    recovery = Recovery(tmp_path / "recovery")
+    base = tmp_path / "Figure"
+    try:
+        six_837 = {recovery.path_for(f"{base}{suffix}") for suffix in ("", ".skel", ".obj")}
+        assert len(six_837) == 1, "a 6.837 rig is one document whichever file names it"
+        gltf, glb = recovery.path_for(f"{base}.gltf"), recovery.path_for(f"{base}.glb")
+        skin_0, skin_1 = (recovery.path_for(f"{base}.gltf", skin) for skin in (0, 1))
+        assert len({*six_837, gltf, glb, skin_0, skin_1}) == 5
+        assert gltf.name.startswith("Figure-") and gltf.parent == tmp_path / "recovery"
+    finally:
+        recovery.close()
+
+
+def _leave_recovery_file(window, rig_path, skin=None, joint=1) -> np.ndarray:
+    """What a crash leaves: the recovery file of ``rig_path`` (and ``skin``) in the
+    window's recovery folder. Returns the pose written, in degrees."""
+    from skeleton_core import load_rig
+
+    skeleton = load_rig(rig_path, skin=skin).skeleton
+    degrees = np.zeros((skeleton.num_joints, 3))
+    degrees[joint] = [0.0, 15.0, -40.0]
+    path = window.recovery.path_for(rig_path, skin)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_pose(path, skeleton, degrees)
+    return degrees
+
+
+def test_a_gltf_rig_offers_its_recovered_pose(make_window, gltf_dir, answer):
+    window = make_window()
+    figure = gltf_dir / "RiggedFigure.gltf"
+    degrees = _leave_recovery_file(window, figure, joint=7)
+    asked = answer(Button.Yes)
+    assert window.open_rig(figure)
+    assert asked == ["Restore pose?"]
+    np.testing.assert_allclose(window.state.pose_degrees(), degrees, atol=1e-9)
+    assert "*" in window.windowTitle()
+
+
+def test_each_skin_of_a_file_has_its_own_recovery(make_window, tmp_path, answer):
+    from handmade_rigs import write_two_skin_gltf
+
+    window = make_window()
+    twins = write_two_skin_gltf(tmp_path / "Twins.gltf")
+    degrees = _leave_recovery_file(window, twins, skin=1)
+    asked = answer(Button.Yes)
+    assert window.open_rig(twins, skin=0)
+    assert asked == [] and not window.state.pose.any()
+    assert window.open_rig(twins, skin=1)
+    assert asked == ["Restore pose?"]
+    np.testing.assert_allclose(window.state.pose_degrees(), degrees, atol=1e-9)
+
+
 CHILD = textwrap.dedent(
     """
     import json, sys

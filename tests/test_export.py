@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import struct
+
 import numpy as np
 import pytest
 import pyvista as pv
@@ -65,6 +67,58 @@ def test_window_export_writes_the_current_pose(make_window, models_dir, tmp_path
     )
 
 
+def test_the_export_dialog_offers_binary_gltf_and_adds_the_chosen_suffix():
+    from app.export_commands import MESH_FILTER, with_filter_suffix
+
+    filters = MESH_FILTER.split(";;")
+    assert "Binary glTF (*.glb)" in filters and filters[0] == "Wavefront OBJ (*.obj)"
+    assert with_filter_suffix("out/posed", "Binary glTF (*.glb)") == "out/posed.glb"
+    assert with_filter_suffix("out/posed.ply", "Binary glTF (*.glb)") == "out/posed.ply"
+    assert with_filter_suffix("out/posed", "") == "out/posed"
+
+
+def test_window_export_asks_where_and_writes_a_glb(
+    make_window, models_dir, tmp_path, monkeypatch, dialogs
+):
+    from PySide6 import QtWidgets
+
+    window = make_window(models_dir / "Model1")
+    window.select_joint(13)
+    window.rotation_editor.spin_boxes[2].setValue(-50)
+    asked = []
+
+    def save_as(parent, title, suggested, filters):
+        asked.append((title, suggested, filters))
+        return str(tmp_path / "posed"), "Binary glTF (*.glb)"
+
+    monkeypatch.setattr(QtWidgets.QFileDialog, "getSaveFileName", save_as)
+    window.choose_export()
+    assert asked and "Binary glTF (*.glb)" in asked[0][2]
+    assert dialogs == [], "the export failed"
+    check_glb(tmp_path / "posed.glb", window.state)
+
+
+def joint_names(rig) -> list[str]:
+    skeleton = rig.skeleton
+    return [name for name, joint in zip(skeleton.names, skeleton.is_joint, strict=True) if joint]
+
+
+def check_glb(path, state) -> None:
+    """``path`` is a binary glTF of the state's rig whose scene shows it in its pose."""
+    data = path.read_bytes()
+    magic, version, length = struct.unpack_from("<4sII", data)
+    assert (magic, version, length) == (b"glTF", 2, len(data))
+    rig = state.rig
+    loaded = load_rig(path)
+    assert loaded.num_vertices == rig.num_vertices
+    np.testing.assert_array_equal(loaded.mesh.faces, rig.mesh.faces)
+    assert set(joint_names(loaded)) >= set(joint_names(rig))
+    # The file holds the pose as its nodes' rest TRS, and weight rows normalised as
+    # glTF requires.
+    shown = loaded.skin(np.zeros((loaded.num_joints, 3)))
+    np.testing.assert_allclose(shown, rig.normalized().skin(state.pose), atol=1e-5)
+
+
 def test_window_save_image_writes_the_view_at_the_chosen_size(make_window, models_dir, tmp_path):
     from PIL import Image
 
@@ -115,6 +169,22 @@ def test_batch_screenshot_of_a_pose_is_not_blank_and_shows_the_pose(models_dir, 
     assert np.abs(a - b).sum(axis=2).astype(bool).mean() > 0.01  # the arms moved
 
 
+def test_batch_export_of_a_glb(models_dir, gltf_dir, tmp_path):
+    """--export out.glb writes the rig in the pose, for a 6.837 rig and a glTF one."""
+    for model in (models_dir / "Model2", gltf_dir / "RiggedFigure.gltf"):
+        rig = load_rig(model)
+        degrees = np.zeros((rig.num_joints, 3))
+        degrees[5] = [20, -30, 45]
+        pose_path = tmp_path / f"{rig.name}.json"
+        write_pose(pose_path, rig.skeleton, degrees)
+        out = tmp_path / f"{rig.name}.glb"
+        assert main([str(model), "--pose", str(pose_path), "--export", str(out)]) == 0
+        state = ViewerState()
+        state.set_rig(rig)
+        state.set_pose(to_radians(degrees))
+        check_glb(out, state)
+
+
 @pytest.mark.parametrize(
     "argv",
     [
@@ -152,6 +222,7 @@ def test_help_documents_every_flag():
         "--joint",
         "--transparent",
         "--view",
+        "--skin",
         "model",
     ):
         assert flag in text

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from PySide6 import QtCore, QtWidgets
+from PySide6 import QtCore, QtGui, QtWidgets
 
 from app.joint_tree import JointTree
 from app.state import ViewerState
@@ -153,3 +153,46 @@ def test_tree_with_names_and_shuffled_file_order(qtbot):
     assert hand.child(0).text(0) == "finger"
     assert state.selected_joint == 2
     assert tree.currentItem() is spine
+
+
+# --- nodes that are not joints of the skin (glTF ancestors) --------------------------------
+
+
+def test_non_joint_nodes_are_greyed_with_a_tooltip_but_selectable(qtbot, shot):
+    from handmade_rigs import carrier_rig
+
+    from app.joint_tree import NOT_A_JOINT_TIP
+
+    state = ViewerState()
+    tree = JointTree(state)
+    qtbot.addWidget(tree)
+    tree.resize(260, 200)
+    rig = carrier_rig()
+    state.set_rig(rig)
+    tree.show()
+    qtbot.waitExposed(tree)
+    greyed = tree.palette().color(QtGui.QPalette.ColorGroup.Disabled, QtGui.QPalette.ColorRole.Text)
+    normal = tree.palette().color(QtGui.QPalette.ColorRole.Text)
+    assert greyed != normal, "the style has no distinct disabled text colour"
+    rows = {joint_of(item): item for item in all_items(tree)}
+    for joint, item in rows.items():
+        for column in (0, 1):
+            if rig.skeleton.is_joint[joint]:
+                assert item.data(column, Qt.ItemDataRole.ForegroundRole) is None
+                assert item.toolTip(column) == ""
+            else:
+                assert item.foreground(column).color() == greyed, rig.skeleton.names[joint]
+                assert item.toolTip(column) == NOT_A_JOINT_TIP
+    assert "no weights" in NOT_A_JOINT_TIP and "children" in NOT_A_JOINT_TIP
+    # Greyed, not disabled: a carrier row can be chosen like any other.
+    assert state.selected_joint == 2, "the first joint of the skin is selected at first"
+    for joint in (0, 1):
+        item = rows[joint]
+        assert item.flags() & Qt.ItemFlag.ItemIsEnabled
+        assert item.flags() & Qt.ItemFlag.ItemIsSelectable
+        qtbot.mouseClick(
+            tree.viewport(), Qt.MouseButton.LeftButton, pos=tree.visualItemRect(item).center()
+        )
+        assert state.selected_joint == joint
+        assert tree.currentItem() is item
+    assert tree.grab().save(str(shot("tree_carriers.png")))

@@ -11,6 +11,7 @@ from PySide6 import QtCore, QtWidgets
 from pyvistaqt import QtInteractor
 from vtkmodules.util.numpy_support import vtk_to_numpy
 
+from app.scene import CARRIER_COLOR, JOINT_COLOR
 from app.state import DisplayMode
 from skeleton_core import RigFormatError, load_rig
 
@@ -74,9 +75,11 @@ def check_agreement(window) -> None:
         viewport.joints.points, rig.skeleton.world_transforms(state.pose)[:, :3, 3], atol=1e-12
     )
     colors = np.asarray(viewport.joints.point_data["color"]).astype(int)
+    # Every other joint in the joints' colour, non-joint nodes dim, the selected one lit.
+    expected = np.where(rig.skeleton.is_joint[:, None], JOINT_COLOR, CARRIER_COLOR)
     others = np.delete(np.arange(rig.num_joints), joint)
-    assert np.all(colors[others] == colors[others[0]])
-    assert np.any(colors[joint] != colors[others[0]]), "the selected joint is highlighted"
+    np.testing.assert_array_equal(colors[others], expected[others])
+    assert np.any(colors[joint] != expected[joint]), "the selected joint is highlighted"
 
 
 # --- layout -----------------------------------------------------------------------------
@@ -475,3 +478,195 @@ def test_the_window_is_not_blank(make_window, models_dir, shot):
     corner = window.viewport.mapTo(window, QtCore.QPoint(3, 3))
     assert grab.pixelColor(middle) != grab.pixelColor(corner), "no model in the middle"
     assert window.grab().save(str(shot("window_mesh.png")))
+
+
+# --- glTF rigs ---------------------------------------------------------------------------------
+
+
+def test_the_open_dialog_offers_gltf_files():
+    from app.main_window import RIG_FILTER
+
+    filters = RIG_FILTER.split(";;")
+    assert filters[0] == "Rigs (*.skel *.obj *.attach *.gltf *.glb)"
+    assert "6.837 rigs (*.skel *.obj *.attach)" in filters
+    assert "glTF (*.gltf *.glb)" in filters
+    assert filters[-1] == "All files (*)"
+
+
+def test_choose_rig_opens_the_gltf_file_picked(make_window, gltf_dir, monkeypatch):
+    window = make_window()
+    picked = str(gltf_dir / "RiggedFigure.gltf")
+    monkeypatch.setattr(
+        QtWidgets.QFileDialog, "getOpenFileName", lambda *args: (picked, "glTF (*.gltf *.glb)")
+    )
+    window.choose_rig()
+    assert window.state.rig.name == "RiggedFigure"
+    assert window.rig_path == Path(picked) and window.rig_skin is None
+
+
+def screen_box(window) -> tuple[float, float, float, float]:
+    """The skin's projected bounding box in display pixels: x0, x1, y0, y1 (y up)."""
+    renderer = window.viewport.plotter.renderer
+    points = []
+    for point in window.viewport.mesh.points:
+        renderer.SetWorldPoint(*point, 1.0)
+        renderer.WorldToDisplay()
+        points.append(renderer.GetDisplayPoint()[:2])
+    points = np.array(points)
+    return (*np.sort(points[:, 0])[[0, -1]], *np.sort(points[:, 1])[[0, -1]])
+
+
+def not_blank(window) -> None:
+    image = window.viewport.plotter.screenshot().astype(int)
+    corner = image[2, 2]
+    model = np.abs(image - corner).sum(axis=2) > 40
+    assert model.mean() > 0.03, "the model is missing or tiny"
+    assert model.mean() < 0.9, "the model overflows the view"
+
+
+@pytest.mark.parametrize("name", ["RiggedSimple", "RiggedFigure", "SimpleSkin"])
+def test_gltf_samples_open_upright_and_fitted(make_window, gltf_dir, name, shot):
+    window = make_window(gltf_dir / f"{name}.gltf", size=(520, 600))
+    state, viewport = window.state, window.viewport
+    rig = state.rig
+    assert rig.name == name and f"{name}" in window.windowTitle()
+    assert viewport.scene.up_axis == "y", "glTF is y-up"
+    np.testing.assert_array_equal(viewport.mesh.points, rig.skin(state.pose))
+    assert rig.skeleton.is_joint[state.selected_joint], "a joint of the skin is selected"
+    camera = viewport.plotter.camera
+    np.testing.assert_allclose(camera.up, (0, 1, 0), atol=1e-9)
+    look = np.subtract(camera.focal_point, camera.position)
+    np.testing.assert_allclose(look / np.linalg.norm(look), (0, 0, -1), atol=1e-9)
+    for mode in (DisplayMode.MESH, DisplayMode.WEIGHTS):
+        state.set_display_mode(mode)
+        viewport.render_now()
+        not_blank(window)
+        viewport.plotter.screenshot(shot(f"window_{name}_{mode.value}.png"))
+    x0, x1, y0, y1 = screen_box(window)
+    width, height = viewport.plotter.width(), viewport.plotter.height()
+    assert x0 >= 0 and y0 >= 0 and x1 <= width and y1 <= height, "the skin leaves the view"
+    assert max(x1 - x0, y1 - y0) > 0.6 * min(width, height), "the skin is not fitted"
+    assert y1 - y0 > x1 - x0, f"{name} stands taller than wide"
+
+
+def test_rigged_figure_stands_head_up(make_window, gltf_dir):
+    window = make_window(gltf_dir / "RiggedFigure.gltf", size=(520, 600))
+    names = window.state.rig.skeleton.names
+    heights = {
+        joint: window.viewport.joint_display_position(names.index(joint))[1]
+        for joint in ("neck_joint_2", "torso_joint_1", "leg_joint_L_5", "leg_joint_R_5")
+    }
+    assert heights["neck_joint_2"] > heights["torso_joint_1"] > heights["leg_joint_L_5"]
+    assert heights["torso_joint_1"] > heights["leg_joint_R_5"]
+
+
+def test_rotating_a_non_joint_node_moves_the_joints_below(qtbot, make_window, dialogs):
+    from handmade_rigs import carrier_rig
+
+    window = make_window()
+    rig = carrier_rig()
+    window.state.set_rig(rig)
+    window.viewport.render_now()
+    tree_row(window, 1)  # the Armature node has its row, greyed
+    click_row(qtbot, window, 1)
+    assert window.state.selected_joint == 1
+    before = np.array(window.viewport.mesh.points)
+    # About its own y, which the Z_UP node above turns to the world's -z: the standing
+    # strip falls over to the right, as one piece.
+    spin(window, 1).setValue(90.0)
+    check_agreement(window)
+    after = np.array(window.viewport.mesh.points)
+    assert np.abs(after - before).max() > 1.0, "rotating the carrier moved nothing"
+    np.testing.assert_allclose(after, rig.skin(window.state.pose), atol=1e-6)
+    expected = before @ np.array([[0, -1, 0], [1, 0, 0], [0, 0, 1]])  # (x, y) -> (y, -x)
+    np.testing.assert_allclose(after, expected, atol=1e-5)
+
+
+def test_recent_files_reopen_a_gltf_rig(make_window, gltf_dir, models_dir):
+    window = make_window(gltf_dir / "RiggedSimple.gltf")
+    assert window.open_rig(models_dir / "Model1")
+    menu = QtWidgets.QMenu(window)
+    window.fill_recent_menu(menu)
+    entries = [action.text() for action in menu.actions()]
+    assert entries[:2] == [str(models_dir / "Model1"), str(gltf_dir / "RiggedSimple.gltf")]
+    menu.actions()[1].trigger()
+    assert window.state.rig.name == "RiggedSimple"
+    assert window.rig_path == gltf_dir / "RiggedSimple.gltf"
+
+
+# --- several skins in one file -------------------------------------------------------------------
+
+
+@pytest.fixture
+def two_skins(tmp_path) -> Path:
+    from handmade_rigs import write_two_skin_gltf
+
+    return write_two_skin_gltf(tmp_path / "Twins.gltf")
+
+
+@pytest.fixture
+def choose(monkeypatch):
+    """Answer the skin chooser with ``choose.answer`` (a label, or None to cancel);
+    ``choose.asked`` records (title, label, items, current, editable) per call."""
+
+    class Chooser:
+        def __init__(self) -> None:
+            self.answer: str | None = None
+            self.asked: list[tuple] = []
+
+        def __call__(self, parent, title, label, items, current=0, editable=True, *rest):
+            self.asked.append((title, label, list(items), current, editable))
+            return (self.answer, True) if self.answer is not None else ("", False)
+
+    chooser = Chooser()
+    monkeypatch.setattr(QtWidgets.QInputDialog, "getItem", chooser)
+    return chooser
+
+
+def test_a_file_with_several_skins_asks_which(make_window, two_skins, choose):
+    choose.answer = "Left — 2 joints, 4 vertices"
+    window = make_window()
+    assert window.open_rig(two_skins)
+    [(title, label, items, current, editable)] = choose.asked
+    assert "skin" in title.lower() and "Twins.gltf" in label and "2 skins" in label
+    assert items == ["Left — 2 joints, 4 vertices", "Right — 3 joints, 6 vertices"]
+    assert current == 1, "the reader's default (most vertices) is offered first"
+    assert editable is False
+    rig = window.state.rig
+    assert rig.skeleton.names[:2] == ("left_hip", "left_knee") and rig.num_vertices == 4
+    assert window.rig_skin == 0
+    np.testing.assert_array_equal(window.viewport.mesh.points, rig.skin(window.state.pose))
+    choose.answer = items[1]
+    assert window.open_rig(two_skins)
+    assert window.state.rig.num_vertices == 6 and window.rig_skin == 1
+
+
+def test_cancelling_the_skin_chooser_keeps_the_rig(make_window, models_dir, two_skins, choose):
+    window = open_window(make_window, models_dir / "Model1")
+    window.select_joint(13)
+    spin(window, 0).setValue(25.0)
+    rig, pose, title = window.state.rig, window.state.pose.copy(), window.windowTitle()
+    choose.answer = None
+    assert window.open_rig(two_skins) is False
+    assert len(choose.asked) == 1
+    assert window.state.rig is rig and window.windowTitle() == title
+    np.testing.assert_array_equal(window.state.pose, pose)
+    assert window.rig_path == models_dir / "Model1"
+    check_agreement(window)
+
+
+def test_a_skin_given_by_index_is_not_asked(make_window, two_skins, choose, dialogs):
+    window = make_window()
+    assert window.open_rig(two_skins, skin=0)
+    assert choose.asked == [] and window.state.rig.num_vertices == 4
+    assert not window.open_rig(two_skins, skin=2)
+    [(kind, _title, text)] = dialogs
+    assert kind == "critical" and "no skin 2" in text and "2 skins" in text
+    dialogs.clear()
+    assert window.state.rig.num_vertices == 4
+
+
+def test_a_file_with_one_skin_does_not_ask(make_window, gltf_dir, choose):
+    window = make_window(gltf_dir / "RiggedFigure.gltf")
+    assert choose.asked == []
+    assert window.rig_skin is None

@@ -10,10 +10,11 @@ import matplotlib
 import numpy as np
 import pytest
 import pyvista as pv
+from handmade_rigs import carrier_rig
 from vtkmodules.util.numpy_support import vtk_to_numpy
 from vtkmodules.vtkRenderingCore import vtkGlyph3DMapper
 
-from app.scene import Scene, configure_plotter, joint_radius
+from app.scene import VIEWS, Scene, configure_plotter, joint_radius, up_axis, view_frame
 from app.state import COLORMAPS, DisplayMode
 from skeleton_core import Mesh, Rig, Skeleton, load_rig
 
@@ -561,6 +562,39 @@ def test_reset_view_keeps_the_angle_and_refits(plotter, model1):
     pixels = np.array([to_pixel(plotter, p) for p in model1.mesh.vertices[::97]])
     assert pixels[:, 0].min() >= 0 and pixels[:, 0].max() < SIZE[1]
     assert pixels[:, 1].min() >= 0 and pixels[:, 1].max() < SIZE[0]
+
+
+def test_up_is_y_unless_the_model_is_much_taller_in_z():
+    assert up_axis((0, 1, 0, 2, 0, 0.5)) == "y"
+    assert up_axis((0, 1, 0, 1, 0, 1.4)) == "y"  # z must be Z_UP_RATIO times taller
+    assert up_axis((0, 1, 0, 1, 0, 1.6)) == "z"
+    assert up_axis((0, 1, 0, 0, 0, 0)) == "y"  # a point
+    for direction in VIEWS:  # z-up views: the y-up ones turned +90 degrees about x
+        (to_y, up_y), (to_z, up_z) = view_frame(direction, "y"), view_frame(direction, "z")
+        assert (to_y, up_y) == VIEWS[direction]
+        np.testing.assert_allclose(to_z, [to_y[0], -to_y[2], to_y[1]])
+        np.testing.assert_allclose(up_z, [up_y[0], -up_y[2], up_y[1]])
+    assert view_frame("front", "z") == ((0, -1, 0), (0, 0, 1))
+
+
+@pytest.mark.parametrize(("corrected", "up"), [(True, (0, 1, 0)), (False, (0, 0, 1))])
+def test_the_front_view_stands_the_model_up(plotter, corrected, up):
+    """A glTF-like rig turned y-up by its Z_UP node is seen along -z with +y up; the
+    same skin left z-up in the world (no correcting node) is seen along +y with +z up."""
+    rig = carrier_rig(corrected)
+    scene = Scene(plotter, rig)
+    assert scene.up_axis == ("y" if corrected else "z")
+    scene.view("front")
+    camera = plotter.camera
+    np.testing.assert_allclose(camera.up, up, atol=1e-9)
+    look = np.subtract(camera.focal_point, camera.position)
+    toward = (0, 0, -1) if corrected else (0, 1, 0)
+    np.testing.assert_allclose(look / np.linalg.norm(look), toward, atol=1e-9)
+    pixels = np.array([to_pixel(plotter, p) for p in scene.mesh.points])
+    rows, columns = np.ptp(pixels[:, 0]), np.ptp(pixels[:, 1])
+    assert rows > 0.7 * SIZE[1] and rows > 3 * columns, "the strip stands tall and fitted"
+    top = np.argmax(scene.mesh.points[:, 1 if corrected else 2])
+    assert pixels[top, 0] == pixels[:, 0].min(), "its top is at the top of the view"
 
 
 def test_remove_takes_every_actor_off(plotter, model1):

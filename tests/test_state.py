@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from handmade_rigs import carrier_rig
 
 from app.state import COLORMAPS, DisplayMode, ViewerState, to_degrees, to_radians
 from skeleton_core import Rig, load_rig
@@ -73,6 +74,15 @@ def test_set_rig_starts_in_bind_pose_with_the_roots_first_child_selected(model_b
     assert state.selected_joint == first_child
     assert recorder.names() == ["rig_changed", "selection_changed"]
     assert recorder.calls[1][1] == (first_child,)
+
+
+def test_set_rig_skips_nodes_that_are_not_joints_of_the_skin():
+    """Under glTF's Z_UP and Armature nodes, the first joint with weights is selected."""
+    rig = carrier_rig()
+    assert not rig.skeleton.is_joint[:2].any()
+    state = ViewerState()
+    state.set_rig(rig)
+    assert state.selected_joint == rig.skeleton.names.index("hip")
 
 
 def test_pose_is_a_read_only_radian_array(state, rig):

@@ -37,7 +37,8 @@ def _align_x_to(directions: np.ndarray) -> np.ndarray:
 
 
 class BoneBoxes:
-    """The drawable bones of a skeleton: parent-child pairs of non-zero length.
+    """The drawable bones of a skeleton: parent-child pairs of non-zero length whose
+    parent is a joint (a non-joint node, ``is_joint`` False, only carries its children).
 
     ``parents``, ``children``: (B,) joint indices; ``lengths``: (B,).
     """
@@ -47,7 +48,7 @@ class BoneBoxes:
         offsets = skeleton.offsets[pairs[:, 1]]
         lengths = np.linalg.norm(offsets, axis=1)
         size = max(float(np.ptp(skeleton.rest_world_transforms[:, :3, 3], axis=0).max()), 1.0)
-        keep = lengths > _ZERO_LENGTH * size
+        keep = (lengths > _ZERO_LENGTH * size) & skeleton.is_joint[pairs[:, 0]]
         self.parents = pairs[keep, 0]
         self.children = pairs[keep, 1]
         self.lengths = lengths[keep]

@@ -1,0 +1,63 @@
+"""Where a rig comes from: a file (or 6.837 base path) and, in a glTF file, one of its skins.
+
+No Qt here: the window asks the user which skin, the command line reads ``--skin``,
+and both load through ``load``.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from skeleton_core import Rig, RigFormatError, load_rig
+from skeleton_core.io import GLTF_SUFFIXES, gltf_skins
+
+
+def is_gltf(path: str | os.PathLike) -> bool:
+    return Path(path).suffix.lower() in GLTF_SUFFIXES
+
+
+def skins(path: str | os.PathLike) -> list:
+    """The skins of a .gltf / .glb file (``GltfSkin``: index, name, num_joints,
+    num_vertices), or [] for a 6.837 rig. Raises RigFormatError on a bad glTF file."""
+    return list(gltf_skins(path)) if is_gltf(path) else []
+
+
+def skin_label(skin) -> str:
+    """What the skin chooser lists: "Armature — 19 joints, 370 vertices"."""
+    name = skin.name or f"skin {skin.index}"
+    return f"{name} — {skin.num_joints} joints, {skin.num_vertices} vertices"
+
+
+def skin_labels(found: list) -> list[str]:
+    """One label per skin, in order; a label shared by two skins gets its index too."""
+    labels = [skin_label(skin) for skin in found]
+    return [
+        f"{label} [{skin.index}]" if labels.count(label) > 1 else label
+        for label, skin in zip(labels, found, strict=True)
+    ]
+
+
+def default_skin(found: list) -> int:
+    """Position in ``found`` of the skin the reader picks by default: the most skinned
+    vertices (the first of equals)."""
+    counts = [skin.num_vertices for skin in found]
+    return counts.index(max(counts)) if counts else 0
+
+
+def check_skin(path: str | os.PathLike, skin: int, found: list) -> None:
+    """Raise RigFormatError unless ``skin`` is the index of one of ``found`` (a 6.837
+    rig, like a glTF file of one skin, has the one skin 0)."""
+    indices = [s.index for s in found] or [0]
+    if skin not in indices:
+        if len(indices) == 1:
+            has = f"the file has 1 skin (index {indices[0]})"
+        else:
+            has = f"the file has {len(indices)} skins (indices {min(indices)}..{max(indices)})"
+        raise RigFormatError(path, None, f"no skin {skin}: {has}")
+
+
+def load(path: str | os.PathLike, skin: int | None = None) -> Rig:
+    """The rig at ``path``: skin ``skin`` of a glTF file (None: the reader's default, the
+    one with the most skinned vertices). Raises RigFormatError."""
+    return load_rig(path, skin=skin)
