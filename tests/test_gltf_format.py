@@ -557,3 +557,20 @@ def test_points_and_lines_add_vertices_but_no_faces(tmp_path):
     assert rig.num_vertices == 16 and len(rig.mesh.faces) == 6
     assert rig.mesh.parts[1].face_start == rig.mesh.parts[1].face_stop == 6
     check_against_reference(path)
+
+
+def test_byte_joint_indices_beyond_fifteen_skin_their_own_joint(tmp_path):
+    builder = gref.Builder()
+    doc = gref.chain_document(builder, joints=20)
+    strip_mesh(builder)
+    attributes = doc["meshes"][0]["primitives"][0]["attributes"]
+    joints = np.tile([17, 18, 19, 0], (8, 1))
+    attributes["JOINTS_0"] = builder.accessor(joints, UBYTE, "VEC4")
+    path = write(tmp_path, builder)
+    rig = load_rig(path)
+    assert rig.skin_weights.layout == "fixed4"
+    angles = np.zeros((rig.num_joints, 3))
+    angles[18, 2] = 0.7  # moves joints 18 and 19 only
+    document, buffers = gref.load(path)
+    rotations = {19: ref.rot_z(0.7)}  # joint 18 is node 19 (node 0 is the mesh)
+    assert_close(rig.skin(angles), gref.skinned_positions(document, buffers, 0, rotations))

@@ -69,3 +69,21 @@ def test_a_padding_joint_index_is_ignored():
     # Zero weights are padding, whatever joint they name.
     weights = SkinWeights(Influences(np.array([[1, 99]]), np.array([[1.0, 0.0]]), 2))
     np.testing.assert_array_equal(weights.table_offsets, [[16, 0, 0, 0]])
+
+
+@pytest.mark.parametrize("dtype", [np.uint8, np.uint16, np.int64])
+@pytest.mark.parametrize("width", [4, 6])
+def test_joint_indices_of_any_integer_type_address_their_joint(dtype, width):
+    # glTF stores JOINTS as unsigned bytes: 200 * 16 must not wrap in uint8.
+    num_joints = 256
+    joints = np.zeros((3, width), dtype=dtype)
+    joints[:, 0] = [17, 200, 255]
+    weights = np.zeros((3, width), dtype=np.float32)
+    weights[:, 0] = 1.0
+    skin_weights = SkinWeights(Influences(joints, weights, num_joints))
+    dense = matrix_of(joints.astype(int), weights, num_joints)
+    np.testing.assert_array_equal(
+        skin_weights.table_offsets.reshape(-1)[skin_weights.weights.reshape(-1) > 0] // 16,
+        [17, 200, 255],
+    )
+    np.testing.assert_array_equal(Influences(joints, weights, num_joints).to_csr().toarray(), dense)

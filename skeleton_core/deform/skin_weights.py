@@ -118,7 +118,8 @@ class SkinWeights:
         self.layout = "fixed4"
         self.indptr = None
         self.table_offsets = np.zeros((count, FIXED_WIDTH), dtype=np.uint32)
-        self.table_offsets[:, :width] = joints * TABLE_STRIDE
+        # In uint32 before the multiply: uint8 joints times 16 would wrap past joint 15.
+        self.table_offsets[:, :width] = joints.astype(np.uint32) * TABLE_STRIDE
         self.weights = np.zeros((count, FIXED_WIDTH), dtype=np.float32)
         self.weights[:, :width] = weights
         # Column by column: numpy's reductions along a 4-wide axis are slow.
