@@ -122,13 +122,13 @@ class SkinWeights:
         self.table_offsets[:, :width] = joints.astype(np.uint32) * TABLE_STRIDE
         self.weights = np.zeros((count, FIXED_WIDTH), dtype=np.float32)
         self.weights[:, :width] = weights
-        # Column by column: numpy's reductions along a 4-wide axis are slow.
-        counts = np.zeros(count, dtype=np.int64)
-        self.row_sums = np.zeros(count)
+        # Not numpy's reductions along a 4-wide axis, which are slow: a matrix-vector
+        # product for the sums, bytes added column by column for the counts.
+        self.row_sums = weights.astype(np.float64) @ np.ones(width)
+        counts = np.zeros(count, dtype=np.uint8)
         for column in range(width):
             counts += used[:, column]
-            self.row_sums += weights[:, column]
-        self.nnz = int(counts.sum())
+        self.nnz = int(np.count_nonzero(used))
         self.max_influences = int(counts.max()) if count else 0
         for array in (self.table_offsets, self.weights):
             array.flags.writeable = False

@@ -74,7 +74,9 @@ class Rig:
         self._weights = weights
         self.name = name
         self.skin_weights = SkinWeights(weights)
-        if np.any(np.abs(mesh.vertices) > np.finfo(np.float32).max):
+        largest = np.finfo(np.float32).max
+        vertices = mesh.vertices
+        if len(vertices) and (vertices.min() < -largest or vertices.max() > largest):
             raise ValueError("vertex coordinates must lie within float32 range (|x| < 3.4e38)")
         rest_points = np.ascontiguousarray(mesh.vertices, dtype=np.float32)
         rest_points.flags.writeable = False
