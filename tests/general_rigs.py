@@ -8,6 +8,8 @@ import numpy as np
 import reference as ref
 from hypothesis import strategies as st
 
+from skeleton_core import Skeleton
+
 
 def unit_quaternions(count: int):
     """(count, 4) unit quaternions (x, y, z, w), drawn as normalised Gaussian vectors."""
@@ -49,3 +51,13 @@ def random_affine(rng: np.random.Generator, count: int) -> np.ndarray:
     out[:, :3, 3] = rng.uniform(-2, 2, size=(count, 3))
     out[:, 3, 3] = 1.0
     return out
+
+
+def general_skeleton(tree: dict) -> Skeleton:
+    """The Skeleton of a ``general_trees`` draw."""
+    return Skeleton(
+        tree["offsets"],
+        tree["parents"],
+        rest_rotations=tree["rest_rotations"],
+        rest_scales=tree["rest_scales"],
+    )

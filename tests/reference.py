@@ -55,13 +55,11 @@ def local_transform(offset, angles) -> np.ndarray:
     return translate(offset) @ homogeneous(euler_xyz(*angles))
 
 
-def world_transforms(offsets, parents, angles) -> np.ndarray:
-    """W_j by walking up to the root for every joint, no caching: (J, 4, 4)."""
-    offsets = np.asarray(offsets, dtype=float)
-    angles = np.asarray(angles, dtype=float)
-    count = len(parents)
-    world = np.empty((count, 4, 4))
-    for joint in range(count):
+def chained(locals_: list[np.ndarray], parents) -> np.ndarray:
+    """W_j = L_root ... L_parent L_j by walking up to the root for every joint, no
+    caching: (J, 4, 4)."""
+    world = np.empty((len(parents), 4, 4))
+    for joint in range(len(parents)):
         chain = []
         current = joint
         while current != -1:
@@ -69,9 +67,16 @@ def world_transforms(offsets, parents, angles) -> np.ndarray:
             current = int(parents[current])
         matrix = np.eye(4)
         for link in reversed(chain):  # root first
-            matrix = matrix @ local_transform(offsets[link], angles[link])
+            matrix = matrix @ locals_[link]
         world[joint] = matrix
     return world
+
+
+def world_transforms(offsets, parents, angles) -> np.ndarray:
+    """W_j of the 6.837 definition: (J, 4, 4)."""
+    offsets = np.asarray(offsets, dtype=float)
+    angles = np.asarray(angles, dtype=float)
+    return chained([local_transform(t, a) for t, a in zip(offsets, angles, strict=True)], parents)
 
 
 def skin(vertices, weights, offsets, parents, angles) -> np.ndarray:
@@ -187,22 +192,12 @@ def trs_transform(translation, rotation_matrix, scale) -> np.ndarray:
 
 
 def trs_world_transforms(translations, rotation_matrices, scales, parents) -> np.ndarray:
-    """W_j for per-joint T, R (3x3 matrices) and S, walking up to the root: (J, 4, 4)."""
-    count = len(parents)
-    world = np.empty((count, 4, 4))
-    for joint in range(count):
-        chain = []
-        current = joint
-        while current != -1:
-            chain.append(current)
-            current = int(parents[current])
-        matrix = np.eye(4)
-        for link in reversed(chain):
-            matrix = matrix @ trs_transform(
-                translations[link], rotation_matrices[link], scales[link]
-            )
-        world[joint] = matrix
-    return world
+    """W_j for per-joint T, R (3x3 matrices) and S: (J, 4, 4)."""
+    locals_ = [
+        trs_transform(t, r, s)
+        for t, r, s in zip(translations, rotation_matrices, scales, strict=True)
+    ]
+    return chained(locals_, parents)
 
 
 def euler_pose_rotations(rest_rotations, angles) -> list[np.ndarray]:

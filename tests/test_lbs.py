@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import reference as ref
 import scipy.sparse
-from general_rigs import general_trees, random_affine
+from general_rigs import general_skeleton, general_trees, random_affine
 from hypothesis import given
 from hypothesis import strategies as st
 from test_skeleton import shuffled_trees
@@ -262,12 +262,7 @@ def test_most_influenced_real_vertices_match_the_per_vertex_loop(real_rigs, mode
 @given(general_trees(max_joints=8))
 def test_skinning_with_affine_inverse_bind_matrices_matches_the_reference(tree):
     rng = np.random.default_rng(tree["seed"])
-    skeleton = Skeleton(
-        tree["offsets"],
-        tree["parents"],
-        rest_rotations=tree["rest_rotations"],
-        rest_scales=tree["rest_scales"],
-    )
+    skeleton = general_skeleton(tree)
     count = skeleton.num_joints
     vertices = rng.uniform(-2, 2, size=(40, 3))
     weights = rng.random((40, count)) * (rng.random((40, count)) < 0.6)
@@ -290,12 +285,7 @@ def test_skinning_with_affine_inverse_bind_matrices_matches_the_reference(tree):
 @given(general_trees(max_joints=8))
 def test_the_rest_pose_with_default_bind_matrices_leaves_the_mesh_as_it_is(tree):
     rng = np.random.default_rng(tree["seed"])
-    skeleton = Skeleton(
-        tree["offsets"],
-        tree["parents"],
-        rest_rotations=tree["rest_rotations"],
-        rest_scales=tree["rest_scales"],
-    )
+    skeleton = general_skeleton(tree)
     count = skeleton.num_joints
     vertices = rng.uniform(-2, 2, size=(40, 3))
     weights = rng.random((40, count)) + 0.01

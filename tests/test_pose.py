@@ -7,20 +7,11 @@ import math
 import numpy as np
 import pytest
 import reference as ref
-from general_rigs import general_trees
+from general_rigs import general_skeleton, general_trees
 from hypothesis import given
 from hypothesis import strategies as st
 
 from skeleton_core import Pose, Skeleton
-
-
-def rest_rotated_skeleton(tree) -> Skeleton:
-    return Skeleton(
-        tree["offsets"],
-        tree["parents"],
-        rest_rotations=tree["rest_rotations"],
-        rest_scales=tree["rest_scales"],
-    )
 
 
 def test_a_pose_is_immutable():
@@ -65,7 +56,7 @@ def test_poses_compare_by_value():
 
 @given(general_trees())
 def test_the_euler_pose_of_zeros_is_the_rest_pose(tree):
-    skeleton = rest_rotated_skeleton(tree)
+    skeleton = general_skeleton(tree)
     zero = skeleton.pose_from_euler(np.zeros((skeleton.num_joints, 3)))
     np.testing.assert_array_equal(zero.rotations, skeleton.rest_pose().rotations)
     assert zero == skeleton.rest_pose()
@@ -73,7 +64,7 @@ def test_the_euler_pose_of_zeros_is_the_rest_pose(tree):
 
 @given(general_trees())
 def test_an_euler_pose_rotates_after_the_rest_rotation(tree):
-    skeleton = rest_rotated_skeleton(tree)
+    skeleton = general_skeleton(tree)
     pose = skeleton.pose_from_euler(tree["angles"])
     assert pose.translations is None and pose.scales is None  # rest translation and scale
     expected = ref.euler_pose_rotations(tree["rest_rotations"], tree["angles"])
@@ -83,7 +74,7 @@ def test_an_euler_pose_rotates_after_the_rest_rotation(tree):
 
 @given(general_trees(), st.data())
 def test_to_euler_inverts_pose_from_euler_away_from_gimbal_lock(tree, data):
-    skeleton = rest_rotated_skeleton(tree)
+    skeleton = general_skeleton(tree)
     count = skeleton.num_joints
     angle = st.floats(-math.pi + 1e-3, math.pi - 1e-3)
     pitch = st.floats(-math.pi / 2 + 0.05, math.pi / 2 - 0.05)

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 import reference as ref
-from general_rigs import general_trees
+from general_rigs import general_skeleton, general_trees
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -250,15 +250,6 @@ def test_vectorised_local_transforms_match_the_plain_formula(tree):
 
 
 # --- rest rotations and scales (general rigs) -----------------------------------
-
-
-def general_skeleton(tree) -> Skeleton:
-    return Skeleton(
-        tree["offsets"],
-        tree["parents"],
-        rest_rotations=tree["rest_rotations"],
-        rest_scales=tree["rest_scales"],
-    )
 
 
 @given(general_trees())
