@@ -87,3 +87,13 @@ def test_joint_indices_of_any_integer_type_address_their_joint(dtype, width):
         [17, 200, 255],
     )
     np.testing.assert_array_equal(Influences(joints, weights, num_joints).to_csr().toarray(), dense)
+
+
+@pytest.mark.parametrize("width", [0, 1, 3])
+def test_fewer_than_four_influence_columns_are_padded(width):
+    joints = np.ones((2, width), dtype=np.uint8)
+    weights = np.full((2, width), 0.25, dtype=np.float32)
+    skin_weights = SkinWeights(Influences(joints, weights, 2))
+    assert skin_weights.table_offsets.shape == skin_weights.weights.shape == (2, 4)
+    np.testing.assert_allclose(skin_weights.row_sums, [0.25 * width] * 2)
+    assert skin_weights.max_influences == width and skin_weights.nnz == 2 * width

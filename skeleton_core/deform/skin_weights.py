@@ -105,28 +105,38 @@ class SkinWeights:
         weights = np.asarray(influences.weights)
         if joints.shape != weights.shape or joints.ndim != 2:
             raise ValueError(f"influence joints {joints.shape} and weights {weights.shape} differ")
-        if not np.all(np.isfinite(weights)) or np.any(weights < 0):
+        if weights.size and not (np.isfinite(weights).all() and weights.min() >= 0):
             raise ValueError("weights must be finite and non-negative")
-        if np.any(weights > np.finfo(np.float32).max):
+        if weights.dtype != np.float32 and np.any(weights > np.finfo(np.float32).max):
             raise ValueError("weights must lie within float32 range (|w| < 3.4e38)")
         used = weights != 0
-        joints = np.where(used, joints, 0)
         if joints.size and (joints.min() < 0 or joints.max() >= influences.num_joints):
-            raise ValueError(f"influence joints must lie in 0..{influences.num_joints - 1}")
+            joints = np.where(used, joints, 0)  # padding may name any joint
+            if joints.min() < 0 or joints.max() >= influences.num_joints:
+                raise ValueError(f"influence joints must lie in 0..{influences.num_joints - 1}")
         count, width = joints.shape
         self.shape = influences.shape
         self.layout = "fixed4"
         self.indptr = None
-        self.table_offsets = np.zeros((count, FIXED_WIDTH), dtype=np.uint32)
         # In uint32 before the multiply: uint8 joints times 16 would wrap past joint 15.
-        self.table_offsets[:, :width] = joints.astype(np.uint32) * TABLE_STRIDE
-        self.weights = np.zeros((count, FIXED_WIDTH), dtype=np.float32)
-        self.weights[:, :width] = weights
-        # Not numpy's reductions along a 4-wide axis, which are slow: a matrix-vector
-        # product for the sums, bytes added column by column for the counts.
-        self.row_sums = weights.astype(np.float64) @ np.ones(width)
-        counts = np.zeros(count, dtype=np.uint8)
-        for column in range(width):
+        table_offsets = joints.astype(np.uint32)
+        table_offsets *= TABLE_STRIDE
+        self.weights = np.ascontiguousarray(weights, dtype=np.float32)
+        if self.weights is weights:
+            self.weights = weights.copy()  # ours alone: it is made read-only below
+        if width < FIXED_WIDTH:
+            padding = ((0, 0), (0, FIXED_WIDTH - width))
+            table_offsets, self.weights = (
+                np.pad(table_offsets, padding),
+                np.pad(self.weights, padding),
+            )
+            used = self.weights != 0
+        self.table_offsets = table_offsets
+        # Column by column: numpy's reductions along a 4-wide axis are slow.
+        self.row_sums = self.weights[:, 0].astype(np.float64)
+        counts = used[:, 0].astype(np.uint8)
+        for column in range(1, FIXED_WIDTH):
+            self.row_sums += self.weights[:, column]
             counts += used[:, column]
         self.nnz = int(np.count_nonzero(used))
         self.max_influences = int(counts.max()) if count else 0
