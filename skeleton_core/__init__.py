@@ -8,10 +8,12 @@ Pure numpy (with scipy and compiled C kernels): no Qt, no VTK.
 - ``native``: the compiled kernels' typed face.
 """
 
+from .animation import Clip, Poses, Track
 from .deform import DEFORMERS, Deformer, Influences, SkinWeights, VertexNormals
 from .deform.posed_mesh import PosedMesh
 from .errors import RigFormatError
 from .io import (
+    load_animations,
     load_rig,
     read_attach,
     read_obj,
@@ -31,6 +33,7 @@ from .model.transforms import euler_xyz_to_matrix
 __all__ = [
     "DEFORMERS",
     "BoneBoxes",
+    "Clip",
     "Deformer",
     "Influences",
     "MatrixStack",
@@ -38,14 +41,17 @@ __all__ = [
     "MeshPart",
     "Pose",
     "PosedMesh",
+    "Poses",
     "Rig",
     "RigFormatError",
     "Skeleton",
     "SkeletonError",
     "SkinWeights",
+    "Track",
     "VertexNormals",
     "WeightsReport",
     "euler_xyz_to_matrix",
+    "load_animations",
     "load_rig",
     "read_attach",
     "read_obj",

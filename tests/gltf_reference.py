@@ -119,15 +119,20 @@ def local_matrix(node: dict, rotation_override: np.ndarray | None = None) -> np.
     return out
 
 
-def global_matrices(document: dict, rotations: dict[int, np.ndarray] | None = None) -> list:
-    """G of every node, recursively from the roots; ``rotations`` overrides nodes' R."""
+def global_matrices(
+    document: dict, rotations: dict[int, np.ndarray] | None = None, locals_: dict | None = None
+) -> list:
+    """G of every node, recursively from the roots; ``rotations`` overrides nodes' R,
+    ``locals_`` their whole local matrix."""
     nodes = document["nodes"]
     rotations = rotations or {}
+    locals_ = locals_ or {}
     parent = {c: i for i, n in enumerate(nodes) for c in n.get("children", [])}
     out: list = [None] * len(nodes)
 
     def visit(i: int, above: np.ndarray) -> None:
-        out[i] = above @ local_matrix(nodes[i], rotations.get(i))
+        local = locals_[i] if i in locals_ else local_matrix(nodes[i], rotations.get(i))
+        out[i] = above @ local
         for child in nodes[i].get("children", []):
             visit(child, out[i])
 
@@ -138,7 +143,7 @@ def global_matrices(document: dict, rotations: dict[int, np.ndarray] | None = No
 
 
 def skinned_positions(
-    document: dict, buffers: list[bytes], skin: int, rotations=None
+    document: dict, buffers: list[bytes], skin: int, rotations=None, locals_=None
 ) -> np.ndarray:
     """sum_j w_j G_j IBM_j v for every vertex of every primitive of the nodes using
     ``skin``, in node and primitive order; default morph weights applied first."""
@@ -149,7 +154,7 @@ def skinned_positions(
         ibms = [np.array(m).reshape(4, 4).T for m in flat]
     else:
         ibms = [np.eye(4)] * len(joints)
-    globals_ = global_matrices(document, rotations)
+    globals_ = global_matrices(document, rotations, locals_)
     matrices = [globals_[j] @ ibms[k] for k, j in enumerate(joints)]
     out = []
     for node in document["nodes"]:

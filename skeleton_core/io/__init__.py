@@ -1,6 +1,7 @@
 """File formats: the 6.837 rig files (.skel, .obj, .attach), glTF 2.0, and pose files."""
 
 from .attach_format import read_attach, write_attach
+from .gltf_animation import load_animations
 from .gltf_export import write_glb
 from .gltf_format import GLTF_SUFFIXES, GltfSkin, gltf_skins, read_gltf
 from .obj_format import read_obj, write_obj
@@ -13,6 +14,7 @@ __all__ = [
     "RIG_SUFFIXES",
     "GltfSkin",
     "gltf_skins",
+    "load_animations",
     "load_rig",
     "read_attach",
     "read_gltf",

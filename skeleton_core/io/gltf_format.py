@@ -229,9 +229,11 @@ class _Reader:
         ibms = self._inverse_bind_matrices(skin, joints, skeleton)
         name = doc.path.stem
         try:
-            return Rig(skeleton, mesh, weights, name, inverse_bind_matrices=ibms)
+            rig = Rig(skeleton, mesh, weights, name, inverse_bind_matrices=ibms)
         except ValueError as error:
             raise doc.error(f"skins[{skin}]", str(error)) from None
+        rig.source_nodes = tuple(nodes)
+        return rig
 
     def _skeleton(self, joints: list[int], skin: int) -> tuple[Skeleton, list[int]]:
         """The skin's joints, then their non-joint ancestors; and the node of each."""

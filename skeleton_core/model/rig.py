@@ -83,6 +83,9 @@ class Rig:
         self.rest_points = rest_points
         self.inverse_bind_matrices = _inverse_bind_matrices(skeleton, inverse_bind_matrices)
         self._deformers: dict[str, Deformer] = {}
+        # For a rig read from glTF, the file's node index of each skeleton joint (the
+        # reader sets it; animations of the same file find their joints through it).
+        self.source_nodes: tuple[int, ...] | None = None
 
     def __repr__(self) -> str:
         return f"Rig({self.name!r}, {self.skeleton.num_joints} joints, {self.mesh!r})"
@@ -184,13 +187,15 @@ class Rig:
             weights = scipy.sparse.csr_array(scipy.sparse.diags_array(scale) @ self.weights)
         else:
             weights = np.asarray(self.weights, dtype=np.float64) * scale[:, None]
-        return Rig(
+        rig = Rig(
             self.skeleton,
             self.mesh,
             weights,
             self.name,
             inverse_bind_matrices=self.inverse_bind_matrices,
         )
+        rig.source_nodes = self.source_nodes
+        return rig
 
 
 def _inverse_bind_matrices(skeleton: Skeleton, given: np.ndarray | None) -> np.ndarray:
