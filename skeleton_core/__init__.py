@@ -8,7 +8,7 @@ Pure numpy (with scipy and compiled C kernels): no Qt, no VTK.
 - ``native``: the compiled kernels' typed face.
 """
 
-from .animation import Clip, Poses, Track
+from .animation import Clip, KeyedClip, Poses, Track
 from .deform import DEFORMERS, Deformer, Influences, SkinWeights, VertexNormals
 from .deform.posed_mesh import PosedMesh
 from .errors import RigFormatError
@@ -16,11 +16,13 @@ from .io import (
     load_animations,
     load_rig,
     read_attach,
+    read_clip,
     read_obj,
     read_pose,
     read_skel,
     rig_paths,
     write_attach,
+    write_clip,
     write_glb,
     write_obj,
     write_pose,
@@ -36,6 +38,7 @@ __all__ = [
     "Clip",
     "Deformer",
     "Influences",
+    "KeyedClip",
     "MatrixStack",
     "Mesh",
     "MeshPart",
@@ -54,11 +57,13 @@ __all__ = [
     "load_animations",
     "load_rig",
     "read_attach",
+    "read_clip",
     "read_obj",
     "read_pose",
     "read_skel",
     "rig_paths",
     "write_attach",
+    "write_clip",
     "write_glb",
     "write_obj",
     "write_pose",

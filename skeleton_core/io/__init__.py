@@ -1,6 +1,7 @@
 """File formats: the 6.837 rig files (.skel, .obj, .attach), glTF 2.0, and pose files."""
 
 from .attach_format import read_attach, write_attach
+from .clip_file import read_clip, write_clip
 from .gltf_animation import load_animations
 from .gltf_export import write_glb
 from .gltf_format import GLTF_SUFFIXES, GltfSkin, gltf_skins, read_gltf
@@ -17,12 +18,14 @@ __all__ = [
     "load_animations",
     "load_rig",
     "read_attach",
+    "read_clip",
     "read_gltf",
     "read_obj",
     "read_pose",
     "read_skel",
     "rig_paths",
     "write_attach",
+    "write_clip",
     "write_glb",
     "write_obj",
     "write_pose",
