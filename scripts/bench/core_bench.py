@@ -10,7 +10,8 @@ baselines.
     ``trimesh.load`` of the same file (which skips the skin); a 1,000,000-vertex,
     64-joint .glb from our exporter against the floor: reading its bytes plus one
     ``np.frombuffer`` copy of each accessor it uses;
-(d) start-up in a fresh process: what importing skeleton_core adds.
+(d) start-up in a fresh process: what importing skeleton_core adds;
+(f) animation: sampling clips, and whole frames (run.py prints it after the app's (e)).
 
 Uses skeleton_core's public names only, and never imports Qt, VTK or pyvista.
 """
@@ -40,7 +41,16 @@ from common import (
     one_line,
 )
 
-from skeleton_core import Mesh, Rig, Skeleton, load_rig, write_glb
+from skeleton_core import (
+    Clip,
+    KeyedClip,
+    Mesh,
+    Rig,
+    Skeleton,
+    load_animations,
+    load_rig,
+    write_glb,
+)
 
 LOOP_SAMPLE = 500  # vertices the Python loop runs on before extrapolating to N
 POSE_RANGE = 0.5  # radians: poses are uniform in [-POSE_RANGE, POSE_RANGE] per axis
@@ -428,6 +438,67 @@ def glb_floor(path: Path) -> Callable[[], None]:
             np.frombuffer(raw, np.uint8, length, start).copy()
 
     return floor
+
+
+def sampling_rows(base: Path, config: BenchConfig) -> list[Row]:
+    """(f): clip sampling: RiggedFigure's own clip (19 joints, 57 channels), a keyed clip
+    of 100 joints, and a whole frame of Model1 (sample, FK, skin, normals)."""
+    section = "(f) animation"
+    sample = base.parent.parent / "gltf" / "RiggedFigure.gltf"
+    figure = load_rig(sample)
+    (walk,) = load_animations(sample, figure)
+    skeleton = synthetic_skeleton(100)
+    rng = np.random.default_rng(0)
+    keys = KeyedClip.empty("keys", skeleton.num_joints)
+    for t in np.linspace(0.0, 2.0, 9):
+        keys = keys.set_key(t, skeleton.pose_from_euler(rng.uniform(-1, 1, (100, 3))))
+    hundred = keys.to_clip(skeleton)
+    rig = load_rig(base)
+    model_keys = KeyedClip.empty("keys", rig.num_joints)
+    for t in np.linspace(0.0, 2.0, 5):
+        pose = rig.skeleton.pose_from_euler(rng.uniform(-0.5, 0.5, (rig.num_joints, 3)))
+        model_keys = model_keys.set_key(t, pose)
+    model_clip = model_keys.to_clip(rig.skeleton)
+    points = np.empty((rig.num_vertices, 3), dtype=np.float32)
+    normals = np.empty_like(points)
+    times = itertools.cycle(np.linspace(0.0, 2.0, 97))
+
+    def frame(clip: Clip = model_clip) -> None:
+        rig.skin(clip.sample(next(times)), points)
+        rig.vertex_normals.compute(points, normals)
+
+    fns = {
+        "walk": lambda: walk.sample(0.37),
+        "hundred": lambda: hundred.sample(0.37),
+        "frame": frame,
+    }
+    times_taken = median_times(fns, config.rounds_small, config.block_small)
+    return [
+        Row(
+            section,
+            "sample RiggedFigure's clip (19 joints, 57 channels)",
+            times_taken["walk"],
+            None,
+            "≤ 20 µs",
+            times_taken["walk"] <= 20e-6,
+        ),
+        Row(
+            section,
+            "sample a 100-joint keyed clip",
+            times_taken["hundred"],
+            None,
+            "≤ 60 µs",
+            times_taken["hundred"] <= 60e-6,
+        ),
+        Row(
+            section,
+            f"sample + FK + skin + normals, one frame of {base.name}",
+            times_taken["frame"],
+            None,
+            "≤ 1 ms",
+            times_taken["frame"] <= 1e-3,
+        ),
+    ]
 
 
 # Runs in a fresh interpreter, ``python -c SCRIPT MODEL_BASE BENCH_DIR``: times the imports

@@ -106,6 +106,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
 
     rows = core_bench.rows(base, config) + app_bench.rows(config)
+    rows += core_bench.sampling_rows(base, config)
 
     print(machine_line(config, load_at_start))
     print()
