@@ -7,14 +7,9 @@ and both load through ``load``.
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
 from skeleton_core import Rig, RigFormatError, load_rig
-from skeleton_core.io import GLTF_SUFFIXES, gltf_skins
-
-
-def is_gltf(path: str | os.PathLike) -> bool:
-    return Path(path).suffix.lower() in GLTF_SUFFIXES
+from skeleton_core.io import gltf_skins, is_gltf
 
 
 def skins(path: str | os.PathLike) -> list:

@@ -4,7 +4,7 @@ from .attach_format import read_attach, write_attach
 from .clip_file import read_clip, write_clip
 from .gltf_animation import load_animations
 from .gltf_export import write_glb
-from .gltf_format import GLTF_SUFFIXES, GltfSkin, gltf_skins, read_gltf
+from .gltf_format import GLTF_SUFFIXES, GltfSkin, gltf_skins, is_gltf, read_gltf
 from .obj_format import read_obj, write_obj
 from .pose_file import read_pose, write_pose
 from .rig_files import RIG_SUFFIXES, load_rig, rig_paths
@@ -15,6 +15,7 @@ __all__ = [
     "RIG_SUFFIXES",
     "GltfSkin",
     "gltf_skins",
+    "is_gltf",
     "load_animations",
     "load_rig",
     "read_attach",
