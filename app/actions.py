@@ -77,6 +77,9 @@ MENUS: tuple[tuple[str, tuple[Entry, ...]], ...] = (
                 same_row=True,
             ),
             SEPARATOR,
+            Action("Open &Clip…", "clips.choose_clip"),
+            Action("Save Clip &As…", "clips.save_clip_as"),
+            SEPARATOR,
             Action(
                 "&Export Posed Mesh…",
                 "exports.choose_export",
@@ -130,6 +133,19 @@ MENUS: tuple[tuple[str, tuple[Entry, ...]], ...] = (
             Action("&Top", "viewport.view", ("7",), "top view", ("top",), same_row=True),
             SEPARATOR,
             DockToggle("history_dock"),
+        ),
+    ),
+    (
+        "&Animation",
+        (
+            Action("&Play / Pause", "playback.toggle_playing", ("Space",), "play / pause"),
+            Action("Previous &Frame", "playback.step", (",",), "one frame back (30 fps)", (-1,)),
+            Action("&Next Frame", "playback.step", (".",), "one frame forward", (1,)),
+            SEPARATOR,
+            Action("Set &Key", "clips.set_key", ("K",), "key the pose at the current time"),
+            Action("&Delete Key", "clips.delete_key", ("Shift+K",), "delete the key there"),
+            SEPARATOR,
+            DockToggle("timeline_dock"),
         ),
     ),
     (

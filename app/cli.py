@@ -1,4 +1,4 @@
-"""The ``rigscope`` command: the window, or batch screenshots and exports."""
+"""The ``rigscope`` command: the window, or batch screenshots, exports and movies."""
 
 from __future__ import annotations
 
@@ -10,6 +10,8 @@ from pathlib import Path
 from app.state import DisplayMode
 
 USAGE_ERROR = 2
+CANCELLED = 130  # as a shell reports a command stopped by Ctrl+C
+FRAME_MESH_FORMATS = ("obj", "ply", "vtp")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -41,13 +43,24 @@ def _skin_index(text: str) -> int:
     return index
 
 
+def _fps(text: str) -> float:
+    try:
+        fps = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"frames per second is a number, not {text!r}") from None
+    if not 0 < fps <= 240:
+        raise argparse.ArgumentTypeError(f"frames per second must be in (0, 240], not {text}")
+    return fps
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="rigscope",
         description="Look inside a skinned character: skeleton, skin and weights "
         "(6.837 rigs and glTF 2.0 files).",
-        epilog="With --screenshot or --export, nothing is shown: the work is done off-screen "
-        "and rigscope exits (0 on success, 2 on any error).",
+        epilog="With --screenshot, --export, --movie, --frames or --export-frames, nothing "
+        "is shown: the work is done off-screen and rigscope exits (0 on success, 2 on any "
+        "error, 130 when cancelled by Ctrl+C, leaving no partial file).",
     )
     parser.add_argument(
         "model",
@@ -90,9 +103,48 @@ def build_parser() -> argparse.ArgumentParser:
         help="screenshot camera direction (default front; iso is a three-quarter view)",
     )
     parser.add_argument(
-        "--transparent", action="store_true", help="screenshot with a transparent background"
+        "--transparent",
+        action="store_true",
+        help="screenshot (or --frames PNGs) with a transparent background",
+    )
+    clips = parser.add_argument_group(
+        "animation", "play a clip off-screen: every frame from its start to its end"
+    )
+    source = clips.add_mutually_exclusive_group()
+    source.add_argument(
+        "--animation",
+        metavar="NAME_OR_INDEX",
+        help="one of the glTF file's own animations, by name or by index from 0",
+    )
+    source.add_argument(
+        "--clip",
+        metavar="FILE.json",
+        help="a rigscope-clip file of keys, for any rig (6.837 ones included)",
+    )
+    clips.add_argument("--movie", metavar="OUT.gif|OUT.mp4", help="render the clip as a movie")
+    clips.add_argument("--frames", metavar="DIR", help="render the clip as numbered PNGs in DIR")
+    clips.add_argument(
+        "--export-frames",
+        metavar="DIR",
+        help="write the skin posed at each frame in DIR, one mesh a frame (see --format)",
+    )
+    clips.add_argument(
+        "--format",
+        choices=FRAME_MESH_FORMATS,
+        default="obj",
+        help="mesh format of --export-frames (default obj)",
+    )
+    clips.add_argument(
+        "--fps", type=_fps, default=30.0, help="frames per second of the clip (default 30)"
+    )
+    clips.add_argument(
+        "--quiet", action="store_true", help="no progress line on stderr while rendering"
     )
     return parser
+
+
+def _is_batch(args: argparse.Namespace) -> bool:
+    return bool(args.screenshot or args.export or args.movie or args.frames or args.export_frames)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -100,11 +152,18 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(args_list)
-        if args.screenshot or args.export:
+        if _is_batch(args):
             return _batch(args)
+        if args.animation is not None or args.clip:
+            raise UsageError(
+                "--animation and --clip need --movie, --frames, --export-frames or --export"
+            )
     except UsageError as error:
         print(f"rigscope: error: {error}", file=sys.stderr)
         return USAGE_ERROR
+    except KeyboardInterrupt:
+        print("rigscope: cancelled: nothing written", file=sys.stderr)
+        return CANCELLED
     except Exception as error:  # no traceback reaches the user
         print(f"rigscope: error: {type(error).__name__}: {error}", file=sys.stderr)
         return USAGE_ERROR
@@ -165,14 +224,114 @@ def _run_batch(args: argparse.Namespace) -> int:
         raise UsageError(f"--export: use one of {', '.join(batch.EXPORT_SUFFIXES)}")
     if args.screenshot and Path(args.screenshot).suffix.lower() != ".png":
         raise UsageError("--screenshot: the image must be a .png file")
+    if args.movie and Path(args.movie).suffix.lower() not in batch.MOVIE_SUFFIXES:
+        raise UsageError(f"--movie: use one of {', '.join(batch.MOVIE_SUFFIXES)}")
+    plays = args.movie or args.frames or args.export_frames
+    has_clip = args.animation is not None or args.clip
+    if plays and not has_clip:
+        raise UsageError("--movie, --frames and --export-frames need --animation or --clip")
+    if has_clip and args.export and Path(args.export).suffix.lower() != ".glb":
+        raise UsageError("--export: only a .glb holds the clip; use --export-frames DIR for meshes")
+    if args.movie and args.transparent:
+        raise UsageError("--transparent: a movie has no transparency; use --frames DIR")
     state = load_state(args)
+    clip = load_clip(args, state.rig) if has_clip else None
+    progress = None if args.quiet else _ProgressLine()
     try:
         if args.export:
-            batch.export_posed_mesh(state, args.export)
+            batch.export_posed_mesh(state, args.export, clip)
         if args.screenshot:
             batch.render_screenshot(
                 state, args.screenshot, args.size, args.transparent, view=args.view
             )
+        if args.movie:
+            batch.write_movie(
+                state, clip, args.movie, args.fps, args.size, args.view, progress=progress
+            )
+        if args.frames:
+            batch.write_frame_images(
+                state,
+                clip,
+                args.frames,
+                args.fps,
+                args.size,
+                args.view,
+                args.transparent,
+                progress=progress,
+            )
+        if args.export_frames:
+            batch.export_frame_meshes(
+                state, clip, args.export_frames, args.fps, args.format, progress=progress
+            )
     except OSError as error:
         raise UsageError(f"cannot write {error.filename or ''}: {error.strerror}") from None
+    except ValueError as error:
+        raise UsageError(str(error)) from None
+    finally:
+        if progress is not None:
+            progress.finish()
     return 0
+
+
+def load_clip(args: argparse.Namespace, rig):
+    """The Clip ``--animation`` or ``--clip`` names, for ``rig``. Raises UsageError."""
+    from app import rig_source
+    from skeleton_core import RigFormatError, load_animations, read_clip
+
+    model = Path(args.model) if args.model else None
+    if args.clip:
+        try:
+            keys = read_clip(args.clip, rig.skeleton)
+        except RigFormatError as error:
+            raise UsageError(f"--clip: {error}") from None
+        if len(keys) == 0:
+            raise UsageError(f"--clip: {Path(args.clip).name} has no keys")
+        return keys.to_clip(rig.skeleton)
+    if model is None or not rig_source.is_gltf(model):
+        raise UsageError(
+            "--animation: only a glTF file holds animations; give a rig's keys with --clip"
+        )
+    try:
+        clips = load_animations(model, rig)
+    except RigFormatError as error:
+        raise UsageError(f"--animation: {error}") from None
+    return choose_clip(clips, args.animation, model.name)
+
+
+def choose_clip(clips: list, wanted: str, file_name: str = "the file"):
+    """The clip named ``wanted``, or else at index ``wanted``. UsageError naming the
+    clips there are."""
+    for clip in clips:
+        if clip.name == wanted:
+            return clip
+    try:
+        index = int(wanted)
+    except ValueError:
+        index = None
+    if index is not None and 0 <= index < len(clips):
+        return clips[index]
+    if not clips:
+        raise UsageError(f"--animation: {file_name} has no animations")
+    listed = ", ".join(f"{k} {clip.name!r}" for k, clip in enumerate(clips))
+    raise UsageError(
+        f"--animation: no animation {wanted!r} in {file_name}; it has {len(clips)}: {listed}"
+    )
+
+
+class _ProgressLine:
+    """ "frame 12/60" on stderr, rewritten in place; ``finish`` ends the line."""
+
+    def __init__(self, stream=None) -> None:
+        self.stream = stream if stream is not None else sys.stderr
+        self.shown = False
+
+    def __call__(self, done: int, total: int) -> None:
+        self.stream.write(f"\rframe {done}/{total}")
+        self.stream.flush()
+        self.shown = True
+
+    def finish(self) -> None:
+        if self.shown:
+            self.stream.write("\n")
+            self.stream.flush()
+            self.shown = False

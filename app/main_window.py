@@ -15,8 +15,10 @@ from PySide6 import QtCore, QtGui, QtWidgets
 
 from app import rig_source
 from app.actions import build_menus, help_text
+from app.clip_commands import ClipCommands
 from app.export_commands import ExportCommands
 from app.joint_tree import JointTree
+from app.playback import Playback
 from app.pose_commands import EditCommands
 from app.pose_document import PoseDocument
 from app.preferences import Preferences
@@ -24,8 +26,9 @@ from app.recovery import Recovery
 from app.resources import SAMPLE_RIG
 from app.rotation_editor import RotationEditor
 from app.state import COLORMAPS, DisplayMode, ViewerState
+from app.timeline import PlaybackClock, Timeline
 from app.viewport import Viewport
-from skeleton_core import RigFormatError
+from skeleton_core import RigFormatError, load_animations
 
 RIG_FILTER = (
     "Rigs (*.skel *.obj *.attach *.gltf *.glb);;6.837 rigs (*.skel *.obj *.attach);;"
@@ -110,6 +113,10 @@ class MainWindow(QtWidgets.QMainWindow):
         self.undo_stack = self.document.undo_stack
         self.commands = EditCommands(self.state, self.undo_stack, self)
         self.exports = ExportCommands(self.state, self.viewport, self.document, self)
+        self.playback = Playback(self.state)
+        self.clips = ClipCommands(self.playback, self.undo_stack, self)
+        self.clock = PlaybackClock(self.playback, lambda: self.viewport.renders, self)
+        self.timeline = Timeline(self.playback, self.clock)
         self._build_dock()
         self.menu_actions = build_menus(self)
         self.weights_label = QtWidgets.QLabel()
@@ -127,6 +134,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self.viewport.status_message.connect(self.statusBar().showMessage)
         self.document.status_message.connect(self._show_status)
         self.exports.status_message.connect(self._show_status)
+        self.clips.status_message.connect(self._show_status)
         self.document.title_changed.connect(self.setWindowTitle)
         self.state.display_mode_changed.connect(self._show_display_mode)
 
@@ -171,6 +179,16 @@ class MainWindow(QtWidgets.QMainWindow):
         self.addDockWidget(QtCore.Qt.DockWidgetArea.LeftDockWidgetArea, history)
         history.hide()
         self.history_dock = history
+        timeline = QtWidgets.QDockWidget("Timeline", self)
+        timeline.setObjectName("timelineDock")
+        timeline.setWidget(self.timeline)
+        timeline.setFeatures(
+            QtWidgets.QDockWidget.DockWidgetFeature.DockWidgetMovable
+            | QtWidgets.QDockWidget.DockWidgetFeature.DockWidgetFloatable
+            | QtWidgets.QDockWidget.DockWidgetFeature.DockWidgetClosable
+        )
+        self.addDockWidget(QtCore.Qt.DockWidgetArea.BottomDockWidgetArea, timeline)
+        self.timeline_dock = timeline
 
     def _show_status(self, text: str) -> None:
         self.statusBar().showMessage(text, STATUS_MS)
@@ -228,11 +246,26 @@ class MainWindow(QtWidgets.QMainWindow):
         report = rig.weights_report()
         self.weights_label.setText(str(report))
         self.weights_label.setStyleSheet("" if report.ok else "color: #e0a030")
-        self._show_status(
-            f"Opened {rig.name}: {rig.num_joints} joints, {rig.num_vertices} vertices"
-        )
+        opened = f"Opened {rig.name}: {rig.num_joints} joints, {rig.num_vertices} vertices"
+        self._show_status(f"{opened}{self._load_animations(path, rig)}")
         self.document.offer_recovery()
         return True
+
+    def _load_animations(self, path: str | os.PathLike, rig) -> str:
+        """Put a glTF rig's animations in the clip selector; what to add to the status
+        line (a bad animation is reported there and the rig stays open)."""
+        if not rig_source.is_gltf(path):
+            return ""
+        try:
+            clips = load_animations(path, rig)
+            self.playback.set_file_clips(clips)
+        except (RigFormatError, ValueError) as error:
+            return f"; animations not read: {error}"
+        except Exception as error:  # never let a traceback reach the user
+            return f"; animations not read: {path}: unexpected error: {error}"
+        if not clips:
+            return ""
+        return f"; {len(clips)} animation{'s' if len(clips) != 1 else ''}"
 
     def choose_skin(self, path: str | os.PathLike, found: list) -> int | None:
         """Ask which of a file's skins to open; its index, or None if cancelled."""
@@ -293,6 +326,7 @@ class MainWindow(QtWidgets.QMainWindow):
         if not self.document.maybe_keep_changes():
             event.ignore()
             return
+        self.playback.set_playing(False)  # no tick may reach the closed plotter
         self.document.leave()
         self.recovery.close()
         self.preferences.save_window(self)

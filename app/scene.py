@@ -14,7 +14,7 @@ import pyvista as pv
 from vtkmodules.vtkRenderingCore import vtkGlyph3DMapper
 
 from app.state import DisplayMode, ViewerState
-from skeleton_core import BoneBoxes, PosedMesh, Rig
+from skeleton_core import BoneBoxes, Pose, PosedMesh, Rig
 
 SKIN_COLOR = (0.87, 0.80, 0.74)
 JOINT_COLOR = np.array([205, 214, 232], dtype=np.uint8)
@@ -247,9 +247,9 @@ class Scene:
 
     # --- updates ---------------------------------------------------------------
 
-    def show_pose(self, pose: np.ndarray) -> None:
-        """Skin the mesh and place joints and bones for a (J, 3) pose, all in place;
-        the skin only where the pose change moved it."""
+    def show_pose(self, pose: np.ndarray | Pose) -> None:
+        """Skin the mesh and place joints and bones for a (J, 3) Euler pose or a Pose, all
+        in place; the skin only where the pose change moved it."""
         world = self.rig.skeleton.world_transforms(pose)
         if self._posed.update(world):
             self.mesh.GetPoints().Modified()
@@ -267,7 +267,7 @@ class Scene:
         self._mode = state.display_mode
         self._selected = state.selected_joint
         self._apply_display()
-        self.show_pose(state.pose)
+        self.show_pose(state.shown_pose())
 
     def set_display_mode(self, mode: DisplayMode) -> None:
         self._mode = DisplayMode(mode)

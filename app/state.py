@@ -12,7 +12,7 @@ from enum import Enum
 import numpy as np
 from psygnal import Signal
 
-from skeleton_core import Rig
+from skeleton_core import Pose, Rig
 
 
 class DisplayMode(Enum):
@@ -76,6 +76,8 @@ class ViewerState:
     def __init__(self) -> None:
         self._rig: Rig | None = None
         self._pose = np.zeros((0, 3))
+        self._base: Pose | None = None  # the sampled pose playback shows, if any
+        self._base_euler = np.zeros((0, 3))
         self._selected_joint = 0
         self._display_mode = DisplayMode.BOTH
         self._colormap = COLORMAPS[0]
@@ -98,6 +100,7 @@ class ViewerState:
             joints = [j for j in skeleton.order if skeleton.is_joint[j] and j != skeleton.root]
             selected = int(joints[0]) if joints else selected
         self._rig, self._pose = rig, pose
+        self._base, self._base_euler = None, pose
         self._selected_joint = selected
         self.rig_changed.emit()
         self.selection_changed.emit(self._selected_joint)
@@ -126,6 +129,44 @@ class ViewerState:
             return
         self._pose = angles.copy()
         self.pose_changed.emit()
+
+    @property
+    def base_pose(self) -> Pose | None:
+        """The pose playback sampled from a clip (translations and scales included),
+        or None: ``pose`` then is the whole pose, rotations about the rest pose."""
+        return self._base
+
+    def set_base_pose(self, pose: Pose | None) -> None:
+        """Show a sampled ``pose``: ``pose`` becomes its Euler angles (what the spin
+        boxes show), and its translations and scales are drawn too. None drops it and
+        keeps the angles. One ``pose_changed``."""
+        if pose is None:
+            if self._base is not None:
+                self._base = None
+                self.pose_changed.emit()
+            return
+        if self._rig is None or pose.num_joints != self.num_joints:
+            raise ValueError(f"a {pose.num_joints}-joint pose for {self.num_joints} joints")
+        if self._base is not None and pose == self._base:
+            return
+        euler = pose.to_euler(self._rig.skeleton)
+        euler.flags.writeable = False
+        self._base, self._base_euler, self._pose = pose, euler, euler.copy()
+        self.pose_changed.emit()
+
+    def shown_pose(self) -> Pose | np.ndarray:
+        """What is drawn: the (J, 3) Euler ``pose``, or, with a base pose, that Pose with
+        the rotations of the joints edited since it was sampled replaced by their angles
+        (the others keep the sampled quaternions exactly)."""
+        base = self._base
+        if base is None:
+            return self.pose
+        edited = np.any(self._pose != self._base_euler, axis=1)
+        if not edited.any():
+            return base
+        rotations = base.rotations.copy()
+        rotations[edited] = self._rig.skeleton.pose_from_euler(self._pose).rotations[edited]
+        return Pose(rotations, base.translations, base.scales)
 
     def set_rotation(self, joint: int, radians: np.ndarray) -> None:
         """Set one joint's (rx, ry, rz) in radians."""

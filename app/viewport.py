@@ -88,7 +88,7 @@ class Viewport(QtWidgets.QWidget):
 
     def _on_pose_changed(self) -> None:
         if self.scene is not None:
-            self.scene.show_pose(self.state.pose)
+            self.scene.show_pose(self.state.shown_pose())
             self.request_render()
 
     def _on_selection_changed(self, joint: int) -> None:

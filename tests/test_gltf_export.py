@@ -662,3 +662,153 @@ def test_atomic_write_bytes_replaces_the_file(tmp_path):
     files.atomic_write_bytes(path, b"\x00new\xff")
     assert path.read_bytes() == b"\x00new\xff"
     assert list(tmp_path.iterdir()) == [path]
+
+
+# --- a clip as the file's animation ----------------------------------------------------
+
+
+def keyed_clip(skeleton: Skeleton, seed: int = 0, translations: bool = False):
+    """Four keys of random poses around the rest pose, at uneven times from 0.2 s."""
+    from skeleton_core import KeyedClip
+
+    rng = np.random.default_rng(seed)
+    poses = [
+        skeleton.pose_from_euler(rng.uniform(-0.7, 0.7, (skeleton.num_joints, 3))) for _ in range(4)
+    ]
+    moved = None
+    if translations:
+        moved = np.stack(
+            [skeleton.offsets + rng.normal(0, 0.05, skeleton.offsets.shape) for _ in poses]
+        )
+    return KeyedClip("wave", [0.2, 0.45, 1.0, 1.6], np.stack([p.rotations for p in poses]), moved)
+
+
+def assert_same_trs(clip, back, source_nodes, times) -> None:
+    """``back`` (read from the file, joints in file order) samples as ``clip``."""
+    order = np.asarray(source_nodes)  # back's joint j is node (= clip joint) order[j]
+    want, got = clip.sample_many(times), back.sample_many(times)
+    np.testing.assert_allclose(got.translations, want.translations[:, order], atol=2e-6)
+    np.testing.assert_allclose(got.scales, want.scales[:, order], atol=2e-6)
+    dots = np.abs(np.sum(got.rotations * want.rotations[:, order], axis=-1))
+    np.testing.assert_allclose(dots, 1.0, atol=2e-6)
+
+
+def test_a_keyed_clip_plays_back_the_same_from_the_file(models_dir, tmp_path, validate):
+    from skeleton_core import load_animations
+
+    rig = load_rig(models_dir / "Model1")
+    keys = keyed_clip(rig.skeleton, translations=True)
+    clip = keys.to_clip(rig.skeleton)
+    path = tmp_path / "wave.glb"
+    write_glb(path, rig, clip=clip)
+    assert_valid(validate(path), warnings_allowed=True)
+
+    back_rig = load_rig(path)
+    (back,) = load_animations(path, back_rig)
+    assert back.name == "wave"
+    assert (back.start, back.end) == pytest.approx((0.2, 1.6))
+    times = np.linspace(0.0, 1.8, 61)  # before, between, on and after the keys
+    assert_same_trs(clip, back, back_rig.source_nodes, times)
+    expected = rig.normalized()  # the file's weight rows sum to 1
+    for t in times[::6]:
+        assert_close_skins(back_rig.skin(back.sample(t)), expected.skin(clip.sample(t)))
+
+
+def test_the_animation_json_is_as_the_spec_asks(models_dir, tmp_path):
+    rig = load_rig(models_dir / "Model1")
+    clip = keyed_clip(rig.skeleton).to_clip(rig.skeleton)
+    path = tmp_path / "wave.glb"
+    write_glb(path, rig, clip=clip)
+    glb = GlbFile(path)
+    (animation,) = glb.gltf.animations
+    assert animation.name == "wave"
+    assert len(animation.samplers) == len(animation.channels) == len(clip.tracks)
+    for channel, track in zip(animation.channels, clip.tracks, strict=True):
+        sampler = animation.samplers[channel.sampler]
+        assert (channel.target.node, channel.target.path) == (track.joint, track.path)
+        assert sampler.interpolation == track.interpolation
+        times = glb.gltf.accessors[sampler.input]
+        assert (times.type, times.componentType) == ("SCALAR", FLOAT)
+        assert times.min == [float(np.float32(track.times[0]))]
+        assert times.max == [float(np.float32(track.times[-1]))]
+        values = glb.gltf.accessors[sampler.output]
+        assert (values.type, values.componentType) == ("VEC4", FLOAT)
+        np.testing.assert_allclose(glb.accessor(sampler.output), track.values, atol=1e-7)
+
+
+def test_cubic_and_step_tracks_round_trip(sample_base, tmp_path, validate):
+    from skeleton_core import Clip, Track, load_animations
+
+    rig = load_rig(sample_base)
+    skeleton = rig.skeleton
+    rng = np.random.default_rng(3)
+    times = np.array([0.0, 0.3, 0.9])
+    rotations = rng.normal(size=(3, 4))
+    rotations /= np.linalg.norm(rotations, axis=1, keepdims=True)
+    cubic_rotation = np.stack(
+        [rng.normal(0, 0.3, (3, 4)), rotations, rng.normal(0, 0.3, (3, 4))], axis=1
+    )
+    cubic_translation = skeleton.offsets[1] + rng.normal(0, 0.05, (3, 3, 3))
+    tracks = [
+        Track(1, "rotation", "CUBICSPLINE", times, cubic_rotation),
+        Track(1, "translation", "CUBICSPLINE", times, cubic_translation),
+        Track(2, "scale", "STEP", times[:2], np.array([[1.0, 1.2, 0.9], [0.8, 1.0, 1.1]])),
+        Track(2, "rotation", "STEP", times, rotations),
+        Track(3, "translation", "LINEAR", times[1:], skeleton.offsets[3] + np.ones((2, 3))),
+    ]
+    rest = (skeleton.offsets, skeleton.rest_rotations, skeleton.rest_scales)
+    clip = Clip("mixed", rest, tracks)
+    path = tmp_path / "mixed.glb"
+    write_glb(path, rig, clip=clip, normalize_weights=False)
+    assert_valid(validate(path), warnings_allowed=True)
+    glb = GlbFile(path)
+    cubic = glb.gltf.animations[0].samplers[0]
+    # CUBICSPLINE outputs: in-tangent, value, out-tangent for each key, in key order.
+    np.testing.assert_allclose(glb.accessor(cubic.output), cubic_rotation.reshape(-1, 4), atol=1e-7)
+    back_rig = load_rig(path)
+    (back,) = load_animations(path, back_rig)
+    assert [t.interpolation for t in back.tracks] == [t.interpolation for t in tracks]
+    # Not on a key time: the file's float32 times sit up to 3e-8 s off, and STEP jumps there.
+    assert_same_trs(clip, back, back_rig.source_nodes, np.linspace(-0.1, 1.0, 45) + 1e-4)
+
+
+def test_a_gltf_files_own_animation_re_exports(gltf_dir, tmp_path, validate):
+    from skeleton_core import load_animations
+
+    source = gltf_dir / "RiggedFigure.gltf"
+    rig = load_rig(source)
+    (clip,) = load_animations(source, rig)
+    path = tmp_path / "figure.glb"
+    write_glb(path, rig, clip=clip)
+    assert_valid(validate(path), warnings_allowed=True)
+    back_rig = load_rig(path)
+    (back,) = load_animations(path, back_rig)
+    expected = rig.normalized()
+    for t in np.linspace(clip.start, clip.end, 7):
+        assert_close_skins(back_rig.skin(back.sample(t)), expected.skin(clip.sample(t)))
+
+
+def test_a_clip_glTF_cannot_hold_is_refused(models_dir, tmp_path):
+    from skeleton_core import Clip, Track
+
+    rig = load_rig(models_dir / "Model1")
+    skeleton = rig.skeleton
+    rest = (skeleton.offsets, skeleton.rest_rotations, skeleton.rest_scales)
+    turn = np.array([[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.6, 0.8]])
+    twice = Clip("twice", rest, [Track(1, "rotation", "LINEAR", np.array([0.0, 1.0]), turn)] * 2)
+    close = Clip("close", rest, [Track(1, "rotation", "LINEAR", np.array([1.0, 1 + 1e-9]), turn)])
+    other = Clip("other", tuple(r[:5] for r in rest), [])
+    path = tmp_path / "bad.glb"
+    for clip, message in ((twice, "two tracks"), (close, "float32"), (other, "5 joints")):
+        with pytest.raises(ValueError, match=message):
+            write_glb(path, rig, clip=clip)
+    assert not list(tmp_path.iterdir())
+
+
+def test_a_clip_of_no_tracks_writes_no_animation(models_dir, tmp_path, validate):
+    from skeleton_core import KeyedClip
+
+    rig = load_rig(models_dir / "Model1")
+    path = tmp_path / "still.glb"
+    write_glb(path, rig, clip=KeyedClip.empty("still", rig.num_joints).to_clip(rig.skeleton))
+    assert not GlbFile(path).gltf.animations

@@ -18,6 +18,13 @@
   normalises the rows as it writes them (the 6.837 rows drift from 1 by up to 4e-4);
   ``normalize_weights=False`` writes them exactly as the rig has them.
 - Every accessor has its own buffer view, 4-byte aligned, in the GLB's one BIN chunk.
+- A ``clip`` becomes the file's one animation, named as the clip: one sampler per track
+  with the track's interpolation, its input the key times (float SCALAR, with the min
+  and max the spec requires of animation inputs), its output the values (float VEC3 or
+  VEC4; CUBICSPLINE keys as in-tangent, value, out-tangent triplets), and one channel
+  per track targeting the track's joint, node j being joint j. Joints and paths the clip
+  does not drive keep their node's TRS (the rest pose, or ``pose``) while it plays; a
+  clip of no tracks writes no animation (glTF wants at least one channel).
 
 Skinning the file as the spec says, ``sum_j w_j * G_joint_j * IBM_j * v``, gives
 ``rig.skin(pose)``.
@@ -31,6 +38,7 @@ import struct
 
 import numpy as np
 
+from ..animation.clip import Clip
 from ..model.pose import Pose
 from ..model.rig import Rig
 from ..model.skeleton import Skeleton
@@ -63,23 +71,27 @@ def write_glb(
     rig: Rig,
     pose: Pose | np.ndarray | None = None,
     normalize_weights: bool = True,
+    clip: Clip | None = None,
 ) -> None:
     """Write ``rig`` as a skinned .glb, its nodes at ``pose`` (a Pose, (J, 3) Euler
     radians, or None for the rest pose), its weight rows normalised to sum to 1 as glTF
-    requires (unless ``normalize_weights`` is False).
+    requires (unless ``normalize_weights`` is False), and ``clip``, if given, as its one
+    animation.
 
     The write is atomic: a failure leaves an existing file at ``path`` untouched.
     ValueError if the rig cannot be expressed in glTF (weight on a non-joint node, no
-    joints, more than 65,536 of them, a mesh part whose faces leave its vertex range).
+    joints, more than 65,536 of them, a mesh part whose faces leave its vertex range) or
+    the clip cannot (another skeleton's, two tracks of one joint's path, key times that
+    float32 cannot tell apart).
     """
     if normalize_weights:
         rig = rig.normalized()
-    atomic_write_bytes(path, glb_bytes(rig, pose))
+    atomic_write_bytes(path, glb_bytes(rig, pose, clip))
 
 
-def glb_bytes(rig: Rig, pose: Pose | np.ndarray | None = None) -> bytes:
+def glb_bytes(rig: Rig, pose: Pose | np.ndarray | None = None, clip: Clip | None = None) -> bytes:
     """The .glb file ``write_glb`` writes, as bytes."""
-    document, blob = gltf_document(rig, pose)
+    document, blob = gltf_document(rig, pose, clip)
     return pack_glb(document, blob)
 
 
@@ -100,8 +112,11 @@ def pack_glb(document: dict, blob: bytes) -> bytes:
     return b"".join(parts)
 
 
-def gltf_document(rig: Rig, pose: Pose | np.ndarray | None = None) -> tuple[dict, bytes]:
-    """(glTF JSON document, binary buffer) of ``rig`` at ``pose``."""
+def gltf_document(
+    rig: Rig, pose: Pose | np.ndarray | None = None, clip: Clip | None = None
+) -> tuple[dict, bytes]:
+    """(glTF JSON document, binary buffer) of ``rig`` at ``pose``, with ``clip`` as its
+    animation."""
     skeleton = rig.skeleton
     translations, rotations, scales = _pose_trs(skeleton, pose)
     joints = np.flatnonzero(skeleton.is_joint)
@@ -186,11 +201,49 @@ def gltf_document(rig: Rig, pose: Pose | np.ndarray | None = None) -> tuple[dict
         "nodes": nodes,
         "meshes": [{"name": name, "primitives": primitives}],
         "skins": [skin],
-        "accessors": buffer.accessors,
-        "bufferViews": buffer.views,
-        "buffers": [{"byteLength": buffer.length}],
     }
+    if clip is not None:
+        if clip.num_joints != skeleton.num_joints:
+            raise ValueError(
+                f"clip {clip.name!r} animates {clip.num_joints} joints, the skeleton has "
+                f"{skeleton.num_joints}"
+            )
+        if clip.tracks:  # glTF animations need at least one channel: none at all instead
+            document["animations"] = [_animation(clip, skeleton, buffer)]
+    document["accessors"] = buffer.accessors
+    document["bufferViews"] = buffer.views
+    document["buffers"] = [{"byteLength": buffer.length}]
     return document, buffer.blob()
+
+
+def _animation(clip: Clip, skeleton: Skeleton, buffer: _BufferBuilder) -> dict:
+    """The glTF animation of ``clip``: a sampler and a channel per track, node j being
+    joint j."""
+    samplers, channels, targets = [], [], set()
+    for track in clip.tracks:
+        where = f"clip {clip.name!r}: {skeleton.names[track.joint]!r} {track.path}"
+        if (track.joint, track.path) in targets:
+            raise ValueError(f"{where}: two tracks (glTF allows one channel per target)")
+        targets.add((track.joint, track.path))
+        times = np.asarray(track.times, dtype="<f4")
+        if np.any(np.diff(times) <= 0):
+            raise ValueError(f"{where}: key times too close for float32 to keep them apart")
+        values = np.array(track.values, dtype=np.float64)
+        if track.path == "rotation":  # unit key rotations; CUBICSPLINE tangents as they are
+            keys = values[:, 1] if values.ndim == 3 else values
+            keys /= np.linalg.norm(keys, axis=-1, keepdims=True)
+        values = values.reshape(-1, values.shape[-1]).astype("<f4")
+        samplers.append(
+            {
+                "input": buffer.accessor(times, bounds=True),
+                "interpolation": track.interpolation,
+                "output": buffer.accessor(values),
+            }
+        )
+        channels.append(
+            {"sampler": len(samplers) - 1, "target": {"node": track.joint, "path": track.path}}
+        )
+    return {"name": clip.name, "samplers": samplers, "channels": channels}
 
 
 def _pose_trs(
@@ -285,8 +338,8 @@ class _BufferBuilder:
             "type": ACCESSOR_TYPES[components],
         }
         if bounds:
-            spec["min"] = [float(v) for v in array.min(axis=0)]
-            spec["max"] = [float(v) for v in array.max(axis=0)]
+            spec["min"] = [float(v) for v in np.atleast_1d(array.min(axis=0))]
+            spec["max"] = [float(v) for v in np.atleast_1d(array.max(axis=0))]
         self.accessors.append(spec)
         return len(self.accessors) - 1
 
