@@ -222,7 +222,7 @@ class Scene:
             n_labels=6,
             fmt="%.1f",
             vertical=True,
-            position_x=0.86,
+            position_x=0.80,
             position_y=0.1,
             height=0.55,
             width=0.07,
