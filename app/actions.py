@@ -89,6 +89,12 @@ MENUS: tuple[tuple[str, tuple[Entry, ...]], ...] = (
             Action(
                 "Save &Image…", "exports.choose_image", ("Ctrl+I",), "save an image of the view"
             ),
+            Action(
+                "Export &Movie…",
+                "exports.choose_movie",
+                ("Ctrl+Shift+E",),
+                "export the clip as a movie",
+            ),
             SEPARATOR,
             Action("&Quit", "close", (Key.Quit,), "quit"),
         ),

@@ -1,4 +1,5 @@
-"""File → Export Posed Mesh and File → Save Image: what is on screen, written to a file."""
+"""File → Export Posed Mesh, Save Image and Export Movie: what is on screen, written to a
+file."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from pathlib import Path
 
 from PySide6 import QtCore, QtWidgets
 
-from app import batch
+from app import batch, movie_dialog
 from app.image_dialog import ImageOptionsDialog
 from app.pose_document import PoseDocument
 from app.state import ViewerState
@@ -67,6 +68,29 @@ class ExportCommands(QtCore.QObject):
             return False
         self.status_message.emit(f"Exported {path}")
         return True
+
+    def choose_movie(self) -> None:
+        """The active clip of the timeline, as a movie of the view's size and direction,
+        under a progress dialog with Cancel."""
+        playback = getattr(self.window, "playback", None)
+        if self.state.rig is None or playback is None:
+            return
+        clip = playback.clip()
+        if not clip.tracks:
+            self.status_message.emit("The clip has no keys: nothing to export")
+            return
+        suggested = str(Path(self.document.folder()) / f"{self.state.rig.name}-{clip.name}.gif")
+        path = movie_dialog.ask_movie_path(self.window, suggested)
+        if not path:
+            return
+        view = self.viewport.plotter
+        size = (max(view.width() // 2 * 2, 16), max(view.height() // 2 * 2, 16))
+        try:
+            written = movie_dialog.export_movie(self.window, self.state, clip, path, size=size)
+        except (OSError, ValueError) as error:
+            QtWidgets.QMessageBox.critical(self.window, "Cannot export movie", f"{path}: {error}")
+            return
+        self.status_message.emit(f"Saved {path}" if written else "Movie export cancelled")
 
     def choose_image(self) -> None:
         if self.state.rig is None:

@@ -3,6 +3,8 @@ with nothing written."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import imageio.v3 as iio
 import numpy as np
 import pytest
@@ -40,3 +42,24 @@ def test_cancel_writes_nothing(qtbot, monkeypatch, state_and_clip, tmp_path):
         None, state, clip, tmp_path / "x.gif", fps=6, size=(48, 40)
     )
     assert list(tmp_path.iterdir()) == []
+
+
+def test_file_export_movie_writes_the_active_clip(make_window, gltf_dir, tmp_path, monkeypatch):
+    from app import movie_dialog
+
+    window = make_window(gltf_dir / "SimpleSkin.gltf")
+    window.playback.set_active(1)  # the file's own animation
+    out = tmp_path / "clip.gif"
+    monkeypatch.setattr(movie_dialog, "ask_movie_path", lambda parent, suggested: str(out))
+    seen = {}
+
+    def export(parent, state, clip, path, size):
+        seen.update(clip=clip, size=size)
+        Path(path).write_bytes(b"GIF89a")
+        return True
+
+    monkeypatch.setattr(movie_dialog, "export_movie", export)
+    window.exports.choose_movie()
+    assert out.is_file()
+    assert seen["clip"] is window.playback.clip()
+    assert all(side % 2 == 0 for side in seen["size"])
