@@ -187,6 +187,52 @@ def test_interleaved_attributes_are_read_through_their_stride(tmp_path):
     check_against_reference(path)
 
 
+def test_interleaved_joints_and_weights_are_read_through_their_stride(tmp_path):
+    builder = gref.Builder()
+    gref.chain_document(builder)
+    doc = strip_mesh(builder)
+    blob = [bytes(builder.blob)]
+    joints = np.array(gref.accessor(doc, blob, 1), dtype=np.uint8)
+    weights = np.array(gref.accessor(doc, blob, 2), dtype=np.float32)
+    records = np.zeros(8, dtype=[("weights", "<f4", 4), ("joints", "u1", 4)])  # 20 bytes
+    records["weights"], records["joints"] = weights, joints
+    view = builder.view(records.tobytes(), stride=20, target=34962)
+    doc["accessors"][1].update(bufferView=view, byteOffset=16)
+    doc["accessors"][2].update(bufferView=view, byteOffset=0)
+    path = write(tmp_path, builder)
+    rig = load_rig(path)
+    dense = np.zeros((8, 3))
+    np.add.at(dense, (np.arange(8)[:, None], joints), weights)
+    np.testing.assert_allclose(rig.weights.toarray(), dense)
+    np.testing.assert_array_equal(rig.skin_weights.weights, weights)
+    check_against_reference(path)
+
+
+def test_a_padding_joint_beyond_the_skin_is_ignored(tmp_path):
+    builder = gref.Builder()
+    gref.chain_document(builder)
+    doc = strip_mesh(builder)
+    blob = [bytes(builder.blob)]
+    joints = np.array(gref.accessor(doc, blob, 1), dtype=np.uint8)
+    weights = np.array(gref.accessor(doc, blob, 2))
+    joints[weights == 0] = 200  # zero weights: padding, whatever joint they name
+    doc["accessors"][1] = doc["accessors"][builder.accessor(joints, UBYTE, "VEC4")]
+    path = write(tmp_path, builder)
+    rig = load_rig(path)
+    assert rig.weights.shape == (8, 3) and rig.weights.nnz == np.count_nonzero(weights)
+    check_against_reference(path)
+
+
+def test_negative_indices_of_a_signed_type_are_refused(tmp_path):
+    builder = gref.Builder()
+    gref.chain_document(builder)
+    doc = strip_mesh(builder)
+    doc["meshes"][0]["primitives"][0]["indices"] = builder.accessor([0, 1, -3], BYTE, "SCALAR")
+    path = write(tmp_path, builder)
+    with pytest.raises(RigFormatError, match=r"primitives\[0\]\.indices: index -3 is negative"):
+        load_rig(path)
+
+
 @pytest.mark.parametrize("with_base", [True, False])
 def test_sparse_positions_replace_their_elements(tmp_path, with_base):
     builder = gref.Builder()
@@ -482,6 +528,10 @@ def broken(tmp_path: Path, change) -> Path:
         (lambda d: d["nodes"][1].update(scale=[1, 0, 1]), r"nodes\[1\]: scale .* has a zero"),
         (
             lambda d: d["nodes"][1].update(translation=[0, "x", 0]),
+            r"nodes\[1\]\.translation: expected 3 finite float32 numbers",
+        ),
+        (  # a JSON integer too large even for a float64
+            lambda d: d["nodes"][1].update(translation=[0, 10**400, 0]),
             r"nodes\[1\]\.translation: expected 3 finite float32 numbers",
         ),
         (

@@ -206,6 +206,26 @@ def test_the_baseline_build_agrees_with_the_one_in_use(tmp_path):
     baseline.skin_csr(rest, indptr, *flat, table, theirs)
     np.testing.assert_allclose(theirs, ours, rtol=1e-6, atol=1e-6)
 
+    # The loading kernels' vectorised loops: exactly the same results.
+    positions = RNG.normal(size=(BIG, 3)).astype(np.float32)
+    positions[BIG // 3, 1] = np.nan
+    ours, theirs = np.empty((BIG, 3)), np.empty((BIG, 3))
+    assert _ckernels.floats_within(FLOAT64_MAX, positions, ours) is False
+    assert baseline.floats_within(FLOAT64_MAX, positions, theirs) is False
+    np.testing.assert_array_equal(theirs, ours)
+    indices = RNG.integers(0, 2**32, size=BIG).astype(np.uint32)
+    ours, theirs = np.empty(BIG, dtype=np.int64), np.empty(BIG, dtype=np.int64)
+    assert _ckernels.integer_range(indices, ours) == baseline.integer_range(indices, theirs)
+    np.testing.assert_array_equal(theirs, ours)
+    joints, weights = random_influences(BIG, 4, np.uint8, np.float32)
+    ours, theirs = bind_outputs(BIG), bind_outputs(BIG)
+    expected, layout = reference_bind(40, joints, weights)
+    assert _ckernels.bind_fixed4(40, joints, weights, *ours) == expected
+    assert baseline.bind_fixed4(40, joints, weights, *theirs) == expected
+    for mine, other, plain in zip(ours, theirs, layout, strict=True):
+        np.testing.assert_array_equal(mine, plain)
+        np.testing.assert_array_equal(other, plain)
+
 
 def test_a_wrong_number_of_arguments_is_a_type_error():
     rest, offsets, weights, table = ell4_arguments()
@@ -215,3 +235,254 @@ def test_a_wrong_number_of_arguments_is_a_type_error():
         _ckernels.skin_fixed4(rest, offsets, weights, table, out, rows, rows)
     with pytest.raises(TypeError, match="got 4"):
         _ckernels.skin_fixed4(rest, offsets, weights, table)
+
+
+# --- the loading kernels, against plain numpy ----------------------------------
+# They read views of a file's bytes as they are: contiguous, interleaved with other
+# data (rows further apart than their items) or misaligned. BIG rows of 3 or more are
+# enough items for the kernels to split them between threads (LOAD_PARALLEL_MIN, 2^17).
+
+BIG = 50_000
+FLOAT64_MAX = np.finfo(np.float64).max
+FLOAT32_MAX = np.finfo(np.float32).max
+
+
+def layouts(array: np.ndarray) -> dict[str, np.ndarray]:
+    """``array`` ((N,) or (N, K)) as a reader may meet it, each a copy of the same values:
+    the kernels read each in place (the wrapper passes them on as they are)."""
+    rows = array.reshape(len(array), -1)
+    wide = np.zeros((len(rows), rows.shape[1] + 3), dtype=array.dtype)
+    wide[:, 2 : 2 + rows.shape[1]] = rows
+    data = b"\0" + array.tobytes()
+    found = {
+        "contiguous": array,
+        "interleaved": wide[:, 2 : 2 + rows.shape[1]].reshape(array.shape),
+        "misaligned": np.frombuffer(data, array.dtype, array.size, offset=1).reshape(array.shape),
+        "reversed": np.ascontiguousarray(rows[::-1])[::-1].reshape(array.shape),
+    }
+    assert not found["interleaved"].flags.c_contiguous
+    assert not found["reversed"].flags.c_contiguous
+    assert array.itemsize == 1 or not found["misaligned"].flags.aligned
+    for name, view in found.items():
+        assert np.array_equal(view, array, equal_nan=array.dtype.kind == "f"), name
+        if view.dtype in native.FLOAT_TYPES + native.INTEGER_TYPES:
+            assert native._rows(view, (view.dtype,)) is view, name
+    return found
+
+
+@pytest.mark.parametrize("count", [7, BIG])
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+@pytest.mark.parametrize("out_dtype", [None, np.float32, np.float64])
+def test_floats_within_copies_and_bounds_like_numpy(count, dtype, out_dtype):
+    values = (RNG.normal(size=(count, 3)) * 10).astype(dtype)
+    for name, view in layouts(values).items():
+        assert view.dtype == dtype and np.array_equal(view, values), name
+        out = None if out_dtype is None else np.full(values.shape, -7, dtype=out_dtype)
+        bound = float(np.abs(values).max())
+        assert native.floats_within(view, bound, out) is True, name
+        if out is not None:
+            np.testing.assert_array_equal(out, values.astype(out_dtype), err_msg=name)
+        assert native.floats_within(view, np.nextafter(bound, 0)) is False, name
+    for where in (0, count // 2, -1):  # each thread's share
+        for bad in (np.nan, np.inf, -np.inf):
+            spoilt = values.copy()
+            spoilt[where, 1] = bad
+            for name, view in layouts(spoilt).items():
+                assert native.floats_within(view, FLOAT64_MAX) is False, (name, where, bad)
+
+
+def test_floats_within_narrowing_checks_before_rounding():
+    # Just above float32's largest: it would round to it, but lies beyond the bound.
+    above = np.nextafter(np.float64(FLOAT32_MAX), np.inf)
+    out = np.empty(2, dtype=np.float32)
+    assert native.floats_within(np.array([1.0, FLOAT32_MAX]), FLOAT32_MAX, out)
+    np.testing.assert_array_equal(out, [1.0, FLOAT32_MAX])
+    assert not native.floats_within(np.array([1.0, above]), FLOAT32_MAX, out)
+    assert not native.floats_within(np.array([-above]), FLOAT32_MAX)
+
+
+def test_floats_within_takes_any_shape_of_rows_and_refuses_wrong_outputs():
+    assert native.floats_within(np.zeros((0, 3)), 0.0) is True
+    assert native.floats_within(np.array([1, 2, 3]), 3.0) is True  # integers become floats
+    assert native.floats_within(np.arange(12.0).reshape(3, 4).T, 11.0) is True  # copied
+    with pytest.raises(ValueError, match="expected 6 items"):
+        native.floats_within(np.zeros((2, 3)), 1.0, np.empty(5))
+    with pytest.raises(ValueError, match="float32 or float64"):
+        native.floats_within(np.zeros((2, 3)), 1.0, np.empty((2, 3), dtype=np.int64))
+    read_only = np.empty((2, 3))
+    read_only.flags.writeable = False
+    with pytest.raises(ValueError, match="writable"):
+        native.floats_within(np.zeros((2, 3)), 1.0, read_only)
+    with pytest.raises(ValueError, match="rows"):
+        native.floats_within(np.zeros((2, 3, 4)), 1.0)
+    # The wrapper copies items that are not side by side; the kernels refuse them.
+    transposed = np.zeros((4, 3)).T
+    with pytest.raises(ValueError, match="values: expected rows of contiguous items"):
+        _ckernels.floats_within(1.0, transposed)
+    with pytest.raises(ValueError, match="values: expected rows of contiguous items"):
+        _ckernels.integer_range(transposed.astype(np.int64))
+    with pytest.raises(ValueError, match="weights: expected rows of contiguous items"):
+        _ckernels.bind_fixed4(2, np.zeros((3, 4), dtype=np.uint8), transposed)
+
+
+@pytest.mark.parametrize("count", [7, 3 * BIG])
+@pytest.mark.parametrize("dtype", [np.uint8, np.uint16, np.uint32, np.int64, np.int8, np.int16])
+@pytest.mark.parametrize("with_out", [False, True])
+def test_integer_range_copies_and_bounds_like_numpy(count, dtype, with_out):
+    info = np.iinfo(dtype)
+    low, high = max(info.min, -(2**40)), min(info.max, 2**40)
+    for where in (0, count // 2, -1):  # the extremes in each thread's share in turn
+        values = RNG.integers(low // 2, high // 2, size=count).astype(dtype)
+        values[where], values[(where + 1) % count] = high, low
+        for name, view in layouts(values).items():
+            out = np.full(count, -7, dtype=np.int64) if with_out else None
+            assert native.integer_range(view, out) == (low, high), (name, where)
+            if with_out:
+                np.testing.assert_array_equal(out, values.astype(np.int64), err_msg=name)
+
+
+def test_integer_range_of_rows_and_of_nothing():
+    faces = np.array([[4, 0, 9], [2, 2, 3]])
+    out = np.empty(6, dtype=np.int64)
+    assert native.integer_range(faces, out) == (0, 9)
+    np.testing.assert_array_equal(out, faces.ravel())
+    assert native.integer_range(np.zeros((0, 3), dtype=np.int64)) == (2**63 - 1, -(2**63))
+    with pytest.raises(TypeError):  # floats are never truncated to integers
+        native.integer_range(np.array([1.5]))
+    with pytest.raises(ValueError, match="expected 6 items"):
+        native.integer_range(faces, np.empty(5, dtype=np.int64))
+
+
+def reference_bind(num_joints: int, joints: np.ndarray, weights: np.ndarray):
+    """(problem, at, nnz, max_influences), and the fixed layout when K <= 4, by numpy."""
+    joints = joints.astype(np.int64)
+    w = weights.astype(np.float64)
+    bad_weight = ~(np.isfinite(w) & (w >= 0))
+    beyond = ~bad_weight & (w > FLOAT32_MAX)
+    used = w != 0
+    outside = (joints < 0) | (joints >= num_joints)
+    problem, at = None, -1
+    for name, where in (("weight", bad_weight), ("float32", beyond), ("joint", used & outside)):
+        if where.any():
+            problem, at = name, int(np.flatnonzero(where)[0])
+            break
+    counts = used.sum(axis=1)
+    result = (problem, at, int(counts.sum()), int(counts.max(initial=0)))
+    if joints.shape[1] > 4:
+        return result, None
+    padding = ((0, 0), (0, 4 - joints.shape[1]))
+    offsets = np.pad(np.where(outside, 0, joints) * 16, padding).astype(np.uint32)
+    with np.errstate(over="ignore"):  # weights beyond float32: a problem, reported above
+        weights32 = np.pad(weights.astype(np.float32), padding)
+    sums = weights32[:, 0].astype(np.float64)
+    for column in range(1, 4):
+        sums += weights32[:, column]
+    return result, (offsets, weights32, sums)
+
+
+def random_influences(count: int, width: int, joint_dtype, weight_dtype, num_joints: int = 40):
+    high = min(np.iinfo(joint_dtype).max, 2 * num_joints)
+    joints = RNG.integers(0, high, size=(count, width)).astype(joint_dtype)
+    weights = RNG.uniform(0.01, 1.0, size=(count, width))
+    weights[RNG.random((count, width)) < 0.3] = 0.0  # padding, on joints in the skin or not
+    joints[(weights != 0) & (joints >= num_joints)] %= num_joints
+    return joints, weights.astype(weight_dtype)
+
+
+def bind_outputs(count: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return (
+        np.full((count, 4), 12345, dtype=np.uint32),
+        np.full((count, 4), -1, dtype=np.float32),
+        np.full(count, -1.0),
+    )
+
+
+@pytest.mark.parametrize("count", [9, BIG])
+@pytest.mark.parametrize("joint_dtype", [np.uint8, np.uint16, np.uint32, np.int64, np.int16])
+@pytest.mark.parametrize("weight_dtype", [np.float32, np.float64, np.float16])
+@pytest.mark.parametrize("width", [4, 3, 1])
+def test_bind_fixed4_lays_out_like_numpy(count, joint_dtype, weight_dtype, width):
+    joints, weights = random_influences(count, width, joint_dtype, weight_dtype)
+    expected, layout = reference_bind(40, joints, weights)
+    assert expected[0] is None
+    for name, j, w in layout_pairs(joints, weights):
+        outputs = bind_outputs(count)
+        assert native.bind_fixed4(40, j, w, *outputs) == expected, name
+        for ours, theirs in zip(outputs, layout, strict=True):
+            np.testing.assert_array_equal(ours, theirs, err_msg=name)
+        assert native.bind_fixed4(40, j, w) == expected, name  # checks only
+
+
+def layout_pairs(joints: np.ndarray, weights: np.ndarray):
+    """(name, joints, weights) in the same layout, and each layout beside contiguous data."""
+    joint_layouts, weight_layouts = layouts(joints), layouts(weights)
+    for name in joint_layouts:
+        yield name, joint_layouts[name], weight_layouts[name]
+        yield f"{name} joints", joint_layouts[name], weights
+        yield f"{name} weights", joints, weight_layouts[name]
+
+
+def test_bind_fixed4_checks_any_width_without_outputs():
+    joints, weights = random_influences(BIG, 8, np.uint16, np.float32)
+    expected, _ = reference_bind(40, joints, weights)
+    assert native.bind_fixed4(40, joints, weights) == expected
+    with pytest.raises(ValueError, match="8 influences per vertex do not fit 4"):
+        native.bind_fixed4(40, joints, weights, *bind_outputs(BIG))
+
+
+@pytest.mark.parametrize("count", [9, BIG])
+@pytest.mark.parametrize("width", [4, 3])
+@pytest.mark.parametrize(
+    ("weight", "joint", "types", "problem"),
+    [
+        (np.nan, 0, (np.uint8, np.float32), "weight"),
+        (np.inf, 0, (np.uint8, np.float32), "weight"),
+        (-np.inf, 0, (np.uint16, np.float64), "weight"),
+        (-0.5, 0, (np.uint8, np.float32), "weight"),
+        (1e39, 0, (np.uint8, np.float64), "float32"),
+        (0.5, 40, (np.uint8, np.float32), "joint"),
+        (0.5, 70000, (np.uint32, np.float32), "joint"),
+        (0.5, -1, (np.int64, np.float32), "joint"),
+        (0.5, 2**32 + 1, (np.int64, np.float64), "joint"),  # not in range once truncated
+    ],
+)
+def test_bind_fixed4_finds_the_first_problem(count, width, weight, joint, types, problem):
+    last = width * count - 1
+    for where in (1, count // 2 + 3, last):  # flat indices, in each thread's share
+        joints, weights = random_influences(count, width, *types)
+        joints.flat[where], weights.flat[where] = joint, weight
+        joints.flat[where + 5 :: 7], weights.flat[where + 5 :: 7] = joint, weight  # later ones
+        expected, _ = reference_bind(40, joints, weights)
+        assert expected[:2] == (problem, where)
+        for name, j, w in layout_pairs(joints, weights):
+            assert native.bind_fixed4(40, j, w, *bind_outputs(count)) == expected, name
+            assert native.bind_fixed4(40, j, w) == expected, name
+
+
+def test_bind_fixed4_reports_problems_in_their_order():
+    joints = np.array([[0, 99, 0, 0], [0, 0, 0, 0]], dtype=np.uint8)
+    weights = np.array([[0.5, 0.5, 0.0, 0.0], [1e39, -1.0, 0.0, 0.0]])
+    assert native.bind_fixed4(2, joints, weights)[:2] == ("weight", 5)
+    weights[1, 1] = 0.0
+    assert native.bind_fixed4(2, joints, weights)[:2] == ("float32", 4)
+    weights[1, 0] = 1.0
+    assert native.bind_fixed4(2, joints, weights)[:2] == ("joint", 1)
+    weights[0, 1] = 0.0  # padding now
+    assert native.bind_fixed4(2, joints, weights) == (None, -1, 2, 1)
+
+
+def test_bind_fixed4_refuses_wrong_arguments():
+    joints, weights = random_influences(5, 4, np.uint8, np.float32)
+    with pytest.raises(ValueError, match="differ in shape"):
+        native.bind_fixed4(40, joints[:4], weights)
+    with pytest.raises(ValueError, match="num_joints"):
+        native.bind_fixed4(2**28, joints, weights)
+    with pytest.raises(ValueError, match="table_offsets must be"):
+        native.bind_fixed4(40, joints, weights, None, *bind_outputs(5)[1:])
+    offsets, out_weights, row_sums = bind_outputs(5)
+    with pytest.raises(ValueError, match="expected 5 items"):
+        native.bind_fixed4(40, joints, weights, offsets, out_weights, row_sums[:4])
+    with pytest.raises(TypeError, match="expected 3 or 6 arguments"):
+        _ckernels.bind_fixed4(40, joints, weights, offsets)
+    with pytest.raises(TypeError):  # float joints are not truncated
+        native.bind_fixed4(40, joints.astype(np.float32), weights)

@@ -67,8 +67,10 @@ def test_bad_influences_are_refused(joints, weights, match):
 
 def test_a_padding_joint_index_is_ignored():
     # Zero weights are padding, whatever joint they name.
-    weights = SkinWeights(Influences(np.array([[1, 99]]), np.array([[1.0, 0.0]]), 2))
-    np.testing.assert_array_equal(weights.table_offsets, [[16, 0, 0, 0]])
+    influences = Influences(np.array([[1, 99], [-5, 0]]), np.array([[1.0, 0.0], [0.0, 0.5]]), 2)
+    weights = SkinWeights(influences)
+    np.testing.assert_array_equal(weights.table_offsets, [[16, 0, 0, 0], [0, 0, 0, 0]])
+    np.testing.assert_array_equal(influences.to_csr().toarray(), [[0.0, 1.0], [0.5, 0.0]])
 
 
 @pytest.mark.parametrize("dtype", [np.uint8, np.uint16, np.int64])

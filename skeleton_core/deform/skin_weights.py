@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import native
 from ..sparse import csr_parts
 
 # Rigs with at most this many influences per vertex (the glTF / game-engine
@@ -14,6 +15,13 @@ FIXED_WIDTH = 4
 
 # The kernels' table holds each skinning matrix transposed, 16 doubles per joint.
 TABLE_STRIDE = 16
+
+# native.bind_fixed4's problems, as SkinWeights reports them.
+_PROBLEMS = {
+    "weight": "weights must be finite and non-negative",
+    "float32": "weights must lie within float32 range (|w| < 3.4e38)",
+    "joint": "influence joints must lie in 0..{last}",
+}
 
 
 @dataclass(frozen=True)
@@ -34,12 +42,15 @@ class Influences:
         return (len(self.joints), self.num_joints)
 
     def to_csr(self):
-        """The (N, J) scipy.sparse.csr_array: repeated joints summed, zeros dropped."""
+        """The (N, J) scipy.sparse.csr_array: repeated joints summed, zeros (padding,
+        whatever joint they name) dropped."""
         import scipy.sparse
 
-        rows = np.repeat(np.arange(len(self.joints)), self.joints.shape[1])
+        weights = np.asarray(self.weights).ravel()
+        used = weights != 0
+        rows = np.repeat(np.arange(len(self.joints)), self.joints.shape[1])[used]
         matrix = scipy.sparse.csr_array(
-            (self.weights.ravel().astype(np.float64), (rows, self.joints.ravel())),
+            (weights[used].astype(np.float64), (rows, np.asarray(self.joints).ravel()[used])),
             shape=self.shape,
         )
         matrix.sum_duplicates()
@@ -99,47 +110,24 @@ class SkinWeights:
                 array.flags.writeable = False
 
     def _fixed_from_influences(self, influences: Influences) -> None:
-        """Up to 4 influences per vertex are already the fixed layout: no CSR detour
-        (a million-vertex glTF binds several times faster)."""
+        """Up to 4 influences per vertex are already the fixed layout: one kernel pass
+        checks them and lays them out (no CSR detour)."""
         joints = np.asarray(influences.joints)
         weights = np.asarray(influences.weights)
         if joints.shape != weights.shape or joints.ndim != 2:
             raise ValueError(f"influence joints {joints.shape} and weights {weights.shape} differ")
-        if weights.size and not (np.isfinite(weights).all() and weights.min() >= 0):
-            raise ValueError("weights must be finite and non-negative")
-        if weights.dtype != np.float32 and np.any(weights > np.finfo(np.float32).max):
-            raise ValueError("weights must lie within float32 range (|w| < 3.4e38)")
-        used = weights != 0
-        if joints.size and (joints.min() < 0 or joints.max() >= influences.num_joints):
-            joints = np.where(used, joints, 0)  # padding may name any joint
-            if joints.min() < 0 or joints.max() >= influences.num_joints:
-                raise ValueError(f"influence joints must lie in 0..{influences.num_joints - 1}")
-        count, width = joints.shape
+        count = len(joints)
         self.shape = influences.shape
         self.layout = "fixed4"
         self.indptr = None
-        # In uint32 before the multiply: uint8 joints times 16 would wrap past joint 15.
-        table_offsets = joints.astype(np.uint32)
-        table_offsets *= TABLE_STRIDE
-        self.weights = np.ascontiguousarray(weights, dtype=np.float32)
-        if self.weights is weights:
-            self.weights = weights.copy()  # ours alone: it is made read-only below
-        if width < FIXED_WIDTH:
-            padding = ((0, 0), (0, FIXED_WIDTH - width))
-            table_offsets, self.weights = (
-                np.pad(table_offsets, padding),
-                np.pad(self.weights, padding),
-            )
-            used = self.weights != 0
-        self.table_offsets = table_offsets
-        # Column by column: numpy's reductions along a 4-wide axis are slow.
-        self.row_sums = self.weights[:, 0].astype(np.float64)
-        counts = used[:, 0].astype(np.uint8)
-        for column in range(1, FIXED_WIDTH):
-            self.row_sums += self.weights[:, column]
-            counts += used[:, column]
-        self.nnz = int(np.count_nonzero(used))
-        self.max_influences = int(counts.max()) if count else 0
+        self.table_offsets = np.empty((count, FIXED_WIDTH), dtype=np.uint32)
+        self.weights = np.empty((count, FIXED_WIDTH), dtype=np.float32)
+        self.row_sums = np.empty(count)
+        problem, _, self.nnz, self.max_influences = native.bind_fixed4(
+            influences.num_joints, joints, weights, self.table_offsets, self.weights, self.row_sums
+        )
+        if problem is not None:
+            raise ValueError(_PROBLEMS[problem].format(last=influences.num_joints - 1))
         for array in (self.table_offsets, self.weights):
             array.flags.writeable = False
 

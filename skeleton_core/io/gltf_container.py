@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import native
 from ..errors import RigFormatError
 from .files import read_bytes
 
@@ -50,6 +51,7 @@ TYPE_SHAPES = {
 # An accessor without a buffer view is zeros (then sparse values): its size is not
 # bounded by the file, so it is bounded here.
 MAX_UNBACKED_ELEMENTS = 1 << 25
+FLOAT64_MAX = float(np.finfo(np.float64).max)
 
 
 class GltfDocument:
@@ -212,11 +214,32 @@ class GltfDocument:
 
     # --- accessors -----------------------------------------------------------------
 
-    def accessor(self, index: int, as_float: bool = True, float_dtype=np.float64) -> np.ndarray:
+    def accessor(
+        self, index: int, as_float: bool = True, float_dtype=np.float64, copy: bool = True
+    ) -> np.ndarray:
         """Accessor ``index`` decoded: (count, n) for scalars and vectors, (count, n, n)
         row-major for matrices. Floats of ``float_dtype`` (normalised integers decoded) when
         ``as_float``; else the integer components as stored (possibly a read-only view
-        of the file's bytes)."""
+        of the file's bytes). ``copy=False``: floats stored as ``float_dtype`` come back
+        as such a view too (vectors and scalars; not checked, like integers)."""
+        values, spec = self._stored(index)
+        if not as_float:
+            if values.dtype.kind == "f":
+                raise self.error(
+                    f"accessors[{index}].componentType", "expected integers, got floats"
+                )
+            return values
+        if not copy and values.dtype == float_dtype and values.ndim == 2:
+            return values
+        return self._decoded(values, spec, float_dtype)[0]
+
+    def float_accessor(self, index: int, float_dtype=np.float64) -> tuple[np.ndarray, bool]:
+        """``accessor(index)`` as floats, and whether they are all finite (float vectors
+        are decoded and checked in one pass)."""
+        return self._decoded(*self._stored(index), float_dtype)
+
+    def _stored(self, index: int) -> tuple[np.ndarray, dict]:
+        """Accessor ``index``'s components as stored, and its checked spec."""
         where = f"accessors[{index}]"
         spec = self.items("accessors")[index]
         component = self.get(spec, "componentType", int, where)
@@ -241,19 +264,23 @@ class GltfDocument:
             values = np.zeros((count, *shape), dtype=dtype)
         if "sparse" in spec:
             values = self._apply_sparse(spec, where, values, dtype, shape)
-        if not as_float:
-            if dtype.kind == "f":
-                raise self.error(f"{where}.componentType", "expected integers, got floats")
-            return values
+        return values, spec
+
+    def _decoded(self, values: np.ndarray, spec: dict, float_dtype) -> tuple[np.ndarray, bool]:
+        """(stored values as ``float_dtype``, whether all are finite)."""
+        if values.dtype.kind == "f" and values.ndim == 2:
+            out = np.empty(values.shape, dtype=float_dtype)
+            return out, native.floats_within(values, FLOAT64_MAX, out)
         with np.errstate(invalid="ignore"):  # NaNs in the file: the callers check values
             out = values.astype(float_dtype)
-        if normalized:
+        if spec.get("normalized"):
+            component = spec["componentType"]
             out /= NORMALIZED_DIVISORS[component]
-            if dtype.kind == "i":
+            if values.dtype.kind == "i":
                 np.maximum(out, -1.0, out=out)
-        if len(shape) == 2:  # stored column by column
+        if values.ndim == 3:  # matrices, stored column by column
             out = np.swapaxes(out, 1, 2)
-        return out
+        return out, values.dtype.kind != "f" or bool(np.isfinite(out).all())
 
     def _strided(self, spec, where, count, dtype, shape) -> np.ndarray:
         """A strided read-only view of the accessor's elements inside its buffer view."""

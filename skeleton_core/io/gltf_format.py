@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import native
 from ..deform.skin_weights import Influences
 from ..model.mesh import Mesh, MeshPart
 from ..model.rig import Rig
@@ -34,6 +35,7 @@ POINTS_AND_LINES = (0, 1, 2, 3)  # their vertices are skinned, but they make no 
 # Quaternions this far from unit length are renormalised (float32 exporters); further
 # off, the file is wrong.
 QUATERNION_TOLERANCE = 1e-3
+FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 
 @dataclass(frozen=True)
@@ -131,17 +133,13 @@ class _Reader:
 
     def _numbers(self, spec, key, count, where, default=None) -> np.ndarray:
         values = self.doc.get(spec, key, list, where, default)
-        array = np.array(
-            [
-                v if isinstance(v, int | float) and not isinstance(v, bool) else np.nan
-                for v in values
-            ],
-            dtype=np.float64,
-        )
-        # glTF numbers are float32 (spec 3.3): larger ones are a broken file.
-        if array.shape != (count,) or not np.all(np.abs(array) <= np.finfo(np.float32).max):
+        # glTF numbers are float32 (spec 3.3): larger ones are a broken file. Checked in
+        # Python (JSON gives exact ints and floats; not bools), before numpy sees them.
+        if len(values) != count or not all(
+            type(v) in (int, float) and abs(v) <= FLOAT32_MAX for v in values
+        ):
             raise self.doc.error(f"{where}.{key}", f"expected {count} finite float32 numbers")
-        return array
+        return np.array(values, dtype=np.float64)
 
     def _decompose(self, matrix: np.ndarray, where: str):
         """TRS of a node matrix, which the spec requires to be decomposable."""
@@ -307,23 +305,23 @@ class _Reader:
         doc = self.doc
         attributes = doc.get(primitive, "attributes", dict, where)
         accessor = doc.index(attributes, "POSITION", "accessors", f"{where}.attributes")
-        positions = self._attribute(accessor, 3, f"{where}.attributes.POSITION")
+        positions, finite = self._attribute(accessor, 3, f"{where}.attributes.POSITION")
         targets = doc.get(primitive, "targets", list, where, [])
         if targets:
             morph = self._morph_weights(node, mesh, len(targets))
-            positions = positions.copy()
             for t, target in enumerate(targets):
                 if morph[t] == 0.0 or not isinstance(target, dict) or "POSITION" not in target:
                     continue
-                delta = self._attribute(
+                delta, _ = self._attribute(
                     doc.index(target, "POSITION", "accessors", f"{where}.targets[{t}]"),
                     3,
                     f"{where}.targets[{t}].POSITION",
                 )
                 if len(delta) != len(positions):
                     raise doc.error(f"{where}.targets[{t}]", "has another vertex count")
-                positions += morph[t] * delta
-        if not np.all(np.isfinite(positions)):
+                positions += morph[t] * delta  # positions: a fresh array of ours
+            finite = native.floats_within(positions, np.finfo(np.float64).max)
+        if not finite:
             raise doc.error(f"{where}.attributes.POSITION", "positions must be finite")
         return positions
 
@@ -336,8 +334,9 @@ class _Reader:
                 return self._numbers(spec, "weights", count, where)
         return np.zeros(count)
 
-    def _attribute(self, accessor: int, width: int, where: str) -> np.ndarray:
-        values = self.doc.accessor(accessor)
+    def _attribute(self, accessor: int, width: int, where: str) -> tuple[np.ndarray, bool]:
+        """(the VEC``width`` float64 values of ``accessor``, whether all are finite)."""
+        values, finite = self.doc.float_accessor(accessor)
         if values.ndim != 2 or values.shape[1] != width:
             raise self.doc.error(where, f"expected VEC{width}, got shape {values.shape[1:]}")
         spec = self.doc.items("accessors")[accessor]
@@ -345,7 +344,7 @@ class _Reader:
             raise self.doc.error(
                 where, "integer vertex data needs the KHR_mesh_quantization extension"
             )
-        return values
+        return values, finite
 
     def _triangles(self, primitive: dict, where: str, vertices: int) -> np.ndarray:
         doc = self.doc
@@ -356,14 +355,17 @@ class _Reader:
             raise doc.error(f"{where}.mode", f"mode {mode} is not a glTF primitive mode (0 to 6)")
         if "indices" in primitive:
             accessor = doc.index(primitive, "indices", "accessors", where)
-            indices = doc.accessor(accessor, as_float=False)
-            if indices.shape[1:] != (1,):
+            stored = doc.accessor(accessor, as_float=False)
+            if stored.shape[1:] != (1,):
                 raise doc.error(f"{where}.indices", "indices must be SCALAR")
-            indices = indices.ravel()
-            if indices.max() >= vertices:
+            indices = np.empty(len(stored), dtype=np.int64)
+            lowest, highest = native.integer_range(stored, indices)
+            if highest >= vertices:
                 raise doc.error(
-                    f"{where}.indices", f"index {indices.max()} beyond its {vertices} vertices"
+                    f"{where}.indices", f"index {highest} beyond its {vertices} vertices"
                 )
+            if lowest < 0:  # signed component types
+                raise doc.error(f"{where}.indices", f"index {lowest} is negative")
         else:
             indices = np.arange(vertices)
         if mode == TRIANGLES and len(indices) % 3:
@@ -387,6 +389,7 @@ class _Reader:
             weight_set = doc.accessor(
                 doc.index(attributes, f"WEIGHTS_{n}", "accessors", f"{where}.attributes"),
                 float_dtype=np.float32,  # what the kernels use
+                copy=False,  # SkinWeights copies them, checked, into its own layout
             )
             for key, values in ((f"JOINTS_{n}", joint_set), (f"WEIGHTS_{n}", weight_set)):
                 if values.shape != (vertices, 4):
@@ -400,17 +403,17 @@ class _Reader:
             raise doc.error(f"{where}.attributes", "a skinned primitive needs JOINTS_0/WEIGHTS_0")
         joints = joints[0] if len(joints) == 1 else np.hstack(joints)
         weights = weights[0] if len(weights) == 1 else np.hstack(weights)
-        if not (np.isfinite(weights).all() and weights.min() >= 0):
+        # Checked here to name the primitive; a zero weight is padding, whatever joint
+        # it names (Influences and SkinWeights ignore it).
+        problem, at, _, _ = native.bind_fixed4(num_joints, joints, weights)
+        if problem == "joint":
+            joint = int(joints[at // joints.shape[1], at % joints.shape[1]])
+            raise doc.error(
+                f"{where}.attributes",
+                f"joint index {joint} is beyond the skin's {num_joints} joints",
+            )
+        if problem is not None:
             raise doc.error(f"{where}.attributes", "weights must be finite and non-negative")
-        if joints.max() >= num_joints or joints.min() < 0:
-            beyond = ((joints >= num_joints) | (joints < 0)) & (weights != 0)
-            if beyond.any():
-                raise doc.error(
-                    f"{where}.attributes",
-                    f"joint index {int(joints[beyond].max())} is beyond the skin's "
-                    f"{num_joints} joints",
-                )
-            joints = np.where(weights != 0, joints, 0)  # padding may name any joint
         return joints, weights
 
     def _inverse_bind_matrices(self, skin: int, joints: list[int], skeleton: Skeleton):

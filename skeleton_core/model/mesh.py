@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import native
+
 
 @dataclass(frozen=True)
 class MeshPart:
@@ -47,9 +49,10 @@ class Mesh:
             raise ValueError(f"vertices must have shape (N, 3), got {vertices.shape}")
         if faces.ndim != 2 or faces.shape[1] != 3:
             raise ValueError(f"faces must have shape (F, 3), got {faces.shape}")
-        if not np.all(np.isfinite(vertices)):
+        if not native.floats_within(vertices, np.finfo(np.float64).max):
             raise ValueError("vertices must be finite")
-        if faces.size and (faces.min() < 0 or faces.max() >= len(vertices)):
+        lowest, highest = native.integer_range(faces)  # vacuous when there are none
+        if lowest < 0 or highest >= len(vertices):
             raise ValueError(f"face indices must lie in 0..{len(vertices) - 1}")
         vertices.flags.writeable = False
         faces.flags.writeable = False

@@ -7,6 +7,7 @@ from functools import cached_property
 
 import numpy as np
 
+from .. import native
 from ..deform import Deformer, SkinWeights, VertexNormals, deformer_class
 from ..deform.skin_weights import Influences
 from ..sparse import issparse
@@ -74,11 +75,9 @@ class Rig:
         self._weights = weights
         self.name = name
         self.skin_weights = SkinWeights(weights)
-        largest = np.finfo(np.float32).max
-        vertices = mesh.vertices
-        if len(vertices) and (vertices.min() < -largest or vertices.max() > largest):
+        rest_points = np.empty(mesh.vertices.shape, dtype=np.float32)
+        if not native.floats_within(mesh.vertices, np.finfo(np.float32).max, rest_points):
             raise ValueError("vertex coordinates must lie within float32 range (|x| < 3.4e38)")
-        rest_points = np.ascontiguousarray(mesh.vertices, dtype=np.float32)
         rest_points.flags.writeable = False
         self.rest_points = rest_points
         self.inverse_bind_matrices = _inverse_bind_matrices(skeleton, inverse_bind_matrices)

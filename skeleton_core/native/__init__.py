@@ -1,12 +1,13 @@
-"""Compiled kernels: forward kinematics, skinning, normals and text parsing.
+"""Compiled kernels: forward kinematics, skinning, normals, text parsing, and the
+one-pass conversions and checks that loading a big mesh needs.
 
 The loops are C with OpenMP (``_ckernels.c``, built at install). This module is
 their typed face: it states shapes and dtypes, converts inputs when needed
 (never outputs, which must be the caller's own buffers) and keeps
 ``_ckernels`` from ever seeing a wrong dtype. Nothing outside this package
 imports ``_ckernels``. These are implementation details behind
-``Skeleton.world_transforms``, the deformers, ``VertexNormals`` and the format
-readers; each has a plain reference in the tests.
+``Skeleton.world_transforms``, the deformers, ``VertexNormals``, ``Mesh``, ``Rig``,
+``SkinWeights`` and the format readers; each has a plain reference in the tests.
 """
 
 from __future__ import annotations
@@ -149,6 +150,99 @@ def sum_and_normalize(face_normals, indptr, incident_faces, out, rows=None) -> N
         _input(incident_faces, np.uint32),
         _output("out", out, np.float32),
         *_optional_rows(rows),
+    )
+
+
+# --- loading: conversions and checks in one pass -----------------------------
+# Each reads (N,) or (N, K) values whose rows may lie any stride apart, at any
+# alignment (a reader's views of a file's bytes go in as they are), and copies them,
+# converted, into the caller's C-contiguous output while finding what the checks need.
+
+FLOAT_TYPES = (np.dtype(np.float32), np.dtype(np.float64))
+INTEGER_TYPES = tuple(np.dtype(t) for t in (np.uint8, np.uint16, np.uint32, np.int64))
+
+
+def _rows(values, types: tuple[np.dtype, ...]) -> np.ndarray:
+    """``values`` as the loading kernels read them: (N,) or (N, K) of one of ``types``,
+    each row's items side by side. Anything else is converted to the last of ``types``
+    (within its kind: floats are never truncated to integers)."""
+    values = np.asarray(values)
+    if (
+        values.dtype in types
+        and values.ndim in (1, 2)
+        and (values.ndim == 1 or values.shape[1] <= 1 or values.strides[1] == values.itemsize)
+    ):
+        return values
+    return values.astype(types[-1], order="C", casting="same_kind")
+
+
+def _float_output(name: str, out: np.ndarray | None) -> tuple[np.ndarray, ...]:
+    if out is None:
+        return ()
+    if not (isinstance(out, np.ndarray) and out.dtype in FLOAT_TYPES):
+        raise ValueError(f"{name} must be a float32 or float64 array")
+    return (_output(name, out, out.dtype),)
+
+
+def floats_within(values, bound: float, out: np.ndarray | None = None) -> bool:
+    """Whether every |value| <= ``bound`` (NaN never is); copies the values into ``out``,
+    converted as ``astype`` does, when given. One pass.
+
+    values: (N,) or (N, K) float32 or float64 (other types are converted to float64
+    first); out: C-contiguous float32 or float64 of N * K items, written in C order.
+    ``bound = np.finfo(np.float64).max`` checks that all are finite.
+    """
+    return _ckernels.floats_within(
+        float(bound), _rows(values, FLOAT_TYPES), *_float_output("out", out)
+    )
+
+
+def integer_range(values, out: np.ndarray | None = None) -> tuple[int, int]:
+    """(min, max) of integer values, copying them into the int64 ``out`` when given;
+    (2**63 - 1, -2**63) when there are none. One pass.
+
+    values: (N,) or (N, K) uint8, uint16, uint32 or int64 (other integer types are
+    converted to int64 first); out: C-contiguous int64 of N * K items, in C order.
+    """
+    optional = () if out is None else (_output("out", out, np.int64),)
+    return _ckernels.integer_range(_rows(values, INTEGER_TYPES), *optional)
+
+
+def bind_fixed4(
+    num_joints: int,
+    joints,
+    weights,
+    table_offsets: np.ndarray | None = None,
+    weights_out: np.ndarray | None = None,
+    row_sums: np.ndarray | None = None,
+) -> tuple[str | None, int, int, int]:
+    """Influence lists checked and, given the outputs, laid out for ``skin_fixed4``; one pass.
+
+    joints: (N, K) uint8, uint16, uint32 or int64 (other integer types are converted to
+    int64 first); weights: (N, K) float32 or float64 (others converted to float64). A
+    zero weight is padding, whatever joint it names.
+
+    Returns (problem, at, nnz, max_influences). ``problem`` is None or the first of
+    "weight" (a weight NaN, infinite or negative), "float32" (a float64 weight beyond
+    float32's range) and "joint" (a non-zero weight on a joint outside
+    0..num_joints-1) that occurs; ``at`` is the flat index (row * K + column) of its
+    first occurrence, else -1. nnz counts the non-zero weights, max_influences the
+    most in one row.
+
+    The outputs, all or none (then K <= 4): table_offsets (N, 4) uint32, 16 * joint;
+    weights_out (N, 4) float32; each row padded with (0, 0), and a padding joint outside
+    the skin becomes 0; row_sums (N,) float64, the sums of the float32 weights in
+    column order. When there is a problem they are not all written.
+    """
+    outputs = ()
+    if table_offsets is not None or weights_out is not None or row_sums is not None:
+        outputs = (
+            _output("table_offsets", table_offsets, np.uint32),
+            _output("weights_out", weights_out, np.float32),
+            _output("row_sums", row_sums, np.float64),
+        )
+    return _ckernels.bind_fixed4(
+        int(num_joints), _rows(joints, INTEGER_TYPES), _rows(weights, FLOAT_TYPES), *outputs
     )
 
 

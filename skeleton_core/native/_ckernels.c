@@ -1,17 +1,20 @@
 /* Compiled kernels behind skeleton_core.native: forward kinematics, linear
- * blend skinning, vertex normals and the text-parsing fast paths.
+ * blend skinning, vertex normals, the text-parsing fast paths and the one-pass
+ * conversions and checks that loading a big mesh needs.
  *
  * C11 with OpenMP (and GCC's vector extension, which clang shares), built when
- * the package is installed (setup.py). Arrays arrive as C-contiguous buffers
- * whose dtypes skeleton_core/native/__init__.py has checked. This file checks every
- * buffer size and every row list, then releases the GIL for the loop. The index
- * arrays that stay fixed for a mesh (faces, weight offsets, row pointers) are
- * checked once where they are built, in SkinWeights and VertexNormals, not on
- * every pose. Each kernel has a plain reference in the tests.
+ * the package is installed (setup.py). Arrays arrive as C-contiguous buffers (the
+ * loading kernels' inputs as rows any stride apart) whose dtypes
+ * skeleton_core/native/__init__.py has checked. This file checks every buffer size
+ * and every row list, then releases the GIL for the loop. The index arrays that stay
+ * fixed for a mesh (faces, weight offsets, row pointers) are checked once where they
+ * are built, in SkinWeights (by bind_fixed4 for the fixed layout) and VertexNormals,
+ * not on every pose. Each kernel has a plain reference in the tests.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 
+#include <float.h>
 #include <math.h>
 #include <omp.h>
 #include <stdint.h>
@@ -19,6 +22,9 @@
 
 /* Below this many items a parallel region costs more than it saves. */
 #define PARALLEL_MIN 4096
+/* The same for the loading kernels' copies, which do little per item: a second
+ * thread breaks even near 2^17 items and pays on big, freshly allocated outputs. */
+#define LOAD_PARALLEL_MIN (1 << 17)
 
 /* --- argument handling ---------------------------------------------------- */
 
@@ -55,7 +61,8 @@ static int expect(const Arg *arg, Py_ssize_t itemsize, Py_ssize_t count) {
 }
 
 /* Parse positional buffers: `spec` has one letter per argument, 'r' read-only or
- * 'w' writable; those after a '|' are optional (their views stay empty). */
+ * 'w' writable (both C-contiguous), 's' read-only rows any stride apart (see
+ * item_rows); those after a '|' are optional (their views stay empty). */
 static int get_buffers(PyObject *tuple, const char *spec, Arg *args, const char **names) {
     const char *bar = strchr(spec, '|');
     Py_ssize_t given = PyTuple_GET_SIZE(tuple), most = (Py_ssize_t)strlen(spec) - (bar != NULL);
@@ -68,7 +75,9 @@ static int get_buffers(PyObject *tuple, const char *spec, Arg *args, const char 
     for (Py_ssize_t k = 0, letter = 0; k < given; k++, letter++) {
         if (spec[letter] == '|') letter++;
         args[k].name = names[k];
-        int flags = PyBUF_C_CONTIGUOUS | (spec[letter] == 'w' ? PyBUF_WRITABLE : 0);
+        int flags = spec[letter] == 's'   ? PyBUF_STRIDED_RO
+                    : spec[letter] == 'w' ? PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE
+                                          : PyBUF_C_CONTIGUOUS;
         if (PyObject_GetBuffer(PyTuple_GET_ITEM(tuple, k), &args[k].view, flags) < 0) {
             release(args, (int)k);
             return -1;
@@ -91,6 +100,19 @@ static int optional_rows(const Arg *arg, Py_ssize_t limit, const int64_t **rows,
                          limit - 1);
             return -1;
         }
+    return 0;
+}
+
+/* A strided ('s') argument as rows of contiguous items: *rows rows of *columns items,
+ * *stride bytes apart (any stride, even negative). A 1-D buffer is one column. */
+static int item_rows(const Arg *arg, Py_ssize_t *rows, Py_ssize_t *columns, Py_ssize_t *stride) {
+    const Py_buffer *v = &arg->view;
+    if (v->ndim < 1 || v->ndim > 2 ||
+        (v->ndim == 2 && v->shape[1] > 1 && v->strides[1] != v->itemsize)) {
+        PyErr_Format(PyExc_ValueError, "%s: expected rows of contiguous items", arg->name);
+        return -1;
+    }
+    *rows = v->shape[0], *columns = v->ndim == 2 ? v->shape[1] : 1, *stride = v->strides[0];
     return 0;
 }
 
@@ -411,6 +433,391 @@ fail:
     return NULL;
 }
 
+/* --- loading: conversions and checks in one pass ----------------------------- */
+/* A big mesh is read once: each kernel copies a file's values (views of its bytes,
+ * of any alignment: loads go through memcpy) into the arrays kept, converting them,
+ * and finds what the checks need on the way. Item sizes tell the types, which the
+ * wrapper has checked: floats are float32 (4 bytes) or float64 (8); integers uint8,
+ * uint16, uint32 (1, 2, 4) or int64 (8). Contiguous rows are one run of items, each
+ * pair of types its own loop, which the compiler vectorises (the sizes are constants
+ * there); interleaved rows take the same loop with sizes known only at run time. */
+
+#define ALWAYS_INLINE inline __attribute__((always_inline))
+
+static ALWAYS_INLINE double load_float(const char *p, int size) {
+    if (size == 4) {
+        float v;
+        memcpy(&v, p, 4);
+        return v;
+    }
+    double v;
+    memcpy(&v, p, 8);
+    return v;
+}
+
+/* uint8, uint16 and uint32 are zero-extended; int64 is as stored. */
+static ALWAYS_INLINE int64_t load_integer(const char *p, int size) {
+    if (size == 1) return *(const uint8_t *)p;
+    if (size == 2) {
+        uint16_t v;
+        memcpy(&v, p, 2);
+        return v;
+    }
+    if (size == 4) {
+        uint32_t v;
+        memcpy(&v, p, 4);
+        return v;
+    }
+    int64_t v;
+    memcpy(&v, p, 8);
+    return v;
+}
+
+/* Whether the rows are one run of items: then *values, *out, *begin, *end and
+ * *columns are moved onto that run, taken as rows of one item. */
+static int as_run(Py_ssize_t stride, Py_ssize_t *columns, int size, const char **values,
+                  char **out, int out_size, Py_ssize_t *begin, Py_ssize_t *end) {
+    if (stride != *columns * size) return 0;
+    *values += *begin * stride;
+    if (*out) *out += *begin * *columns * out_size;
+    *end = (*end - *begin) * *columns, *begin = 0, *columns = 1;
+    return 1;
+}
+
+/* Rows [begin, end) of `values` (`columns` floats of `size` bytes, rows `stride` bytes
+ * apart), each also into `out` (C order, floats of `out_size` bytes; none when 0):
+ * whether every |value| <= bound (NaN never is). */
+static ALWAYS_INLINE int floats_within_rows(const char *values, Py_ssize_t stride,
+                                            Py_ssize_t columns, int size, char *out,
+                                            int out_size, double bound, Py_ssize_t begin,
+                                            Py_ssize_t end) {
+    int within = 1;
+    for (Py_ssize_t i = begin; i < end; i++)
+        for (Py_ssize_t k = 0; k < columns; k++) {
+            double x = load_float(values + i * stride + k * size, size);
+            within &= fabs(x) <= bound;
+            if (out_size == 4)
+                ((float *)out)[i * columns + k] = (float)x;
+            else if (out_size == 8)
+                ((double *)out)[i * columns + k] = x;
+        }
+    return within;
+}
+
+VECTOR_CLONES
+static int floats_within_share(const char *values, Py_ssize_t stride, Py_ssize_t columns,
+                               int size, char *out, int out_size, double bound,
+                               Py_ssize_t begin, Py_ssize_t end) {
+    if (!as_run(stride, &columns, size, &values, &out, out_size, &begin, &end))
+        return floats_within_rows(values, stride, columns, size, out, out_size, bound, begin,
+                                  end);
+    if (size == 4 && out_size == 8)
+        return floats_within_rows(values, 4, 1, 4, out, 8, bound, begin, end);
+    if (size == 4 && out_size == 4)
+        return floats_within_rows(values, 4, 1, 4, out, 4, bound, begin, end);
+    if (size == 4) return floats_within_rows(values, 4, 1, 4, NULL, 0, bound, begin, end);
+    if (out_size == 8) return floats_within_rows(values, 8, 1, 8, out, 8, bound, begin, end);
+    if (out_size == 4) return floats_within_rows(values, 8, 1, 8, out, 4, bound, begin, end);
+    return floats_within_rows(values, 8, 1, 8, NULL, 0, bound, begin, end);
+}
+
+/* floats_within(bound, values[, out]) -> whether every |value| <= bound. */
+static PyObject *floats_within(PyObject *self, PyObject *tuple) {
+    static const char *names[] = {"values", "out"};
+    Arg a[2] = {0};
+    if (PyTuple_GET_SIZE(tuple) < 1) {
+        PyErr_SetString(PyExc_TypeError, "expected a bound first");
+        return NULL;
+    }
+    double bound = PyFloat_AsDouble(PyTuple_GET_ITEM(tuple, 0));
+    if (bound == -1.0 && PyErr_Occurred()) return NULL;
+    PyObject *buffers = PyTuple_GetSlice(tuple, 1, PyTuple_GET_SIZE(tuple));
+    int got = buffers ? get_buffers(buffers, "s|w", a, names) : -1;
+    Py_XDECREF(buffers);
+    if (got < 0) return NULL;
+    Py_ssize_t N, K, stride;
+    int size = (int)a[0].view.itemsize, out_size = a[1].view.obj ? (int)a[1].view.itemsize : 0;
+    if (item_rows(&a[0], &N, &K, &stride) || (out_size && expect(&a[1], out_size, N * K)))
+        goto fail;
+    if ((size != 4 && size != 8) || (out_size != 0 && out_size != 4 && out_size != 8)) {
+        PyErr_SetString(PyExc_ValueError, "floats must be float32 or float64");
+        goto fail;
+    }
+    int within = 1;
+    Py_BEGIN_ALLOW_THREADS
+#pragma omp parallel if (N * K > LOAD_PARALLEL_MIN) reduction(&& : within)
+    {
+        Py_ssize_t begin, end;
+        thread_share(N, &begin, &end);
+        within = floats_within_share(a[0].view.buf, stride, K, size, a[1].view.buf, out_size,
+                                     bound, begin, end);
+    }
+    Py_END_ALLOW_THREADS
+    RELEASE(a);
+    return PyBool_FromLong(within);
+fail:
+    RELEASE(a);
+    return NULL;
+}
+
+/* Rows [begin, end) of `values` (integers of `size` bytes), each also into the int64
+ * `out` (C order) when given: *lo and *hi. */
+static ALWAYS_INLINE void integer_range_rows(const char *values, Py_ssize_t stride,
+                                             Py_ssize_t columns, int size, int64_t *out,
+                                             Py_ssize_t begin, Py_ssize_t end, int64_t *lo,
+                                             int64_t *hi) {
+    int64_t low = INT64_MAX, high = INT64_MIN;
+    for (Py_ssize_t i = begin; i < end; i++)
+        for (Py_ssize_t k = 0; k < columns; k++) {
+            int64_t x = load_integer(values + i * stride + k * size, size);
+            low = x < low ? x : low;
+            high = x > high ? x : high;
+            if (out) out[i * columns + k] = x;
+        }
+    *lo = low, *hi = high;
+}
+
+VECTOR_CLONES
+static void integer_range_share(const char *values, Py_ssize_t stride, Py_ssize_t columns,
+                                int size, int64_t *out, Py_ssize_t begin, Py_ssize_t end,
+                                int64_t *lo, int64_t *hi) {
+    char *run_out = (char *)out;
+    if (!as_run(stride, &columns, size, &values, &run_out, 8, &begin, &end)) {
+        integer_range_rows(values, stride, columns, size, out, begin, end, lo, hi);
+        return;
+    }
+    out = (int64_t *)run_out;
+    if (size == 1 && out) integer_range_rows(values, 1, 1, 1, out, begin, end, lo, hi);
+    else if (size == 1) integer_range_rows(values, 1, 1, 1, NULL, begin, end, lo, hi);
+    else if (size == 2 && out) integer_range_rows(values, 2, 1, 2, out, begin, end, lo, hi);
+    else if (size == 2) integer_range_rows(values, 2, 1, 2, NULL, begin, end, lo, hi);
+    else if (size == 4 && out) integer_range_rows(values, 4, 1, 4, out, begin, end, lo, hi);
+    else if (size == 4) integer_range_rows(values, 4, 1, 4, NULL, begin, end, lo, hi);
+    else if (out) integer_range_rows(values, 8, 1, 8, out, begin, end, lo, hi);
+    else integer_range_rows(values, 8, 1, 8, NULL, begin, end, lo, hi);
+}
+
+/* integer_range(values[, out]) -> (min, max); (INT64_MAX, INT64_MIN) when empty. */
+static PyObject *integer_range(PyObject *self, PyObject *tuple) {
+    static const char *names[] = {"values", "out"};
+    Arg a[2] = {0};
+    if (get_buffers(tuple, "s|w", a, names) < 0) return NULL;
+    Py_ssize_t N, K, stride;
+    int size = (int)a[0].view.itemsize;
+    if (item_rows(&a[0], &N, &K, &stride) || (a[1].view.obj && expect(&a[1], 8, N * K)))
+        goto fail;
+    if (size != 1 && size != 2 && size != 4 && size != 8) {
+        PyErr_SetString(PyExc_ValueError, "integers must be uint8, uint16, uint32 or int64");
+        goto fail;
+    }
+    int64_t lo = INT64_MAX, hi = INT64_MIN;
+    Py_BEGIN_ALLOW_THREADS
+#pragma omp parallel if (N * K > LOAD_PARALLEL_MIN)
+    {
+        Py_ssize_t begin, end;
+        int64_t low, high;
+        thread_share(N, &begin, &end);
+        integer_range_share(a[0].view.buf, stride, K, size, a[1].view.buf, begin, end, &low,
+                            &high);
+#pragma omp critical
+        lo = low < lo ? low : lo, hi = high > hi ? high : hi;
+    }
+    Py_END_ALLOW_THREADS
+    RELEASE(a);
+    return Py_BuildValue("LL", (long long)lo, (long long)hi);
+fail:
+    RELEASE(a);
+    return NULL;
+}
+
+/* What can be wrong with influences, in the order they are reported: a weight NaN,
+ * infinite or negative; a float64 weight beyond float32; a non-zero weight on a joint
+ * outside 0..num_joints-1 (a zero weight is padding, whatever joint it names). */
+enum { BAD_WEIGHT, WEIGHT_RANGE, BAD_JOINT, PROBLEMS };
+static const char *const PROBLEM_NAMES[PROBLEMS] = {"weight", "float32", "joint"};
+
+typedef struct {
+    const char *joints, *weights;
+    Py_ssize_t joint_stride, weight_stride, columns;
+    int joint_size, weight_size;
+    uint64_t num_joints;
+    uint32_t *offsets; /* the outputs, all or none */
+    float *weights_out;
+    double *row_sums;
+} Binding;
+
+/* Rows [begin, end) of b, whose layout is passed again as constants where it is
+ * known: with `outputs` (columns <= 4), the fixed layout (16 * joint and the float32
+ * weight, padded with (0, 0); the padding's joint outside the skin becomes 0) and
+ * the rows' sums of those weights, in float64. Adds the non-zero weights to *nnz,
+ * keeps the most in one row in *most and returns a bit per problem found. */
+static ALWAYS_INLINE int bind_rows(const Binding *b, Py_ssize_t joint_stride, int joint_size,
+                                   Py_ssize_t weight_stride, int weight_size,
+                                   Py_ssize_t columns, int outputs, Py_ssize_t begin,
+                                   Py_ssize_t end, Py_ssize_t *nnz, Py_ssize_t *most) {
+    const char *joints = b->joints, *weights = b->weights;
+    const uint64_t num_joints = b->num_joints;
+    uint32_t *offsets = b->offsets;
+    float *weights_out = b->weights_out;
+    double *row_sums = b->row_sums;
+    int bad_weight = 0, beyond = 0, bad_joint = 0;
+    Py_ssize_t total = 0, fullest = 0;
+    for (Py_ssize_t i = begin; i < end; i++) {
+        const char *joint_row = joints + i * joint_stride;
+        const char *weight_row = weights + i * weight_stride;
+        Py_ssize_t used = 0;
+        double sum = 0.0;
+        for (Py_ssize_t k = 0; k < columns; k++) {
+            /* In the stored widths where they suffice (num_joints < 2^28): vectors of
+             * narrower items hold more of them. A negative int64 is huge: outside. */
+            int64_t j = load_integer(joint_row + k * joint_size, joint_size);
+            int outside = joint_size == 8 ? (uint64_t)j >= num_joints
+                                          : (uint32_t)j >= (uint32_t)num_joints;
+            float w32;
+            int bad, nonzero;
+            if (weight_size == 4) {
+                memcpy(&w32, weight_row + 4 * k, 4);
+                bad = !(w32 >= 0.0f) | !(w32 <= FLT_MAX), nonzero = w32 != 0.0f;
+            } else {
+                double w = load_float(weight_row + 8 * k, 8);
+                bad = !(w >= 0.0) | !(w <= DBL_MAX), nonzero = w != 0.0;
+                beyond |= w > FLT_MAX;
+                w32 = (float)w;
+            }
+            bad_weight |= bad;
+            bad_joint |= nonzero & outside;
+            used += nonzero;
+            if (outputs) {
+                offsets[4 * i + k] = outside ? 0 : 16 * (uint32_t)j;
+                weights_out[4 * i + k] = w32;
+                sum += w32;
+            }
+        }
+        if (outputs) {
+            for (Py_ssize_t k = columns; k < 4; k++)
+                offsets[4 * i + k] = 0, weights_out[4 * i + k] = 0.0f;
+            row_sums[i] = sum;
+        }
+        total += used;
+        fullest = used > fullest ? used : fullest;
+    }
+    *nnz += total;
+    if (fullest > *most) *most = fullest;
+    return bad_weight << BAD_WEIGHT | beyond << WEIGHT_RANGE | bad_joint << BAD_JOINT;
+}
+
+VECTOR_CLONES
+static int bind_share(const Binding *b, Py_ssize_t begin, Py_ssize_t end, Py_ssize_t *nnz,
+                      Py_ssize_t *most) {
+    int outputs = b->offsets != NULL, js = b->joint_size;
+    /* glTF's layout (float32 weights, four a row, beside uint8 or uint16 joints), and
+     * numpy's int64 joints, get loops of their own. */
+    if (b->columns == 4 && b->weight_size == 4 && b->weight_stride == 16 &&
+        b->joint_stride == 4 * js && js != 4) {
+        if (js == 1 && outputs) return bind_rows(b, 4, 1, 16, 4, 4, 1, begin, end, nnz, most);
+        if (js == 1) return bind_rows(b, 4, 1, 16, 4, 4, 0, begin, end, nnz, most);
+        if (js == 2 && outputs) return bind_rows(b, 8, 2, 16, 4, 4, 1, begin, end, nnz, most);
+        if (js == 2) return bind_rows(b, 8, 2, 16, 4, 4, 0, begin, end, nnz, most);
+        if (outputs) return bind_rows(b, 32, 8, 16, 4, 4, 1, begin, end, nnz, most);
+        return bind_rows(b, 32, 8, 16, 4, 4, 0, begin, end, nnz, most);
+    }
+    return bind_rows(b, b->joint_stride, js, b->weight_stride, b->weight_size, b->columns,
+                     outputs, begin, end, nnz, most);
+}
+
+/* The flat index (row * columns + column) of the first influence with `problem`. */
+static Py_ssize_t first_problem(const Binding *b, Py_ssize_t rows, int problem) {
+    for (Py_ssize_t i = 0; i < rows; i++)
+        for (Py_ssize_t k = 0; k < b->columns; k++) {
+            uint64_t j = (uint64_t)load_integer(b->joints + i * b->joint_stride +
+                                                    k * b->joint_size,
+                                                b->joint_size);
+            double w = load_float(b->weights + i * b->weight_stride + k * b->weight_size,
+                                  b->weight_size);
+            int bad_weight = !(w >= 0.0) | !(w <= DBL_MAX);
+            if ((problem == BAD_WEIGHT && bad_weight) ||
+                (problem == WEIGHT_RANGE && !bad_weight && w > FLT_MAX) ||
+                (problem == BAD_JOINT && w != 0.0 && j >= b->num_joints))
+                return i * b->columns + k;
+        }
+    return -1;
+}
+
+/* bind_fixed4(num_joints, joints, weights[, table_offsets, weights_out, row_sums])
+ *   -> (problem, at, nnz, max_influences): problem None or a PROBLEM_NAMES entry, the
+ * first by their order, found first at flat index `at` (the outputs are then not all
+ * written). Without outputs, only the checks and counts, for any number of columns. */
+static PyObject *bind_fixed4(PyObject *self, PyObject *tuple) {
+    static const char *names[] = {"joints", "weights", "table_offsets", "weights_out",
+                                  "row_sums"};
+    Arg a[5] = {0};
+    Py_ssize_t given = PyTuple_GET_SIZE(tuple);
+    if (given != 3 && given != 6) {
+        PyErr_Format(PyExc_TypeError, "expected 3 or 6 arguments, got %zd", given);
+        return NULL;
+    }
+    Py_ssize_t num_joints = PyLong_AsSsize_t(PyTuple_GET_ITEM(tuple, 0));
+    if (num_joints == -1 && PyErr_Occurred()) return NULL;
+    if (num_joints < 0 || num_joints > UINT32_MAX / 16) {
+        PyErr_SetString(PyExc_ValueError, "num_joints must lie in 0..2**28-1");
+        return NULL;
+    }
+    PyObject *buffers = PyTuple_GetSlice(tuple, 1, given);
+    int got = buffers ? get_buffers(buffers, "ss|www", a, names) : -1;
+    Py_XDECREF(buffers);
+    if (got < 0) return NULL;
+    Binding b = {.joints = a[0].view.buf, .weights = a[1].view.buf,
+                 .joint_size = (int)a[0].view.itemsize, .weight_size = (int)a[1].view.itemsize,
+                 .num_joints = (uint64_t)num_joints, .offsets = a[2].view.buf,
+                 .weights_out = a[3].view.buf, .row_sums = a[4].view.buf};
+    Py_ssize_t N, N2, K2;
+    if (item_rows(&a[0], &N, &b.columns, &b.joint_stride) ||
+        item_rows(&a[1], &N2, &K2, &b.weight_stride))
+        goto fail;
+    if (N != N2 || b.columns != K2) {
+        PyErr_SetString(PyExc_ValueError, "joints and weights differ in shape");
+        goto fail;
+    }
+    if ((b.joint_size != 1 && b.joint_size != 2 && b.joint_size != 4 && b.joint_size != 8) ||
+        (b.weight_size != 4 && b.weight_size != 8)) {
+        PyErr_SetString(PyExc_ValueError, "joints must be uint8, uint16, uint32 or int64; "
+                                          "weights float32 or float64");
+        goto fail;
+    }
+    if (b.offsets && b.columns > 4) {
+        PyErr_Format(PyExc_ValueError, "%zd influences per vertex do not fit 4", b.columns);
+        goto fail;
+    }
+    if (b.offsets &&
+        (expect(&a[2], 4, 4 * N) || expect(&a[3], 4, 4 * N) || expect(&a[4], 8, N)))
+        goto fail;
+    int problems = 0;
+    Py_ssize_t nnz = 0, most = 0;
+    Py_BEGIN_ALLOW_THREADS
+#pragma omp parallel if (N * b.columns > LOAD_PARALLEL_MIN) reduction(| : problems) \
+    reduction(+ : nnz) reduction(max : most)
+    {
+        Py_ssize_t begin, end;
+        thread_share(N, &begin, &end);
+        problems = bind_share(&b, begin, end, &nnz, &most);
+    }
+    Py_END_ALLOW_THREADS
+    for (int p = 0; p < PROBLEMS; p++)
+        if (problems & 1 << p) {
+            Py_ssize_t at;
+            Py_BEGIN_ALLOW_THREADS
+            at = first_problem(&b, N, p);
+            Py_END_ALLOW_THREADS
+            RELEASE(a);
+            return Py_BuildValue("snnn", PROBLEM_NAMES[p], at, nnz, most);
+        }
+    RELEASE(a);
+    return Py_BuildValue("Onnn", Py_None, (Py_ssize_t)-1, nnz, most);
+fail:
+    RELEASE(a);
+    return NULL;
+}
+
 /* --- text parsing fast paths ------------------------------------------------ */
 /* Each reports failure on anything outside the plain, common grammar; the
  * caller then falls back to the plain Python reader, which either accepts the
@@ -666,6 +1073,9 @@ static PyMethodDef methods[] = {
     {"skin_fixed4", skin_fixed4, METH_VARARGS, NULL},
     {"face_area_normals", face_area_normals, METH_VARARGS, NULL},
     {"sum_and_normalize", sum_and_normalize, METH_VARARGS, NULL},
+    {"floats_within", floats_within, METH_VARARGS, NULL},
+    {"integer_range", integer_range, METH_VARARGS, NULL},
+    {"bind_fixed4", bind_fixed4, METH_VARARGS, NULL},
     {"parse_obj", parse_obj, METH_VARARGS, NULL},
     {"parse_table", parse_table, METH_VARARGS, NULL},
     {"threads", threads, METH_NOARGS, "The number of OpenMP threads a parallel loop uses."},
