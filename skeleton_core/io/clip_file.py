@@ -19,7 +19,7 @@ import numpy as np
 from ..animation.keys import KeyedClip
 from ..errors import RigFormatError
 from ..model.skeleton import Skeleton
-from .files import atomic_write_text, read_bytes
+from .files import atomic_write_text, read_json_object
 
 CLIP_FORMAT = "rigscope-clip"
 CLIP_VERSION = 1
@@ -27,16 +27,7 @@ CLIP_VERSION = 1
 
 def read_clip(path: str | os.PathLike, skeleton: Skeleton) -> KeyedClip:
     """The keys in ``path`` for ``skeleton``. Raises RigFormatError naming the file."""
-    try:
-        document = json.loads(read_bytes(path).decode("utf-8-sig"), parse_constant=_refuse)
-    except UnicodeDecodeError:
-        raise RigFormatError(path, None, "not UTF-8 text") from None
-    except json.JSONDecodeError as error:
-        raise RigFormatError(path, error.lineno, f"not valid JSON: {error.msg}") from None
-    except ValueError as error:
-        raise RigFormatError(path, None, str(error)) from None
-    if not isinstance(document, dict):
-        raise RigFormatError(path, None, "a clip file must be a JSON object")
+    document = read_json_object(path, "clip")
     if document.get("format") != CLIP_FORMAT:
         raise RigFormatError(path, None, f"'format' must be {CLIP_FORMAT!r}")
     if document.get("version", CLIP_VERSION) != CLIP_VERSION:
@@ -80,10 +71,6 @@ def write_clip(path: str | os.PathLike, skeleton: Skeleton, clip: KeyedClip) -> 
     if clip.translations is not None:
         document["translations"] = clip.translations.tolist()
     atomic_write_text(path, json.dumps(document) + "\n")
-
-
-def _refuse(name: str):
-    raise ValueError(f"{name} is not a valid number")
 
 
 def _numbers(path, value, key: str, shape: tuple) -> np.ndarray:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import tempfile
 from pathlib import Path
@@ -16,6 +17,26 @@ def read_bytes(path: str | os.PathLike) -> bytes:
             return f.read()
     except OSError as error:
         raise RigFormatError(path, None, f"cannot read file: {error.strerror or error}") from None
+
+
+def read_json_object(path: str | os.PathLike, kind: str) -> dict:
+    """The JSON object in ``path`` (a ``kind`` file, for messages). NaN and Infinity
+    literals are refused; any problem is a RigFormatError naming the file (and line)."""
+    try:
+        document = json.loads(read_bytes(path).decode("utf-8-sig"), parse_constant=_refuse)
+    except UnicodeDecodeError:
+        raise RigFormatError(path, None, "not UTF-8 text") from None
+    except json.JSONDecodeError as error:
+        raise RigFormatError(path, error.lineno, f"not valid JSON: {error.msg}") from None
+    except ValueError as error:  # NaN / Infinity literals
+        raise RigFormatError(path, None, str(error)) from None
+    if not isinstance(document, dict):
+        raise RigFormatError(path, None, f"a {kind} file must be a JSON object")
+    return document
+
+
+def _refuse(name: str):
+    raise ValueError(f"{name} is not a valid number")
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> None:

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import RigFormatError
 from ..model.skeleton import Skeleton
-from .files import atomic_write_text, read_bytes
+from .files import atomic_write_text, read_json_object
 
 POSE_FORMAT = "rigscope-pose"
 POSE_VERSION = 1
@@ -25,16 +25,7 @@ POSE_VERSION = 1
 
 def read_pose(path: str | os.PathLike, skeleton: Skeleton) -> np.ndarray:
     """The pose in ``path`` for ``skeleton`` as (J, 3) degrees. Raises RigFormatError."""
-    try:
-        document = json.loads(read_bytes(path).decode("utf-8-sig"), parse_constant=_reject_constant)
-    except UnicodeDecodeError:
-        raise RigFormatError(path, None, "not UTF-8 text") from None
-    except json.JSONDecodeError as error:
-        raise RigFormatError(path, error.lineno, f"not valid JSON: {error.msg}") from None
-    except ValueError as error:  # NaN / Infinity literals
-        raise RigFormatError(path, None, str(error)) from None
-    if not isinstance(document, dict):
-        raise RigFormatError(path, None, "a pose file must be a JSON object")
+    document = read_json_object(path, "pose")
     if document.get("format", POSE_FORMAT) != POSE_FORMAT:
         raise RigFormatError(path, None, f"'format' is {document['format']!r}, not {POSE_FORMAT!r}")
     version = document.get("version", POSE_VERSION)
@@ -60,10 +51,6 @@ def read_pose(path: str | os.PathLike, skeleton: Skeleton) -> np.ndarray:
     if len(rotations) != J:
         raise RigFormatError(path, None, f"{len(rotations)} rotations for a skeleton of {J} joints")
     return rotations
-
-
-def _reject_constant(name: str):
-    raise ValueError(f"{name} is not a valid angle")
 
 
 def _rotations(path, value) -> np.ndarray:
