@@ -99,3 +99,21 @@ def test_fewer_than_four_influence_columns_are_padded(width):
     assert skin_weights.table_offsets.shape == skin_weights.weights.shape == (2, 4)
     np.testing.assert_allclose(skin_weights.row_sums, [0.25 * width] * 2)
     assert skin_weights.max_influences == width and skin_weights.nnz == 2 * width
+
+
+def test_a_rig_keeps_no_view_of_the_influence_arrays_it_was_given():
+    # glTF influences are views of the whole file's bytes: binding must not keep them.
+    import gc
+    import weakref
+
+    buffer = np.zeros(2 * 8, dtype=np.float32)
+    joints = np.zeros((2, 4), dtype=np.uint8)
+    weights = buffer[:8].reshape(2, 4)
+    weights[:, 0] = 1.0
+    alive = weakref.ref(buffer)
+    skeleton = Skeleton(np.zeros((2, 3)), [-1, 0])
+    rig = Rig(skeleton, Mesh(np.ones((2, 3)), []), Influences(joints, weights, 2))
+    del buffer, weights
+    gc.collect()
+    assert alive() is None
+    np.testing.assert_array_equal(rig.weights.toarray(), [[1.0, 0.0], [1.0, 0.0]])

@@ -131,6 +131,27 @@ class SkinWeights:
         for array in (self.table_offsets, self.weights):
             array.flags.writeable = False
 
+    def to_csr(self):
+        """The (N, J) weights as a scipy.sparse.csr_array (float64 of the float32 weights
+        bound): repeated joints summed, padding dropped."""
+        width = self.table_offsets.shape[1] if self.layout == "fixed4" else None
+        if width is not None:
+            joints = (self.table_offsets // TABLE_STRIDE).astype(np.int64)
+            return Influences(joints, self.weights, self.shape[1]).to_csr()
+        import scipy.sparse
+
+        matrix = scipy.sparse.csr_array(
+            (
+                self.weights.astype(np.float64),
+                (self.table_offsets // TABLE_STRIDE).astype(np.int64),
+                self.indptr.copy(),  # scipy sorts in place; ours is read-only
+            ),
+            shape=self.shape,
+        )
+        matrix.sum_duplicates()
+        matrix.eliminate_zeros()
+        return matrix
+
     def rows_using(self, joints: np.ndarray) -> np.ndarray:
         """(N,) bool: the vertices with non-zero weight on any of the (J,) bool ``joints``."""
         used = joints[self.table_offsets // TABLE_STRIDE] & (self.weights > 0)

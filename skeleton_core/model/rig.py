@@ -46,8 +46,9 @@ class Rig:
     """A skeleton, a skin mesh, (N, J) weights (root column included) and the
     (J, 4, 4) inverse bind matrices: skinning matrices are M_j = W_j(pose) IBM_j.
 
-    ``weights`` is kept as given (dense ndarray or scipy.sparse, or per-vertex
-    ``Influences``, which ``rig.weights`` turns into a sparse matrix); the kernels
+    ``weights`` is kept as given (dense ndarray or scipy.sparse); per-vertex
+    ``Influences`` are kept only in the kernels' float32 layout, from which
+    ``rig.weights`` builds a sparse matrix on first use. The kernels
     use their own compact copy, ``skin_weights``. Weights are used as loaded: see
     ``normalized``. ``inverse_bind_matrices`` are general affine; by default the
     inverse of the rest pose's world transforms, so the rest pose leaves the skin
@@ -72,7 +73,10 @@ class Rig:
             )
         self.skeleton = skeleton
         self.mesh = mesh
-        self._weights = weights
+        # Influences (glTF's per-vertex lists, often views of a whole file's bytes) are
+        # kept only as bound: rig.weights rebuilds the matrix from the kernels' float32
+        # layout, and the file can be freed.
+        self._weights = None if isinstance(weights, Influences) else weights
         self.name = name
         self.skin_weights = SkinWeights(weights)
         rest_points = np.empty(mesh.vertices.shape, dtype=np.float32)
@@ -93,8 +97,8 @@ class Rig:
     def weights(self):
         """The (N, J) weights: as given, or a scipy.sparse matrix of given Influences
         (built on first use)."""
-        if isinstance(self._weights, Influences):
-            self._weights = self._weights.to_csr()
+        if self._weights is None:
+            self._weights = self.skin_weights.to_csr()
         return self._weights
 
     @property
