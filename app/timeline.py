@@ -15,7 +15,10 @@ from PySide6 import QtCore, QtGui, QtWidgets
 
 from app.playback import FPS, SPEEDS, Playback
 
-TICK_MS = 10  # how often the clock looks at the wall while playing
+TICK_MS = 2  # how often the clock looks at the wall while playing
+# A sample not yet on screen is not replaced by a newer one for this long: sampling
+# again before the frame is drawn would be skinning no one sees.
+PENDING_FRAME_MS = 100
 FPS_WINDOW_MS = 500  # the achieved frame rate is measured over this long
 SLIDER_STEPS_PER_SECOND = 1000  # the slider counts milliseconds
 KEY_COLOR = QtGui.QColor(255, 160, 40)
@@ -49,6 +52,8 @@ class PlaybackClock(QtCore.QObject):
         self._advancing = False
         self._fps_clock = QtCore.QElapsedTimer()
         self._fps_frames = 0
+        self._pending: int | None = None  # frames drawn when the last sample asked for one
+        self._since_sample = QtCore.QElapsedTimer()
         playback.playing_changed.connect(self._on_playing)
         playback.time_changed.connect(self._on_time)
         playback.speed_changed.connect(self._rebase)
@@ -79,11 +84,16 @@ class PlaybackClock(QtCore.QObject):
             self._timer.stop()
             return
         self.ticks += 1
+        drawn = self.frames_drawn()
+        if drawn == self._pending and self._since_sample.elapsed() < PENDING_FRAME_MS:
+            return  # the last sample is not on screen yet
         seconds = self._anchor + self._elapsed.nsecsElapsed() * 1e-9 * playback.speed
         self._advancing = True
         try:
             before = playback.time
             playback.advance_to(seconds)
+            self._pending = drawn if playback.time != before else None
+            self._since_sample.start()
             if playback.playing and playback.time < before:  # wrapped around: count anew
                 self._anchor = playback.time
                 self._elapsed.start()

@@ -21,6 +21,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -225,9 +226,52 @@ def measure_window() -> list[Row]:
             note=f"{frames} frame(s); the mesh ends at the last value",
         )
     )
+    found.append(playback_row(app, window))
     window.close()
     recovery.close()
     return found
+
+
+PLAY_SECONDS = 3.0
+
+
+def playback_row(app, window) -> Row:
+    """Frames drawn per second while RiggedFigure's clip plays on the wall clock, against
+    drawing the same sampled poses one after another with no sampling or clock."""
+    viewport, playback = window.viewport, window.playback
+    window.open_rig(models_dir().parent / "gltf" / "RiggedFigure.gltf")
+    viewport.render_now()
+    playback.set_active(1)  # the file's own clip (0 is the user's keys)
+    playback.set_loop(True)
+    clip = playback.clip()
+
+    start, before = time.perf_counter(), viewport.renders
+    playback.set_playing(True)
+    while time.perf_counter() - start < PLAY_SECONDS:
+        app.processEvents()
+    playing = (viewport.renders - before) / (time.perf_counter() - start)
+    playback.set_playing(False)
+    app.processEvents()
+
+    poses = clip.sample_many(np.linspace(clip.start, clip.end, 90))
+    start, before, k = time.perf_counter(), viewport.renders, 0
+    while time.perf_counter() - start < PLAY_SECONDS:
+        window.state.set_base_pose(poses.pose(k % len(poses)))
+        viewport.render_now()
+        app.processEvents()
+        k += 1
+    drawing = (viewport.renders - before) / (time.perf_counter() - start)
+    ratio = playing / drawing
+    return Row(
+        SECTION,
+        "playback of RiggedFigure's clip: frames drawn per second, playing vs drawing the "
+        "same poses with no sampling",
+        None,
+        f"{playing:.1f} vs {drawing:.1f} fps",
+        target="≥ 0.9×",
+        passed=ratio >= 0.9,
+        note=f"{ratio:.2f}×; wall-clock playback, frames dropped rather than queued",
+    )
 
 
 BARE_WINDOW = """
