@@ -486,3 +486,158 @@ def test_bind_fixed4_refuses_wrong_arguments():
         _ckernels.bind_fixed4(40, joints, weights, offsets)
     with pytest.raises(TypeError):  # float joints are not truncated
         native.bind_fixed4(40, joints.astype(np.float32), weights)
+
+
+# --- clip sampling, against plain Python ------------------------------------------
+# One track at a time, written from glTF's definitions (specification 3.11, Appendix A)
+# without searchsorted or vectorising, so a wrong kernel cannot share its mistakes.
+
+
+def reference_track(kind: str, path: str, times, values, t: float) -> np.ndarray:
+    t = min(max(t, times[0]), times[-1])
+    k = 0
+    while k + 1 < len(times) and times[k + 1] <= t:
+        k += 1
+    key = (lambda i: values[i][1]) if kind == "CUBICSPLINE" else (lambda i: values[i])
+    if kind == "STEP":
+        return np.array(key(k), dtype=np.float64)
+    # A single key is a segment of length 0 from the key to itself, at s = 0.
+    k = max(min(k, len(times) - 2), 0)
+    following = min(k + 1, len(times) - 1)
+    span = times[following] - times[k]
+    s = (t - times[k]) / span if span > 0 else 0.0
+    if kind == "LINEAR":
+        a, b = np.array(values[k]), np.array(values[following])
+        if path != "rotation":
+            return a + s * (b - a)
+        if np.dot(a, b) < 0:
+            b = -b
+        dot = min(abs(float(np.dot(a, b))), 1.0)
+        if dot > 1.0 - 1e-9:
+            out = (1 - s) * a + s * b
+        else:
+            theta = np.arccos(dot)
+            out = (np.sin((1 - s) * theta) * a + np.sin(s * theta) * b) / np.sin(theta)
+        return out / np.linalg.norm(out)
+    v0, b0 = np.array(values[k][1]), np.array(values[k][2])
+    a1, v1 = np.array(values[following][0]), np.array(values[following][1])
+    out = (
+        (2 * s**3 - 3 * s**2 + 1) * v0
+        + span * (s**3 - 2 * s**2 + s) * b0
+        + (-2 * s**3 + 3 * s**2) * v1
+        + span * (s**3 - s**2) * a1
+    )
+    if path == "rotation":
+        norm = np.linalg.norm(out)
+        return out / norm if norm > 0 else np.array([0.0, 0.0, 0.0, 1.0])
+    return out
+
+
+def random_tracks(rng, num_joints: int):
+    """(joint, path, kind, times, values) of every kind, 1 to 6 keys each; rotation keys
+    unit, some pairs on opposite hemispheres, some nearly equal (slerp's lerp branch)."""
+    tracks = []
+    joints = iter(rng.permutation(num_joints * 3))
+    for path in native.TRACK_PATHS:
+        width = 4 if path == "rotation" else 3
+        for kind in native.TRACK_INTERPOLATIONS:
+            for count in (1, 2, 3, 6):
+                times = np.cumsum(rng.uniform(0.05, 0.5, count)) + rng.uniform(-1, 1)
+                shape = (count, 3, width) if kind == "CUBICSPLINE" else (count, width)
+                values = rng.normal(size=shape)
+                if path == "rotation" and kind != "CUBICSPLINE":
+                    values /= np.linalg.norm(values, axis=-1, keepdims=True)
+                    if count >= 3:
+                        values[1] = -values[0]  # opposite hemisphere: the shorter arc
+                        values[2] = values[1] + 1e-6 * rng.normal(size=4)
+                        values[2] /= np.linalg.norm(values[2])
+                tracks.append((next(joints) % num_joints, path, kind, times, values))
+    return tracks
+
+
+def test_sample_tracks_agrees_with_a_plain_reference():
+    rng = np.random.default_rng(11)
+    num_joints = 40
+    tracks = random_tracks(rng, num_joints)
+    # Each (joint, path) once: later tracks of the same channel would overwrite.
+    seen, unique = set(), []
+    for track in tracks:
+        if (track[0], track[1]) not in seen:
+            seen.add((track[0], track[1]))
+            unique.append(track)
+    rows = np.zeros((len(unique), native.TRACK_FIELDS), dtype=np.int64)
+    keys, values, key_offset, value_offset = [], [], 0, 0
+    for row, (joint, path, kind, times, vals) in zip(rows, unique, strict=True):
+        row[:] = (
+            joint,
+            native.TRACK_PATHS.index(path),
+            native.TRACK_INTERPOLATIONS.index(kind),
+            key_offset,
+            len(times),
+            value_offset,
+        )
+        keys.append(times)
+        values.append(vals.ravel())
+        key_offset += len(times)
+        value_offset += vals.size
+    rest_q = rng.normal(size=(num_joints, 4))
+    rest = (
+        rng.normal(size=(num_joints, 3)),
+        rest_q / np.linalg.norm(rest_q, axis=1, keepdims=True),
+        rng.uniform(0.5, 2, size=(num_joints, 3)),
+    )
+    all_keys = np.concatenate(keys)
+    # Before, inside and after every track's keys, and exactly on each key.
+    times = np.concatenate([rng.uniform(-3, 5, 40), all_keys, [-np.inf, np.inf]])
+    count = len(times)
+    out = (
+        np.empty((count, num_joints, 3)),
+        np.empty((count, num_joints, 4)),
+        np.empty((count, num_joints, 3)),
+    )
+    valid = native.sample_tracks(
+        rows, all_keys, np.concatenate(values), rest, times, *out, tolerance=1e-6
+    )
+    assert valid
+    expected = [np.broadcast_to(r, o.shape).copy() for r, o in zip(rest, out, strict=True)]
+    for joint, path, kind, track_times, vals in unique:
+        target = expected[native.TRACK_PATHS.index(path)]
+        for k, t in enumerate(times):
+            target[k, joint] = reference_track(kind, path, track_times, vals, t)
+    for mine, plain in zip(out, expected, strict=True):
+        np.testing.assert_allclose(mine, plain, rtol=1e-10, atol=1e-12)
+    # On a key, every kind gives that key's value (a rotation's up to its sign).
+    for joint, path, kind, track_times, vals in unique:
+        sampled = out[native.TRACK_PATHS.index(path)]
+        key_values = vals[:, 1] if kind == "CUBICSPLINE" else vals
+        for t, value in zip(track_times, key_values, strict=True):
+            got = sampled[int(np.flatnonzero(times == t)[0]), joint]
+            if path == "rotation":
+                value = value / np.linalg.norm(value)
+                got = got if np.dot(got, value) >= 0 else -got
+            np.testing.assert_allclose(got, value, atol=1e-9)
+
+
+def test_sample_tracks_reports_invalid_outputs_and_refuses_bad_tracks():
+    rest = (np.zeros((2, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (2, 1)), np.ones((2, 3)))
+    out = (np.empty((1, 2, 3)), np.empty((1, 2, 4)), np.empty((1, 2, 3)))
+    step = native.TRACK_INTERPOLATIONS.index("STEP")
+    rotation = native.TRACK_PATHS.index("rotation")
+    track = np.array([[1, rotation, step, 0, 1, 0]])
+    keys = np.zeros(1)
+    assert native.sample_tracks(track, keys, np.array([0.0, 0, 0, 1]), rest, keys, *out, 1e-6)
+    assert not native.sample_tracks(track, keys, np.array([0.0, 0, 0, 2]), rest, keys, *out, 1e-6)
+    np.testing.assert_array_equal(out[1][0], [[0, 0, 0, 1], [0, 0, 0, 2]])
+    for bad in (
+        [2, rotation, step, 0, 1, 0],
+        [0, 3, step, 0, 1, 0],
+        [0, rotation, 3, 0, 1, 0],
+        [0, rotation, step, 1, 1, 0],
+        [0, rotation, step, 0, 0, 0],
+        [0, rotation, step, 0, 1, 1],
+        [0, rotation, step, -1, 1, 0],
+    ):
+        with pytest.raises(ValueError, match="track 0"):
+            native.sample_tracks(np.array([bad]), keys, np.zeros(4), rest, keys, *out)
+    with pytest.raises(ValueError, match="rotations"):
+        native.sample_tracks(track, keys, np.zeros(4), rest, keys, out[0], np.empty((3, 4)), out[2])

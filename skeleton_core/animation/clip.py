@@ -8,9 +8,9 @@ as glTF 2.0 defines (specification 3.11 and Appendix A).
   out-tangents scaled by the key interval; rotations are renormalised.
 - Before the first key and after the last, a track holds its end value.
 
-Sampling is vectorised over all tracks of a kind at once: the keys of every track sit
-in one sorted array, each track shifted past the one before, so one ``searchsorted``
-finds every track's segment.
+Sampling is compiled (``skeleton_core.native.sample_tracks``): the clip packs every
+track into flat arrays once, and one C call then samples them all at a time, or at many.
+``slerp`` stays here as the plain numpy form of the same slerp.
 """
 
 from __future__ import annotations
@@ -19,7 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.pose import Pose
+from .. import native
+from ..model.pose import UNIT_TOLERANCE, Pose
 
 PATHS = ("translation", "rotation", "scale")
 INTERPOLATIONS = ("STEP", "LINEAR", "CUBICSPLINE")
@@ -82,10 +83,7 @@ class Clip:
         times = [t.times for t in self.tracks]
         self.start = float(min(t[0] for t in times)) if times else 0.0
         self.end = float(max(t[-1] for t in times)) if times else 0.0
-        kinds: dict[tuple[str, str], list[Track]] = {}
-        for track in self.tracks:
-            kinds.setdefault((track.path, track.interpolation), []).append(track)
-        self._groups = [_Group(path, kind, group) for (path, kind), group in kinds.items()]
+        self._packed = _pack(self.tracks)
 
     @property
     def duration(self) -> float:
@@ -96,83 +94,59 @@ class Clip:
 
     def sample(self, time: float) -> Pose:
         """The pose at ``time`` seconds (clamped to the keys of each track)."""
-        return self.sample_many(np.array([time], dtype=np.float64)).pose(0)
+        j = self.num_joints
+        translations, rotations, scales = np.empty((j, 3)), np.empty((j, 4)), np.empty((j, 3))
+        valid = self._sample(np.full(1, time, dtype=np.float64), translations, rotations, scales)
+        if valid:  # finite, unit rotations: what Pose(...) would check, with margin
+            return Pose.from_checked(rotations, translations, scales)
+        return Pose(rotations, translations, scales)  # raises, as it always did
 
     def sample_many(self, times: np.ndarray) -> Poses:
-        """The poses at (T,) ``times``, in one vectorised pass."""
+        """The poses at (T,) ``times``, in one compiled pass."""
         times = np.asarray(times, dtype=np.float64).reshape(-1)
-        count = len(times)
-        translations = np.broadcast_to(self.rest[0], (count, self.num_joints, 3)).copy()
-        rotations = np.broadcast_to(self.rest[1], (count, self.num_joints, 4)).copy()
-        scales = np.broadcast_to(self.rest[2], (count, self.num_joints, 3)).copy()
-        out = {"translation": translations, "rotation": rotations, "scale": scales}
-        for group in self._groups:
-            out[group.path][:, group.joints] = group.sample(times)
+        count, j = len(times), self.num_joints
+        translations = np.empty((count, j, 3))
+        rotations = np.empty((count, j, 4))
+        scales = np.empty((count, j, 3))
+        self._sample(times, translations, rotations, scales)
         return Poses(rotations, translations, scales)
 
-
-class _Group:
-    """All tracks of one path and interpolation, packed for batched lookup."""
-
-    def __init__(self, path: str, interpolation: str, tracks: list[Track]) -> None:
-        self.path, self.interpolation = path, interpolation
-        self.joints = np.array([t.joint for t in tracks])
-        self.counts = np.array([len(t.times) for t in tracks])
-        self.starts = np.concatenate([[0], np.cumsum(self.counts)[:-1]])
-        self.times = np.concatenate([t.times for t in tracks])
-        self.values = np.concatenate([t.values for t in tracks])
-        self.first = self.times[self.starts]
-        self.last = self.times[self.starts + self.counts - 1]
-        # Track c's keys shifted by c * stride: one sorted array for all tracks.
-        low = self.times.min()
-        self.stride = float(self.times.max() - low) + 1.0
-        self.low = low
-        self.keys = (self.times - low) + np.repeat(
-            np.arange(len(tracks)) * self.stride, self.counts
+    def _sample(self, times, translations, rotations, scales) -> bool:
+        tracks, keys, values = self._packed
+        # A margin under Pose's tolerance: whatever passes here passes Pose's own check.
+        return native.sample_tracks(
+            tracks,
+            keys,
+            values,
+            self.rest,
+            times,
+            translations,
+            rotations,
+            scales,
+            UNIT_TOLERANCE * (1 - 1e-6),
         )
 
-    def sample(self, times: np.ndarray) -> np.ndarray:
-        """Values (T, C, W) of the C tracks at (T,) times."""
-        clamped = np.clip(times[:, None], self.first, self.last)  # (T, C)
-        shifted = (clamped - self.low) + np.arange(len(self.counts)) * self.stride
-        found = np.searchsorted(self.keys, shifted, side="right") - 1 - self.starts  # key <= t
-        if self.interpolation == "STEP":
-            index = self.starts + np.clip(found, 0, self.counts - 1)
-            return self._key_values(index)
-        segment = np.clip(found, 0, np.maximum(self.counts - 2, 0))
-        index = self.starts + segment
-        following = np.minimum(index + 1, self.starts + self.counts - 1)
-        span = self.times[following] - self.times[index]
-        s = np.divide(clamped - self.times[index], span, out=np.zeros_like(span), where=span > 0)
-        if self.interpolation == "LINEAR":
-            a, b = self.values[index], self.values[following]
-            if self.path == "rotation":
-                return slerp(a, b, s)
-            return a + s[..., None] * (b - a)
-        return self._hermite(index, following, s, span)
 
-    def _key_values(self, index: np.ndarray) -> np.ndarray:
-        values = self.values[index]
-        return values[..., 1, :] if self.interpolation == "CUBICSPLINE" else values
-
-    def _hermite(self, index, following, s, span) -> np.ndarray:
-        """Spec Appendix A: p(s) = (2s^3 - 3s^2 + 1) v_k + t_d (s^3 - 2s^2 + s) b_k
-        + (-2s^3 + 3s^2) v_k+1 + t_d (s^3 - s^2) a_k+1."""
-        s2, s3 = s * s, s * s * s
-        v0, b0 = self.values[index, 1], self.values[index, 2]
-        a1, v1 = self.values[following, 0], self.values[following, 1]
-        span = span[..., None]
-        value = (
-            (2 * s3 - 3 * s2 + 1)[..., None] * v0
-            + span * (s3 - 2 * s2 + s)[..., None] * b0
-            + (-2 * s3 + 3 * s2)[..., None] * v1
-            + span * (s3 - s2)[..., None] * a1
+def _pack(tracks: tuple[Track, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The tracks as ``native.sample_tracks`` reads them: (C, TRACK_FIELDS) int64 rows,
+    all key times, all values flat."""
+    rows = np.zeros((len(tracks), native.TRACK_FIELDS), dtype=np.int64)
+    key_offset = value_offset = 0
+    for row, track in zip(rows, tracks, strict=True):
+        count = len(track.times)
+        row[:] = (
+            track.joint,
+            native.TRACK_PATHS.index(track.path),
+            native.TRACK_INTERPOLATIONS.index(track.interpolation),
+            key_offset,
+            count,
+            value_offset,
         )
-        if self.path == "rotation":
-            norms = np.linalg.norm(value, axis=-1, keepdims=True)
-            value = np.divide(value, norms, out=np.zeros_like(value), where=norms > 0)
-            value[(norms == 0)[..., 0]] = [0.0, 0.0, 0.0, 1.0]
-        return value
+        key_offset += count
+        value_offset += track.values.size
+    keys = np.concatenate([t.times for t in tracks]) if tracks else np.zeros(0)
+    values = np.concatenate([t.values.ravel() for t in tracks]) if tracks else np.zeros(0)
+    return rows, np.ascontiguousarray(keys, np.float64), np.ascontiguousarray(values, np.float64)
 
 
 def slerp(a: np.ndarray, b: np.ndarray, s: np.ndarray) -> np.ndarray:

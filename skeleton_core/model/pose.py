@@ -49,6 +49,25 @@ class Pose:
         object.__setattr__(self, "translations", translations)
         object.__setattr__(self, "scales", scales)
 
+    @classmethod
+    def from_checked(
+        cls, rotations: np.ndarray, translations: np.ndarray, scales: np.ndarray
+    ) -> Pose:
+        """The fast path for producers that guarantee what ``Pose(...)`` checks:
+        C-contiguous float64 (J, 4) rotations of unit length and (J, 3) translations
+        and scales, all finite, that the caller owns and hands over (they are made
+        read-only here, not copied). Clip.sample uses it for the compiled sampler's
+        output; anything else should call ``Pose(...)``, which validates and copies."""
+        pose = object.__new__(cls)
+        for name, array in (
+            ("rotations", rotations),
+            ("translations", translations),
+            ("scales", scales),
+        ):
+            array.flags.writeable = False
+            object.__setattr__(pose, name, array)
+        return pose
+
     def __setattr__(self, name: str, value: object) -> None:
         raise AttributeError("a Pose is immutable; make a new one")
 

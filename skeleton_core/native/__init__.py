@@ -1,5 +1,5 @@
-"""Compiled kernels: forward kinematics, skinning, normals, text parsing, and the
-one-pass conversions and checks that loading a big mesh needs.
+"""Compiled kernels: forward kinematics, skinning, normals, text parsing, the
+one-pass conversions and checks that loading a big mesh needs, and clip sampling.
 
 The loops are C with OpenMP (``_ckernels.c``, built at install). This module is
 their typed face: it states shapes and dtypes, converts inputs when needed
@@ -7,7 +7,7 @@ their typed face: it states shapes and dtypes, converts inputs when needed
 ``_ckernels`` from ever seeing a wrong dtype. Nothing outside this package
 imports ``_ckernels``. These are implementation details behind
 ``Skeleton.world_transforms``, the deformers, ``VertexNormals``, ``Mesh``, ``Rig``,
-``SkinWeights`` and the format readers; each has a plain reference in the tests.
+``SkinWeights``, ``Clip`` and the format readers; each has a plain reference in the tests.
 """
 
 from __future__ import annotations
@@ -243,6 +243,56 @@ def bind_fixed4(
         )
     return _ckernels.bind_fixed4(
         int(num_joints), _rows(joints, INTEGER_TYPES), _rows(weights, FLOAT_TYPES), *outputs
+    )
+
+
+# --- animation clips ----------------------------------------------------------
+# Clip packs its tracks once; one call then samples them all at one or more times.
+
+TRACK_FIELDS = 6  # joint, path, interpolation, key offset, key count, value offset
+TRACK_PATHS = ("translation", "rotation", "scale")
+TRACK_INTERPOLATIONS = ("STEP", "LINEAR", "CUBICSPLINE")
+
+
+def sample_tracks(
+    tracks: np.ndarray,
+    keys: np.ndarray,
+    values: np.ndarray,
+    rest: tuple[np.ndarray, np.ndarray, np.ndarray],
+    times: np.ndarray,
+    translations: np.ndarray,
+    rotations: np.ndarray,
+    scales: np.ndarray,
+    tolerance: float = 0.0,
+) -> bool:
+    """Sample glTF keyframe tracks at (T,) ``times`` into poses prefilled with ``rest``.
+
+    tracks: (C, TRACK_FIELDS) int64 rows (joint, path index into TRACK_PATHS,
+    interpolation index into TRACK_INTERPOLATIONS, offset of the track's first key in
+    ``keys``, its key count >= 1, offset of its first value in ``values``); keys: float64
+    key times, each track's strictly increasing; values: float64, each track's keys'
+    values flat, W per key (3, or 4 for rotations), 3 W per key for CUBICSPLINE (in-tangent,
+    value, out-tangent). rest: (translations (J, 3), rotations (J, 4), scales (J, 3)).
+    Outputs: translations (T, J, 3), rotations (T, J, 4), scales (T, J, 3) float64; each
+    time's rows start as ``rest`` and every track then writes its joint's row. Semantics
+    are Clip's (skeleton_core/animation/clip.py). Indices and sizes are checked; key order
+    is the caller's (Clip checks it once).
+
+    Returns whether every output value is finite and every rotation's length within
+    ``tolerance`` of 1 (what ``Pose`` requires, when ``tolerance`` is no looser).
+    """
+    return _ckernels.sample_tracks(
+        float(tolerance),
+        _input(tracks, np.int64),
+        _input(keys, np.float64),
+        _input(values, np.float64),
+        _input(rest[0], np.float64),
+        _input(rest[1], np.float64),
+        _input(rest[2], np.float64),
+        _input(times, np.float64),
+        _output("translations", translations, np.float64),
+        _output("rotations", rotations, np.float64),
+        _output("scales", scales, np.float64),
     )
 
 

@@ -1,6 +1,6 @@
 /* Compiled kernels behind skeleton_core.native: forward kinematics, linear
  * blend skinning, vertex normals, the text-parsing fast paths and the one-pass
- * conversions and checks that loading a big mesh needs.
+ * conversions and checks that loading a big mesh needs, and animation clips' sampling.
  *
  * C11 with OpenMP (and GCC's vector extension, which clang shares), built when
  * the package is installed (setup.py). Arrays arrive as C-contiguous buffers (the
@@ -1061,6 +1061,183 @@ static PyObject *parse_table(PyObject *self, PyObject *args) {
     return Py_BuildValue("nO", nrows, ok ? Py_True : Py_False);
 }
 
+/* --- animation clips ------------------------------------------------------- */
+/* glTF keyframe tracks (specification 3.11, Appendix A), sampled the way
+ * skeleton_core/animation/clip.py states: each time is clamped to the track's keys;
+ * STEP holds the last key <= t; LINEAR lerps, or slerps rotations on the shorter arc
+ * (lerp and normalise below SLERP_LINEAR_DOT's angle); CUBICSPLINE is the Hermite
+ * spline with tangents scaled by the key interval, rotations renormalised (a zero
+ * norm gives the identity). Each track is one row of TRACK_FIELDS int64s. */
+
+enum { TRACK_JOINT, TRACK_PATH, TRACK_INTERPOLATION, TRACK_KEY_OFFSET, TRACK_KEY_COUNT,
+       TRACK_VALUE_OFFSET, TRACK_FIELDS };
+enum { PATH_TRANSLATION, PATH_ROTATION, PATH_SCALE };
+enum { INTERPOLATION_STEP, INTERPOLATION_LINEAR, INTERPOLATION_CUBICSPLINE };
+#define SLERP_LINEAR_DOT (1.0 - 1e-9)
+
+/* The index of the last of `count` increasing keys <= t (0 when none is; the last
+ * for a NaN t, which numpy's searchsorted sorts after every key). */
+static Py_ssize_t key_at_or_before(const double *keys, Py_ssize_t count, double t) {
+    Py_ssize_t low = 0, high = count; /* the answer + 1 lies in [low, high] */
+    while (low < high) {
+        Py_ssize_t middle = low + (high - low) / 2;
+        if (!(t < keys[middle])) low = middle + 1;
+        else high = middle;
+    }
+    return low > 0 ? low - 1 : 0;
+}
+
+static void slerp4(const double *a, const double *b0, double s, double *out) {
+    double b[4], dot = a[0] * b0[0] + a[1] * b0[1] + a[2] * b0[2] + a[3] * b0[3];
+    double sign = dot < 0 ? -1.0 : 1.0;
+    for (int c = 0; c < 4; c++) b[c] = sign * b0[c];
+    dot = fabs(dot);
+    double wa, wb;
+    if (dot > SLERP_LINEAR_DOT) {
+        wa = 1.0 - s, wb = s;
+    } else {
+        double theta = acos(dot > 1.0 ? 1.0 : dot), sin_theta = sin(theta);
+        wa = sin((1.0 - s) * theta) / sin_theta, wb = sin(s * theta) / sin_theta;
+    }
+    double norm = 0.0;
+    for (int c = 0; c < 4; c++) out[c] = wa * a[c] + wb * b[c], norm += out[c] * out[c];
+    norm = sqrt(norm);
+    for (int c = 0; c < 4; c++) out[c] /= norm;
+}
+
+/* One track at time t into out (its W values). */
+static void sample_track(const int64_t *track, const double *keys, const double *values,
+                         double t, double *out) {
+    int64_t path = track[TRACK_PATH], kind = track[TRACK_INTERPOLATION];
+    Py_ssize_t count = track[TRACK_KEY_COUNT], width = path == PATH_ROTATION ? 4 : 3;
+    keys += track[TRACK_KEY_OFFSET], values += track[TRACK_VALUE_OFFSET];
+    t = t < keys[0] ? keys[0] : t > keys[count - 1] ? keys[count - 1] : t;
+    Py_ssize_t found = key_at_or_before(keys, count, t);
+    if (kind == INTERPOLATION_STEP) {
+        memcpy(out, values + width * found, width * sizeof(double));
+        return;
+    }
+    Py_ssize_t k = found < count - 2 ? found : count - 2 > 0 ? count - 2 : 0;
+    Py_ssize_t next = k + 1 < count ? k + 1 : count - 1;
+    double span = keys[next] - keys[k], s = span > 0 ? (t - keys[k]) / span : 0.0;
+    if (kind == INTERPOLATION_LINEAR) {
+        const double *a = values + width * k, *b = values + width * next;
+        if (path == PATH_ROTATION) slerp4(a, b, s, out);
+        else
+            for (Py_ssize_t c = 0; c < width; c++) out[c] = a[c] + s * (b[c] - a[c]);
+        return;
+    }
+    /* CUBICSPLINE: each key is (in-tangent, value, out-tangent). */
+    const double *v0 = values + 3 * width * k + width, *b0 = v0 + width;
+    const double *a1 = values + 3 * width * next, *v1 = a1 + width;
+    double s2 = s * s, s3 = s2 * s;
+    double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s, h01 = -2 * s3 + 3 * s2,
+           h11 = s3 - s2;
+    double norm = 0.0;
+    for (Py_ssize_t c = 0; c < width; c++) {
+        out[c] = h00 * v0[c] + span * h10 * b0[c] + h01 * v1[c] + span * h11 * a1[c];
+        norm += out[c] * out[c];
+    }
+    if (path == PATH_ROTATION) {
+        norm = sqrt(norm);
+        if (norm > 0)
+            for (int c = 0; c < 4; c++) out[c] /= norm;
+        else
+            out[0] = out[1] = out[2] = 0.0, out[3] = 1.0;
+    }
+}
+
+/* Whether `count` rows of `width` values are all finite and, when `unit`, each of
+ * length within `tolerance` of 1. */
+static int rows_valid(const double *rows, Py_ssize_t count, int width, int unit,
+                      double tolerance) {
+    for (Py_ssize_t i = 0; i < count; i++) {
+        const double *row = rows + width * i;
+        double norm = 0.0;
+        for (int c = 0; c < width; c++) {
+            if (!isfinite(row[c])) return 0;
+            norm += row[c] * row[c];
+        }
+        if (unit && !(fabs(sqrt(norm) - 1.0) <= tolerance)) return 0;
+    }
+    return 1;
+}
+
+/* sample_tracks(tolerance, tracks, keys, values, rest_translations, rest_rotations,
+ *               rest_scales, times, translations, rotations, scales) -> whether every
+ * output value is finite and every rotation within `tolerance` of unit length. */
+static PyObject *sample_tracks(PyObject *self, PyObject *tuple) {
+    static const char *names[] = {"tracks",         "keys",  "values",       "rest_translations",
+                                  "rest_rotations", "rest_scales", "times", "translations",
+                                  "rotations",      "scales"};
+    Arg a[10] = {0};
+    if (PyTuple_GET_SIZE(tuple) < 1) {
+        PyErr_SetString(PyExc_TypeError, "expected a tolerance first");
+        return NULL;
+    }
+    double tolerance = PyFloat_AsDouble(PyTuple_GET_ITEM(tuple, 0));
+    if (tolerance == -1.0 && PyErr_Occurred()) return NULL;
+    PyObject *buffers = PyTuple_GetSlice(tuple, 1, PyTuple_GET_SIZE(tuple));
+    int got = buffers ? get_buffers(buffers, "rrrrrrrwww", a, names) : -1;
+    Py_XDECREF(buffers);
+    if (got < 0) return NULL;
+    Py_ssize_t fields = items(&a[0], 8), K = items(&a[1], 8), V = items(&a[2], 8);
+    Py_ssize_t J = items(&a[4], 32), T = items(&a[6], 8);
+    if (fields < 0 || K < 0 || V < 0 || J < 0 || T < 0) goto fail;
+    if (fields % TRACK_FIELDS) {
+        PyErr_Format(PyExc_ValueError, "tracks: %zd items is not rows of %d", fields,
+                     TRACK_FIELDS);
+        goto fail;
+    }
+    if (expect(&a[3], 8, 3 * J) || expect(&a[5], 8, 3 * J) || expect(&a[7], 8, 3 * J * T) ||
+        expect(&a[8], 8, 4 * J * T) || expect(&a[9], 8, 3 * J * T))
+        goto fail;
+    Py_ssize_t C = fields / TRACK_FIELDS;
+    const int64_t *tracks = a[0].view.buf;
+    /* The loop below indexes with these: check them first. */
+    for (Py_ssize_t c = 0; c < C; c++) {
+        const int64_t *track = tracks + TRACK_FIELDS * c;
+        int64_t joint = track[TRACK_JOINT], path = track[TRACK_PATH];
+        int64_t kind = track[TRACK_INTERPOLATION], offset = track[TRACK_KEY_OFFSET];
+        int64_t count = track[TRACK_KEY_COUNT], start = track[TRACK_VALUE_OFFSET];
+        int64_t per_key =
+            (path == PATH_ROTATION ? 4 : 3) * (kind == INTERPOLATION_CUBICSPLINE ? 3 : 1);
+        if (joint < 0 || joint >= J || path < 0 || path > PATH_SCALE || kind < 0 ||
+            kind > INTERPOLATION_CUBICSPLINE || count < 1 || offset < 0 || offset > K - count ||
+            start < 0 || start > V || count > (V - start) / per_key) {
+            PyErr_Format(PyExc_ValueError, "track %zd: joint, kind, keys or values out of range",
+                         c);
+            goto fail;
+        }
+    }
+    const double *keys = a[1].view.buf, *values = a[2].view.buf, *times = a[6].view.buf;
+    const double *rest[3] = {a[3].view.buf, a[4].view.buf, a[5].view.buf};
+    double *out[3] = {a[7].view.buf, a[8].view.buf, a[9].view.buf};
+    int valid;
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t k = 0; k < T; k++) {
+        for (int path = 0; path < 3; path++) {
+            Py_ssize_t width = path == PATH_ROTATION ? 4 : 3;
+            memcpy(out[path] + width * J * k, rest[path], width * J * sizeof(double));
+        }
+        for (Py_ssize_t c = 0; c < C; c++) {
+            const int64_t *track = tracks + TRACK_FIELDS * c;
+            int64_t path = track[TRACK_PATH];
+            Py_ssize_t width = path == PATH_ROTATION ? 4 : 3;
+            sample_track(track, keys, values, times[k],
+                         out[path] + width * (J * k + track[TRACK_JOINT]));
+        }
+    }
+    valid = rows_valid(out[0], J * T, 3, 0, 0.0) && rows_valid(out[1], J * T, 4, 1, tolerance) &&
+            rows_valid(out[2], J * T, 3, 0, 0.0);
+    Py_END_ALLOW_THREADS
+    RELEASE(a);
+    return PyBool_FromLong(valid);
+fail:
+    RELEASE(a);
+    return NULL;
+}
+
 /* --- module ----------------------------------------------------------------- */
 
 static PyObject *threads(PyObject *self, PyObject *unused) {
@@ -1078,6 +1255,7 @@ static PyMethodDef methods[] = {
     {"bind_fixed4", bind_fixed4, METH_VARARGS, NULL},
     {"parse_obj", parse_obj, METH_VARARGS, NULL},
     {"parse_table", parse_table, METH_VARARGS, NULL},
+    {"sample_tracks", sample_tracks, METH_VARARGS, NULL},
     {"threads", threads, METH_NOARGS, "The number of OpenMP threads a parallel loop uses."},
     {NULL, NULL, 0, NULL},
 };
