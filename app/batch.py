@@ -22,7 +22,7 @@ import pyvista as pv
 
 from app.scene import Scene, configure_plotter
 from app.state import ViewerState
-from skeleton_core import Clip, Mesh, Rig, write_obj
+from skeleton_core import Clip, Mesh, Rig, write_glb, write_obj
 
 EXPORT_SUFFIXES = (".obj", ".ply", ".stl", ".vtp", ".glb")
 MOVIE_SUFFIXES = (".gif", ".mp4")
@@ -90,11 +90,7 @@ def export_posed_mesh(
         raise ValueError(f"cannot export {path.name}: use one of {', '.join(EXPORT_SUFFIXES)}")
     rig = state.rig
     if suffix == ".glb":
-        try:
-            from skeleton_core import write_glb  # imported here: the exporter is optional
-        except ImportError:
-            raise ValueError("this version of skeleton_core cannot write .glb files") from None
-        write_glb(path, rig, state.pose, clip=clip)
+        write_glb(path, rig, state.shown_pose(), clip=clip)
         return
     if clip is not None:
         raise ValueError(f"cannot put an animation in {path.name}: only a .glb holds one")

@@ -61,8 +61,13 @@ class ExportCommands(QtCore.QObject):
             self.export_mesh(with_filter_suffix(path, chosen))
 
     def export_mesh(self, path: str | os.PathLike) -> bool:
+        """The posed skin; as .glb, the whole rig with the timeline's clip, if it has keys."""
+        clip = None
+        playback = getattr(self.window, "playback", None)
+        if Path(path).suffix.lower() == ".glb" and playback is not None:
+            clip = playback.clip() if playback.clip().tracks else None
         try:
-            batch.export_posed_mesh(self.state, path)
+            batch.export_posed_mesh(self.state, path, clip)
         except (OSError, ValueError) as error:
             QtWidgets.QMessageBox.critical(self.window, "Cannot export", f"{path}: {error}")
             return False

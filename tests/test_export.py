@@ -234,3 +234,21 @@ def test_python_m_app_is_the_same_program():
 
     done = subprocess.run([sys.executable, "-m", "app", "--help"], capture_output=True, text=True)
     assert done.returncode == 0 and "--screenshot" in done.stdout and "--export" in done.stdout
+
+
+def test_window_glb_export_carries_the_timelines_clip(make_window, gltf_dir, tmp_path):
+    from skeleton_core import load_animations, load_rig
+
+    window = make_window(gltf_dir / "RiggedSimple.gltf")
+    window.playback.set_active(1)  # the file's own clip
+    window.playback.set_time(0.5)
+    out = tmp_path / "carried.glb"
+    assert window.export_mesh(out)
+    rig = load_rig(out)
+    (clip,) = load_animations(out, rig)
+    original = window.playback.clip()
+    assert (clip.start, clip.end) == pytest.approx((original.start, original.end), abs=1e-6)
+    for t in (original.start, 0.7, original.end):
+        np.testing.assert_allclose(
+            rig.skin(clip.sample(t)), window.state.rig.skin(original.sample(t)), atol=1e-4
+        )
