@@ -86,6 +86,25 @@ static int get_buffers(PyObject *tuple, const char *spec, Arg *args, const char 
     return 0;
 }
 
+/* The buffers after a leading scalar argument: get_buffers on tuple[1:]. */
+static int buffers_after_first(PyObject *tuple, const char *spec, Arg *args,
+                               const char **names) {
+    PyObject *buffers = PyTuple_GetSlice(tuple, 1, PyTuple_GET_SIZE(tuple));
+    int got = buffers ? get_buffers(buffers, spec, args, names) : -1;
+    Py_XDECREF(buffers);
+    return got;
+}
+
+/* A leading float argument (`what` names it in the error): 0, or -1 with an error set. */
+static int leading_double(PyObject *tuple, const char *what, double *value) {
+    if (PyTuple_GET_SIZE(tuple) < 1) {
+        PyErr_Format(PyExc_TypeError, "expected a %s first", what);
+        return -1;
+    }
+    *value = PyFloat_AsDouble(PyTuple_GET_ITEM(tuple, 0));
+    return *value == -1.0 && PyErr_Occurred() ? -1 : 0;
+}
+
 /* The optional row list `arg`, each row < limit: sets *rows (NULL when absent: every
  * row) and *count, the number of rows to do. */
 static int optional_rows(const Arg *arg, Py_ssize_t limit, const int64_t **rows,
@@ -525,16 +544,10 @@ static int floats_within_share(const char *values, Py_ssize_t stride, Py_ssize_t
 static PyObject *floats_within(PyObject *self, PyObject *tuple) {
     static const char *names[] = {"values", "out"};
     Arg a[2] = {0};
-    if (PyTuple_GET_SIZE(tuple) < 1) {
-        PyErr_SetString(PyExc_TypeError, "expected a bound first");
+    double bound;
+    if (leading_double(tuple, "bound", &bound) < 0 ||
+        buffers_after_first(tuple, "s|w", a, names) < 0)
         return NULL;
-    }
-    double bound = PyFloat_AsDouble(PyTuple_GET_ITEM(tuple, 0));
-    if (bound == -1.0 && PyErr_Occurred()) return NULL;
-    PyObject *buffers = PyTuple_GetSlice(tuple, 1, PyTuple_GET_SIZE(tuple));
-    int got = buffers ? get_buffers(buffers, "s|w", a, names) : -1;
-    Py_XDECREF(buffers);
-    if (got < 0) return NULL;
     Py_ssize_t N, K, stride;
     int size = (int)a[0].view.itemsize, out_size = a[1].view.obj ? (int)a[1].view.itemsize : 0;
     if (item_rows(&a[0], &N, &K, &stride) || (out_size && expect(&a[1], out_size, N * K)))
@@ -762,10 +775,7 @@ static PyObject *bind_fixed4(PyObject *self, PyObject *tuple) {
         PyErr_SetString(PyExc_ValueError, "num_joints must lie in 0..2**28-1");
         return NULL;
     }
-    PyObject *buffers = PyTuple_GetSlice(tuple, 1, given);
-    int got = buffers ? get_buffers(buffers, "ss|www", a, names) : -1;
-    Py_XDECREF(buffers);
-    if (got < 0) return NULL;
+    if (buffers_after_first(tuple, "ss|www", a, names) < 0) return NULL;
     Binding b = {.joints = a[0].view.buf, .weights = a[1].view.buf,
                  .joint_size = (int)a[0].view.itemsize, .weight_size = (int)a[1].view.itemsize,
                  .num_joints = (uint64_t)num_joints, .offsets = a[2].view.buf,
@@ -1171,16 +1181,10 @@ static PyObject *sample_tracks(PyObject *self, PyObject *tuple) {
                                   "rest_rotations", "rest_scales", "times", "translations",
                                   "rotations",      "scales"};
     Arg a[10] = {0};
-    if (PyTuple_GET_SIZE(tuple) < 1) {
-        PyErr_SetString(PyExc_TypeError, "expected a tolerance first");
+    double tolerance;
+    if (leading_double(tuple, "tolerance", &tolerance) < 0 ||
+        buffers_after_first(tuple, "rrrrrrrwww", a, names) < 0)
         return NULL;
-    }
-    double tolerance = PyFloat_AsDouble(PyTuple_GET_ITEM(tuple, 0));
-    if (tolerance == -1.0 && PyErr_Occurred()) return NULL;
-    PyObject *buffers = PyTuple_GetSlice(tuple, 1, PyTuple_GET_SIZE(tuple));
-    int got = buffers ? get_buffers(buffers, "rrrrrrrwww", a, names) : -1;
-    Py_XDECREF(buffers);
-    if (got < 0) return NULL;
     Py_ssize_t fields = items(&a[0], 8), K = items(&a[1], 8), V = items(&a[2], 8);
     Py_ssize_t J = items(&a[4], 32), T = items(&a[6], 8);
     if (fields < 0 || K < 0 || V < 0 || J < 0 || T < 0) goto fail;
