@@ -116,6 +116,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self.playback = Playback(self.state)
         self.clips = ClipCommands(self.playback, self.undo_stack, self)
         self.clock = PlaybackClock(self.playback, lambda: self.viewport.renders, self)
+        self.viewport.frame_drawn.connect(self.clock.frame_drawn)
         self.timeline = Timeline(self.playback, self.clock)
         self._build_dock()
         self.menu_actions = build_menus(self)

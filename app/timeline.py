@@ -74,6 +74,12 @@ class PlaybackClock(QtCore.QObject):
         self._anchor = self.playback.time
         self._elapsed.start()
 
+    def frame_drawn(self) -> None:
+        """A frame is on screen: while playing, sample the next one as soon as the event
+        loop is free, rather than at the next tick."""
+        if self.playback.playing:
+            QtCore.QTimer.singleShot(0, self._tick)
+
     def _on_time(self, _time: float) -> None:
         if not self._advancing and self.playback.playing:
             self._rebase()  # the user moved the time while playing: go on from there

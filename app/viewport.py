@@ -25,6 +25,7 @@ class Viewport(QtWidgets.QWidget):
     ``bones`` are the PolyData on screen (None before a rig is loaded)."""
 
     status_message = QtCore.Signal(str)
+    frame_drawn = QtCore.Signal()  # after every frame the render window draws
 
     def __init__(self, state: ViewerState, parent: QtWidgets.QWidget | None = None) -> None:
         super().__init__(parent)
@@ -118,6 +119,7 @@ class Viewport(QtWidgets.QWidget):
 
     def _count_render(self, *_) -> None:
         self.renders += 1
+        self.frame_drawn.emit()
 
     def view(self, direction: str) -> None:
         """ "front", "side", "top", or "reset" (fit the model, keep the angle)."""
