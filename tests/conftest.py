@@ -44,18 +44,21 @@ def real_models_dir() -> Path:
     return Path(env) if env else PROJECT_ROOT.parent / "shared" / "data" / "models"
 
 
+def _required_data(path: Path, names: tuple[str, ...], suffix: str, what: str, hint: str) -> Path:
+    """``path`` if it holds every ``name + suffix``; else fail the test, never skip it."""
+    missing = [n for n in names if not (path / f"{n}{suffix}").is_file()]
+    if missing:
+        pytest.fail(
+            f"the {what} are missing from {path} ({', '.join(missing)}): {hint}", pytrace=False
+        )
+    return path
+
+
 @pytest.fixture(scope="session")
 def models_dir() -> Path:
     """The folder of the four 6.837 rigs. Missing data fails the test; it never skips."""
-    path = real_models_dir()
-    missing = [n for n in MODEL_NAMES if not (path / f"{n}.skel").is_file()]
-    if missing:
-        pytest.fail(
-            f"the 6.837 rigs are missing from {path} ({', '.join(missing)}): "
-            "set RIGSCOPE_DATA or place them in ../shared/data/models",
-            pytrace=False,
-        )
-    return path
+    hint = "set RIGSCOPE_DATA or place them in ../shared/data/models"
+    return _required_data(real_models_dir(), MODEL_NAMES, ".skel", "6.837 rigs", hint)
 
 
 def real_gltf_dir() -> Path:
@@ -66,15 +69,8 @@ def real_gltf_dir() -> Path:
 @pytest.fixture(scope="session")
 def gltf_dir() -> Path:
     """The folder of the shared glTF samples. Missing data fails the test; it never skips."""
-    path = real_gltf_dir()
-    missing = [n for n in GLTF_SAMPLES if not (path / f"{n}.gltf").is_file()]
-    if missing:
-        pytest.fail(
-            f"the glTF samples are missing from {path} ({', '.join(missing)}): "
-            "place them in ../shared/data/gltf beside the models",
-            pytrace=False,
-        )
-    return path
+    hint = "place them in ../shared/data/gltf beside the models"
+    return _required_data(real_gltf_dir(), GLTF_SAMPLES, ".gltf", "glTF samples", hint)
 
 
 @pytest.fixture(params=MODEL_NAMES)
