@@ -2,13 +2,15 @@
 wall clock that plays.
 
 ``Timeline`` observes the ``Playback`` model and edits it; ``PlaybackClock`` advances
-its time while it plays. The clock follows the wall (QElapsedTimer): each tick samples
-the clip at the elapsed time times the speed, so when drawing cannot keep up, frames
-are dropped, never queued, and a 2 s clip takes 2 s whatever the frame rate.
+its time while it plays. The clock follows the wall (``now``, the monotonic clock unless
+one is given): each tick samples the clip at the elapsed time times the speed, so when
+drawing cannot keep up, frames are dropped, never queued, and a 2 s clip takes 2 s by
+that clock whatever the frame rate.
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 
 from PySide6 import QtCore, QtGui, QtWidgets
@@ -31,7 +33,9 @@ class PlaybackClock(QtCore.QObject):
     """Plays ``playback`` on the wall clock while ``playback.playing``.
 
     ``frames_drawn`` counts the frames the viewport has drawn; the clock reports the
-    rate achieved through ``fps_changed`` while playing (0 when stopped).
+    rate achieved through ``fps_changed`` while playing (0 when stopped). ``now`` is
+    the clock read, in seconds (monotonic); every duration here is measured on it, so
+    a test can play by a clock of its own.
     """
 
     fps_changed = QtCore.Signal(float)
@@ -41,22 +45,24 @@ class PlaybackClock(QtCore.QObject):
         playback: Playback,
         frames_drawn: Callable[[], int],
         parent: QtCore.QObject | None = None,
+        now: Callable[[], float] = time.monotonic,
     ) -> None:
         super().__init__(parent)
         self.playback = playback
         self.frames_drawn = frames_drawn
+        self.now = now
         self.ticks = 0  # timer ticks while playing, for tests
         self._timer = QtCore.QTimer(self)
         self._timer.setTimerType(QtCore.Qt.TimerType.PreciseTimer)
         self._timer.setInterval(TICK_MS)
-        self._timer.timeout.connect(self._tick)
-        self._elapsed = QtCore.QElapsedTimer()
-        self._anchor = 0.0  # the clip time when the elapsed timer last started
+        self._timer.timeout.connect(self.tick)
+        self._started = 0.0  # ``now`` when the clip time was last anchored
+        self._anchor = 0.0  # the clip time then
         self._advancing = False
-        self._fps_clock = QtCore.QElapsedTimer()
+        self._fps_since = 0.0
         self._fps_frames = 0
         self._pending: int | None = None  # frames drawn when the last sample asked for one
-        self._since_sample = QtCore.QElapsedTimer()
+        self._sampled_at = 0.0
         playback.playing_changed.connect(self._on_playing)
         playback.time_changed.connect(self._on_time)
         playback.speed_changed.connect(self._rebase)
@@ -64,8 +70,9 @@ class PlaybackClock(QtCore.QObject):
     def _on_playing(self, playing: bool) -> None:
         if playing:
             self._rebase()
-            self._fps_clock.start()
+            self._fps_since = self._started
             self._fps_frames = self.frames_drawn()
+            self._pending = None
             self._timer.start()
         else:
             self._timer.stop()
@@ -75,45 +82,47 @@ class PlaybackClock(QtCore.QObject):
         """Count the wall from now, at the current clip time (after a seek or a speed
         change)."""
         self._anchor = self.playback.time
-        self._elapsed.start()
+        self._started = self.now()
 
     def frame_drawn(self) -> None:
         """A frame is on screen: while playing, sample the next one as soon as the event
         loop is free, rather than at the next tick."""
         if self.playback.playing:
-            QtCore.QTimer.singleShot(0, self._tick)
+            QtCore.QTimer.singleShot(0, self.tick)
 
     def _on_time(self, _time: float) -> None:
         if not self._advancing and self.playback.playing:
             self._rebase()  # the user moved the time while playing: go on from there
 
-    def _tick(self) -> None:
+    def tick(self) -> None:
+        """Look at the clock (every TICK_MS, and once a frame is drawn): sample the clip
+        where the clock says playback is, unless the last sample still waits to be drawn
+        (for at most PENDING_FRAME_MS)."""
         playback = self.playback
         if not playback.playing:
             self._timer.stop()
             return
         self.ticks += 1
+        now = self.now()
         drawn = self.frames_drawn()
-        if drawn == self._pending and self._since_sample.elapsed() < PENDING_FRAME_MS:
+        if drawn == self._pending and now - self._sampled_at < PENDING_FRAME_MS / 1000:
             return  # the last sample is not on screen yet
-        seconds = self._anchor + self._elapsed.nsecsElapsed() * 1e-9 * playback.speed
+        seconds = self._anchor + (now - self._started) * playback.speed
         self._advancing = True
         try:
             before = playback.time
             playback.advance_to(seconds)
             self._pending = drawn if playback.time != before else None
-            self._since_sample.start()
+            self._sampled_at = now
             if playback.playing and playback.time < before:  # wrapped around: count anew
-                self._anchor = playback.time
-                self._elapsed.start()
+                self._anchor, self._started = playback.time, now
         finally:
             self._advancing = False
-        waited = self._fps_clock.elapsed()
-        if waited >= FPS_WINDOW_MS:
+        waited = now - self._fps_since
+        if waited >= FPS_WINDOW_MS / 1000:
             drawn = self.frames_drawn()
-            self.fps_changed.emit(1000.0 * (drawn - self._fps_frames) / waited)
-            self._fps_frames = drawn
-            self._fps_clock.start()
+            self.fps_changed.emit((drawn - self._fps_frames) / waited)
+            self._fps_frames, self._fps_since = drawn, now
 
 
 class KeySlider(QtWidgets.QSlider):

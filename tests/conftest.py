@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import atexit
+import contextlib
 import gc
 import os
 import shutil
@@ -128,16 +129,38 @@ def _live_render_objects() -> list[str]:
     return names
 
 
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo):
+    """Keep each phase's report on the item (``item.rigscope_reports["call"]``), so a
+    fixture's teardown can tell whether the test itself failed."""
+    report = yield
+    item.__dict__.setdefault("rigscope_reports", {})[report.when] = report
+    return report
+
+
+def _test_failed(request: pytest.FixtureRequest) -> bool:
+    reports = getattr(request.node, "rigscope_reports", {})
+    return any(reports[when].failed for when in ("setup", "call") if when in reports)
+
+
 @pytest.fixture
-def check_render_leaks():
+def check_render_leaks(request: pytest.FixtureRequest):
     """Fail the test if it leaves a QtInteractor or a VTK render window behind,
-    as pyvistaqt's own test suite checks."""
+    as pyvistaqt's own test suite checks. A test that failed keeps its frames (and so
+    its windows) in the traceback: then the leftovers are closed, and its own failure
+    is the one reported."""
     before = len(_live_render_objects())
     yield
     import pyvista as pv
 
     pv.close_all()
     after = _live_render_objects()
+    if _test_failed(request):
+        for obj in gc.get_objects():
+            if type(obj).__name__ == "QtInteractor":
+                with contextlib.suppress(RuntimeError):  # its Qt side may be gone already
+                    obj.close()
+        return
     assert len(after) <= before, f"render objects outlived the test: {after}"
 
 

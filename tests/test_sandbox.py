@@ -5,6 +5,8 @@ from __future__ import annotations
 import io
 import os
 import re
+import subprocess
+import sys
 import tokenize
 from pathlib import Path
 
@@ -71,3 +73,64 @@ def test_a_remembered_display_mode_does_not_leak_into_other_windows(make_window,
     first.close()
     second = make_window(sample_base)
     assert second.state.display_mode is DisplayMode.BOTH
+
+
+# A clock read in a test measures the machine, not the code: the loaded machine of the
+# next run fails it. Code on a clock takes one as an argument; speed is for the bench.
+CLOCK_READ = re.compile(r"\b(perf_counter|monotonic|time\.time)(_ns)?\(\)")
+
+
+def test_no_test_reads_the_clock():
+    offenders = [
+        f"{path.relative_to(PROJECT_ROOT)}:{number}: {line.strip()}"
+        for path in sorted((PROJECT_ROOT / "tests").rglob("*.py"))
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1)
+        if CLOCK_READ.search(line)
+    ]
+    assert not offenders, "give the code a clock to drive instead:\n" + "\n".join(offenders)
+
+
+LEFTOVERS = """
+class QtInteractor:  # named as pyvistaqt's: what the leak check looks for
+    closed = []
+
+    def close(self):
+        QtInteractor.closed.append(self)
+
+
+KEPT = []
+
+
+def test_fails_holding_a_window(check_render_leaks):
+    window = QtInteractor()  # kept alive by the failure's traceback
+    assert window is None
+
+
+def test_leaks_a_window(check_render_leaks):
+    KEPT.append(QtInteractor())
+
+
+def test_only_the_failed_one_was_closed():
+    assert len(QtInteractor.closed) == 1 and not KEPT[0] in QtInteractor.closed
+"""
+
+
+def test_a_failed_test_reports_its_failure_not_its_leftovers(tmp_path):
+    """The leak check still fails a passing test that leaves a window behind, but a test
+    that failed (its traceback holds its windows) reports only its own failure, and its
+    windows are closed."""
+    (tmp_path / "conftest.py").write_text((PROJECT_ROOT / "tests" / "conftest.py").read_text())
+    (tmp_path / "test_leftovers.py").write_text(LEFTOVERS)
+    run = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-rfE", "-p", "no:cacheprovider", "-p", "no:xdist"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    out = run.stdout
+    assert "1 failed, 2 passed, 1 error" in out, out + run.stderr
+    assert "FAILED test_leftovers.py::test_fails_holding_a_window" in out
+    assert "ERROR test_leftovers.py::test_leaks_a_window" in out
+    assert "ERROR test_leftovers.py::test_fails_holding_a_window" not in out
+    assert "render objects outlived the test: ['QtInteractor', 'QtInteractor']" in out

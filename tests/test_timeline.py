@@ -1,19 +1,19 @@
 """The Timeline dock in the window: scrubbing and playing drive the mesh, keys of your
-own (set, delete, undo), clip files, and playback on the wall clock."""
+own (set, delete, undo), clip files, and playback on a clock of the test's own."""
 
 from __future__ import annotations
 
 import json
-import time
+import math
 
 import numpy as np
 import pytest
 from PySide6 import QtCore, QtWidgets
 
-from app.playback import FPS, USER_CLIP
-from app.state import DisplayMode
-from app.timeline import SLIDER_STEPS_PER_SECOND
-from skeleton_core import KeyedClip, read_clip
+from app.playback import FPS, USER_CLIP, Playback
+from app.state import DisplayMode, ViewerState
+from app.timeline import PENDING_FRAME_MS, SLIDER_STEPS_PER_SECOND, TICK_MS, PlaybackClock
+from skeleton_core import KeyedClip, load_rig, read_clip
 
 Qt = QtCore.Qt
 pytestmark = pytest.mark.usefixtures("dialogs")
@@ -183,47 +183,176 @@ def test_speed_and_loop_controls(make_window, gltf_dir):
     assert timeline.loop_box.isChecked()
 
 
-def slow_renders(monkeypatch, window, seconds: float) -> None:
-    """Every frame of the window's plotter takes ``seconds`` longer to draw. Patched on
-    the class, not the instance: an instance attribute would keep the plotter alive."""
-    cls = type(window.viewport.plotter)
-    render = cls.render
+class FakeWall:
+    """A clock for playback that moves only when the test says: ``advance(seconds)``;
+    with ``per_read``, also that much each time it is read (time passing between looks)."""
 
-    def slow_render(self, *args, **kwargs):
-        time.sleep(seconds)
-        return render(self, *args, **kwargs)
+    def __init__(self, per_read: float = 0.0) -> None:
+        self.seconds = 100.0
+        self.per_read = per_read
 
-    monkeypatch.setattr(cls, "render", slow_render)
+    def __call__(self) -> float:
+        seconds = self.seconds
+        self.seconds += self.per_read
+        return seconds
+
+    def advance(self, seconds: float) -> None:
+        self.seconds += seconds
 
 
-def test_playback_follows_the_wall_clock_and_drops_frames(
-    qtbot, make_window, monkeypatch, sample_base
-):
-    window = make_window(sample_base)
-    rig = window.state.rig
+def one_second_keys(rig) -> KeyedClip:
+    """The rest pose at 0 s, joint 2 bent 1 rad about x at 1 s."""
     bent = np.zeros((rig.num_joints, 3))
     bent[2] = [1.0, 0.0, 0.0]
     keys = KeyedClip.empty("one second", rig.num_joints)
-    keys = keys.set_key(0.0, rig.skeleton.rest_pose()).set_key(
+    return keys.set_key(0.0, rig.skeleton.rest_pose()).set_key(
         1.0, rig.skeleton.pose_from_euler(bent)
     )
-    window.playback.set_keys(keys)
-    window.playback.set_loop(False)
-    window.playback.set_time(0.0)
-    window.viewport.render_now()
-    slow_renders(monkeypatch, window, 0.1)
-    drawn = window.viewport.renders
-    began = time.perf_counter()
-    window.playback.set_playing(True)
-    qtbot.waitUntil(lambda: not window.playback.playing, timeout=5000)
-    took = time.perf_counter() - began
-    frames = window.viewport.renders - drawn
-    assert took < 1.3, f"a 1 s clip took {took:.2f} s at 100 ms a frame"
-    assert took >= 0.95
-    assert 2 <= frames < 20, f"{frames} frames drawn"
-    assert window.playback.time == 1.0
+
+
+def play_by(playback, wall: FakeWall, latency: float, cost: float, until: float) -> dict:
+    """Play ``playback`` as the event loop would, on ``wall`` alone: the clock ticks every
+    TICK_MS; a new sample is drawn ``latency`` s later and drawing takes ``cost`` s
+    (no tick meanwhile), then the clock looks at once (``frame_drawn``). Stops when
+    playback stops or after ``until`` s. Returns the samples taken, as (wall seconds,
+    clip time, frames drawn before it), the frames drawn, and the clock."""
+    record = {"samples": [], "drawn": 0, "due": None}
+    clock = PlaybackClock(playback, lambda: record["drawn"], now=wall)
+
+    def sampled() -> None:
+        record["samples"].append((wall.seconds, playback.time, record["drawn"]))
+        record["due"] = wall.seconds + latency
+
+    playback.state.pose_changed.connect(sampled)
+    began = wall.seconds
+    playback.set_playing(True)
+    try:
+        while playback.playing and wall.seconds - began < until:
+            if record["due"] is not None and wall.seconds >= record["due"]:
+                wall.advance(cost)
+                record["drawn"] += 1
+                record["due"] = None
+            else:
+                wall.advance(TICK_MS / 1000)
+            clock.tick()
+    finally:
+        playback.set_playing(False)
+        playback.state.pose_changed.disconnect(sampled)
+    record.update(began=began, clock=clock)
+    return record
+
+
+@pytest.fixture
+def sample_playback(qapp, sample_base):
+    state = ViewerState()
+    playback = Playback(state)
+    state.set_rig(load_rig(sample_base))
+    playback.set_keys(one_second_keys(state.rig))
+    playback.set_loop(False)
+    return playback
+
+
+@pytest.mark.parametrize(
+    "latency, cost, speed",
+    [(0.0, 0.1, 1.0), (0.06, 0.04, 1.0), (0.03, 0.07, 2.0), (0.0, 0.001, 0.5)],
+    ids=["100 ms draws", "60 ms wait 40 ms draw", "twice as fast", "fast draws, half speed"],
+)
+def test_playback_follows_its_clock_and_drops_frames(sample_playback, latency, cost, speed):
+    playback = sample_playback
+    playback.set_speed(speed)
+    wall = FakeWall()
+    record = play_by(playback, wall, latency, cost, until=10.0)
+    samples, began = record["samples"], record["began"]
+    frame = latency + cost  # wall seconds from one sample to the next when none waits
+    assert playback.time == playback.end == 1.0 and not playback.playing
+    np.testing.assert_allclose(playback.state.pose[2], [1.0, 0.0, 0.0], atol=1e-9)
+    # Each sample is the clip where the clock says, and the clip ends on time by it.
+    for seconds, clip_time, _ in samples:
+        assert clip_time == pytest.approx(min((seconds - began) * speed, 1.0), abs=1e-9)
+    ended = samples[-1][0] - began
+    assert 1.0 / speed <= ended < 1.0 / speed + frame + 2 * TICK_MS / 1000 + 1e-9
+    assert samples[-2][1] < 1.0, "the clip stops at its first sample past the end"
+    # No sample while the last one waits to be drawn: each comes after a frame more.
+    drawn = [d for _, _, d in samples]
+    assert drawn == list(range(len(samples)))
+    assert record["drawn"] == len(samples) - 1  # the last is drawn after playing stops
+    # Slower than FPS, frames are dropped: a sample a frame's time apart, never queued.
+    steps = np.diff([t for _, t, _ in samples[:-1]])
+    assert np.all(steps >= frame * speed - 1e-9)
+    assert np.all(steps < (frame + 2 * TICK_MS / 1000) * speed + 1e-9)
+    expected = math.ceil(1.0 / speed / frame)  # samples until the clock passes the end
+    assert expected - 1 <= len(samples) <= expected + 1
+    if frame * speed > 1 / FPS:
+        assert len(samples) < playback.num_frames, "frames were dropped"
+    if latency > 0:
+        assert record["clock"].ticks > 2 * len(samples), "the clock looked while frames waited"
+
+
+def test_a_frame_never_drawn_is_sampled_again_after_a_while(sample_playback):
+    """A window that draws nothing (hidden) still plays, by the clock: one sample every
+    PENDING_FRAME_MS, not one every tick."""
+    playback = sample_playback
+    wall = FakeWall()
+    record = play_by(playback, wall, latency=float("inf"), cost=0.0, until=10.0)
+    samples = record["samples"]
+    assert not playback.playing and playback.time == 1.0
+    assert record["drawn"] == 0
+    gaps = np.diff([seconds for seconds, _, _ in samples])
+    pending = PENDING_FRAME_MS / 1000
+    assert np.all(gaps >= pending - 1e-9) and np.all(gaps < pending + 2 * TICK_MS / 1000)
+    assert len(samples) == pytest.approx(1.0 / pending, abs=1)
+
+
+def test_a_looping_clip_wraps_around_on_its_clock(sample_playback):
+    playback = sample_playback
+    playback.set_loop(True)
+    wall = FakeWall()
+    record = play_by(playback, wall, latency=0.0, cost=0.07, until=3.5)
+    samples, began = record["samples"], record["began"]
+    times = [t for _, t, _ in samples]
+    for seconds, clip_time, _ in samples:
+        assert clip_time == pytest.approx((seconds - began) % 1.0, abs=1e-9)
+    assert sum(np.diff(times) < 0) == 3, "three times round"
+    assert len(samples) == pytest.approx(3.5 / 0.07, abs=2)
+
+
+def test_playback_in_the_window_follows_its_clock_and_drops_frames(
+    qtbot, make_window, monkeypatch, sample_base
+):
+    """The window's own clock, timer and viewport, on a fake wall where every frame
+    takes 100 ms to draw and each look at the clock 1 ms."""
+    window = make_window(sample_base)
+    rig, playback, viewport = window.state.rig, window.playback, window.viewport
+    playback.set_keys(one_second_keys(rig))
+    playback.set_loop(False)
+    playback.set_time(0.0)
+    viewport.render_now()
+    wall = FakeWall(per_read=0.001)
+    window.clock.now = wall
+    cls = type(viewport.plotter)  # patched on the class: an instance attribute would
+    render = cls.render  # keep the plotter alive
+
+    def slow_render(self, *args, **kwargs):
+        wall.advance(0.1)
+        return render(self, *args, **kwargs)
+
+    monkeypatch.setattr(cls, "render", slow_render)
+    samples = []
+    playback.time_changed.connect(lambda t: samples.append((wall.seconds, t, viewport.renders)))
+    drawn, began = viewport.renders, wall.seconds
+    playback.set_playing(True)
+    qtbot.waitUntil(lambda: not playback.playing, timeout=20000)
+    frames = viewport.renders - drawn
+    ended = samples[-1][0] - began
+    assert 1.0 <= ended < 1.0 + 0.1 + 0.05, f"the 1 s clip ended at {ended:.3f} s"
+    assert 8 <= frames <= 12, f"{frames} frames drawn at 100 ms a frame"
+    renders = [r for _, _, r in samples]
+    assert renders == sorted(set(renders)), "a sample was taken while one waited"
+    steps = np.diff([t for _, t, _ in samples[:-1]])  # the last is the end, clamped
+    assert np.all(steps >= 0.1 - 1e-9), "frames were queued"
+    assert playback.time == 1.0
     np.testing.assert_allclose(window.state.pose[2], [1.0, 0.0, 0.0], atol=1e-9)
-    qtbot.wait(150)
+    qtbot.waitUntil(lambda: viewport.renders > renders[-1], timeout=5000)
     assert_mesh_shows(window, window.state.shown_pose())
 
 
