@@ -236,8 +236,9 @@ def test_pose_survives_sigkill(models_dir, tmp_path):
     try:
         assert child.stdout.readline().strip() == "edited"
         recovery_dir = tmp_path / "data" / "Rigscope" / "Rigscope" / "recovery"
-        deadline = time.monotonic() + 15
-        while not list(recovery_dir.glob("*.json")) and time.monotonic() < deadline:
+        for _ in range(150):  # wait up to 15 s for the child's first recovery file
+            if list(recovery_dir.glob("*.json")):
+                break
             time.sleep(0.1)
         time.sleep(0.2)  # let an in-flight atomic rename finish
     finally:

@@ -1,4 +1,6 @@
-"""Mutated glTF files: a load either succeeds or raises RigFormatError, and never hangs."""
+"""Mutated glTF files: a load either succeeds or raises RigFormatError, and what it
+allocates stays within the reader's decode budget for the file's size (no clock: the
+work a file can cause is bounded by the reader, and checked here as memory)."""
 
 from __future__ import annotations
 
@@ -6,7 +8,7 @@ import copy
 import json
 import random
 import struct
-import time
+import tracemalloc
 from pathlib import Path
 
 import gltf_reference as gref
@@ -14,9 +16,10 @@ import pytest
 from conftest import GLTF_SAMPLES as SAMPLES
 
 from skeleton_core import Rig, RigFormatError, load_rig
+from skeleton_core.io import gltf_container
+from skeleton_core.io.gltf_container import decode_budget
 
 MUTATIONS_PER_SAMPLE = 120
-SECONDS_PER_LOAD = 2.0
 ODD_VALUES = [
     None,
     -1,
@@ -76,13 +79,29 @@ def to_glb(document: dict, buffers: list[bytes]) -> bytes:
     return struct.pack("<4sII", b"glTF", 2, 12 + len(body)) + body
 
 
-def load_checked(path: Path) -> None:
-    start = time.perf_counter()
+def load_checked(path: Path) -> Exception | None:
+    """Load ``path``: a rig, or a RigFormatError naming the file (returned); either way,
+    the most the load held at once (traced, numpy's arrays included) stays within the
+    decode budget of its size."""
+    already = tracemalloc.is_tracing()
+    if not already:
+        tracemalloc.start()
+    refused = None
     try:
-        assert isinstance(load_rig(path), Rig)
-    except RigFormatError as error:
-        assert str(error).startswith(str(path))
-    assert time.perf_counter() - start < SECONDS_PER_LOAD, "a mutated file took too long"
+        before = tracemalloc.get_traced_memory()[0]
+        tracemalloc.reset_peak()
+        try:
+            assert isinstance(load_rig(path), Rig)
+        except RigFormatError as error:
+            assert str(error).startswith(str(path))
+            refused = error
+        peak = tracemalloc.get_traced_memory()[1] - before
+    finally:
+        if not already:
+            tracemalloc.stop()
+    budget = decode_budget(path.stat().st_size)
+    assert peak <= budget, f"loading held {peak >> 20} MiB, past its {budget >> 20} MiB budget"
+    return refused
 
 
 @pytest.mark.parametrize("sample", SAMPLES)
@@ -110,3 +129,28 @@ def test_byte_mutations_of_gltf_and_glb_raise_only_format_errors(gltf_dir, tmp_p
                 data = data[: rng.randrange(len(data))]
             path.write_bytes(bytes(data))
             load_checked(path)
+
+
+@pytest.mark.parametrize("copies", ["targets", "primitives", "nodes"])
+def test_a_file_pointing_at_its_bytes_again_and_again_is_refused_within_budget(
+    gltf_dir, tmp_path, monkeypatch, copies
+):
+    """JSON that reuses one mesh's accessors thousands of times would decode far more
+    than the file holds: the reader refuses at its budget, having held no more. The
+    floor is lowered to 1 MiB so that a few thousand copies pass it (the real 64 MiB
+    needs ten times as many, and seconds of loading)."""
+    monkeypatch.setattr(gltf_container, "DECODE_BYTES_FLOOR", 1 << 20)
+    document = json.loads((gltf_dir / "RiggedFigure.gltf").read_text())
+    mesh = document["meshes"][0]
+    primitive = mesh["primitives"][0]
+    if copies == "targets":
+        primitive["targets"] = [{"POSITION": primitive["attributes"]["POSITION"]}] * 5000
+    elif copies == "primitives":
+        mesh["primitives"] = [primitive] * 2000
+    else:
+        node = next(n for n in document["nodes"] if "skin" in n and "mesh" in n)
+        document["nodes"] += [{"mesh": node["mesh"], "skin": node["skin"]}] * 2000
+    path = tmp_path / f"{copies}.gltf"
+    path.write_text(json.dumps(document))
+    error = load_checked(path)
+    assert error is not None and "MiB of decoded data" in str(error)

@@ -11,7 +11,6 @@ import shlex
 import subprocess
 import sysconfig
 import threading
-import time
 from pathlib import Path
 
 import numpy as np
@@ -135,32 +134,31 @@ def test_the_parsers_return_arrays_of_their_own():
 
 def test_the_kernels_release_the_gil():
     """A pose skinned in a worker thread must not freeze the GUI thread's Python code:
-    while one long kernel call runs, this thread keeps running."""
-    vertices, influences = 4000, 2000  # few enough vertices to run on one core
+    this thread sees the kernel's output half written (one thread writes the vertices in
+    order), which it never could while the kernel held the GIL. No clock is read: the
+    proof is what is seen, not how long anything took."""
+    vertices, influences = 4000, 2000  # fewer than PARALLEL_MIN vertices: one thread
     rest = RNG.normal(size=(vertices, 3)).astype(np.float32)
     indptr = np.arange(0, vertices * influences + 1, influences)
     offsets = np.zeros(vertices * influences, dtype=np.uint32)
     weights = np.full(vertices * influences, 1 / influences, dtype=np.float32)
     table = np.eye(4)
     out = np.empty_like(rest)
-    call = {}
-
-    def worker():
-        call["start"] = time.perf_counter()
-        native.skin_csr(rest, indptr, offsets, weights, table, out)
-        call["end"] = time.perf_counter()
-
-    thread = threading.Thread(target=worker)
-    stamps = []
-    thread.start()
-    while thread.is_alive():
-        stamps.append(time.perf_counter())
-    thread.join()
-    np.testing.assert_allclose(out, rest, rtol=1e-4, atol=1e-5)
-    start, end = call["start"], call["end"]
-    inside = [start, *(s for s in stamps if start < s < end), end]
-    # Holding the GIL would leave one gap as long as the whole call.
-    assert max(np.diff(inside)) < 0.5 * (end - start)
+    halfway = False
+    for _ in range(50):  # a loaded machine may not run this thread during one call
+        out.fill(np.nan)
+        thread = threading.Thread(
+            target=native.skin_csr, args=(rest, indptr, offsets, weights, table, out)
+        )
+        thread.start()
+        while thread.is_alive() and not halfway:
+            written = np.isfinite(out[:, 0])
+            halfway = bool(written[0] and not written[-1])
+        thread.join()
+        np.testing.assert_allclose(out, rest, rtol=1e-4, atol=1e-5)
+        if halfway:
+            break
+    assert halfway, "the kernel's output was never seen half written: it holds the GIL"
 
 
 def test_threads_reports_the_openmp_pool():

@@ -51,6 +51,19 @@ TYPE_SHAPES = {
 # An accessor without a buffer view is zeros (then sparse values): its size is not
 # bounded by the file, so it is bounded here.
 MAX_UNBACKED_ELEMENTS = 1 << 25
+# The JSON may point at the same bytes again and again (a thousand morph targets on one
+# accessor, one mesh on a thousand nodes), so the bytes alone do not bound the work. A
+# document decodes at most this many bytes (8 a component, the widest form) per byte of
+# the file and its buffer files, past a floor for small files.
+DECODE_BYTES_PER_FILE_BYTE = 64
+DECODE_BYTES_FLOOR = 64 << 20
+
+
+def decode_budget(file_bytes: int) -> int:
+    """The bytes a document of ``file_bytes`` (file and buffer files) may decode."""
+    return DECODE_BYTES_FLOOR + DECODE_BYTES_PER_FILE_BYTE * file_bytes
+
+
 FLOAT64_MAX = float(np.finfo(np.float64).max)
 
 
@@ -63,6 +76,8 @@ class GltfDocument:
     def __init__(self, path: str | os.PathLike) -> None:
         self.path = Path(path)
         data = read_bytes(path)
+        self.budget = decode_budget(len(data))  # grows by each buffer file read
+        self.decoded = 0  # bytes charged against it (``charge``)
         self._bin_chunk: memoryview | None = None
         if data[:4] == GLB_MAGIC:
             text = self._split_glb(data)
@@ -88,6 +103,17 @@ class GltfDocument:
 
     def error(self, where: str | None, reason: str) -> RigFormatError:
         return RigFormatError(self.path, None, f"{where}: {reason}" if where else reason)
+
+    def charge(self, nbytes: int, where: str) -> None:
+        """Count ``nbytes`` about to be decoded for ``where``; refuse past the budget."""
+        self.decoded += nbytes
+        if self.decoded > self.budget:
+            raise self.error(
+                where,
+                f"the file asks for more than {self.budget >> 20} MiB of decoded data, its "
+                f"budget ({DECODE_BYTES_PER_FILE_BYTE} bytes a byte of file, past "
+                f"{DECODE_BYTES_FLOOR >> 20} MiB)",
+            )
 
     def get(self, obj: dict, key: str, kind: type | tuple, where: str, default: Any = ...):
         """``obj[key]`` checked to be of ``kind`` (``default`` when absent, if given)."""
@@ -170,6 +196,7 @@ class GltfDocument:
             data = self._data_uri(uri, where)
         else:
             data = read_bytes(self._inside_folder(uri, where))
+            self.budget += DECODE_BYTES_PER_FILE_BYTE * len(data)
         if length < 0 or length > len(data):
             raise self.error(where, f"byteLength is {length}, but it holds {len(data)} bytes")
         self._buffers[index] = memoryview(data)[:length]
@@ -257,10 +284,12 @@ class GltfDocument:
         dtype, shape = COMPONENT_TYPES[component], TYPE_SHAPES[kind]
 
         if "bufferView" in spec:
-            values = self._strided(spec, where, count, dtype, shape)
+            values = self._strided(spec, where, count, dtype, shape)  # a view: no copy yet
+            self.charge(8 * values.size, where)
         else:
             if count * int(np.prod(shape)) > MAX_UNBACKED_ELEMENTS:
                 raise self.error(where, f"{count} elements with no bufferView: too many")
+            self.charge(8 * count * int(np.prod(shape)), where)
             values = np.zeros((count, *shape), dtype=dtype)
         if "sparse" in spec:
             values = self._apply_sparse(spec, where, values, dtype, shape)

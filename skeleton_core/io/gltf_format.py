@@ -359,6 +359,7 @@ class _Reader:
         if not any(d is not None for _, deltas in primitives for d in deltas):
             return None
         total = sum(n for n, _ in primitives)
+        self.doc.charge(12 * count * total, f"meshes[{mesh}].primitives[0].targets")
         stacked = np.zeros((count, total, 3), dtype=np.float32)
         offset = 0
         for n, deltas in primitives:
