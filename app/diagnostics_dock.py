@@ -21,7 +21,7 @@ from app.vertex_overlay import VertexOverlay
 from app.weight_commands import Repaired, WeightCommands
 from app.weight_tools import RepairPanel
 from skeleton_core.errors import Cancelled
-from skeleton_core.weights.diagnostics import Finding, diagnose, has_errors
+from skeleton_core.weights.diagnostics import Finding, diagnose, has_errors, summary_text
 from skeleton_core.weights.statistics import influences_per_vertex, joint_statistics
 
 # From this many vertices the diagnosis (about 2 s at a million) runs off the GUI thread.
@@ -192,11 +192,8 @@ class DiagnosticsPanel(QtWidgets.QWidget):
         if not self.findings:
             self.summary.setText(f"{self.state.rig.name}: no findings")
             return
-        errors = sum(f.severity == "error" for f in self.findings)
-        warnings = len(self.findings) - errors
         self.summary.setText(
-            f"{self.state.rig.name}: {errors} error{'s' * (errors != 1)}, "
-            f"{warnings} warning{'s' * (warnings != 1)}"
+            f"{self.state.rig.name}: {summary_text(self.findings)}"
             + (" (lint would fail)" if has_errors(self.findings) else "")
         )
 

@@ -12,6 +12,7 @@ KIND_LABELS = {
     "row-sum": "row sums",
     "unweighted": "unweighted vertices",
     "too-many-influences": "too many influences",
+    "torn-seam": "torn seams",
     "negligible-weights": "negligible weights",
     "root-weight": "root weight",
     "islands": "islands",
@@ -20,6 +21,8 @@ KIND_LABELS = {
 }
 ERROR_COLOR = QtGui.QColor("#e05a4f")
 WARNING_COLOR = QtGui.QColor("#e0a030")
+INFO_COLOR = QtGui.QColor("#8a9bb0")  # worth knowing, not a fault: muted
+SEVERITY_COLORS = {"error": ERROR_COLOR, "warning": WARNING_COLOR, "info": INFO_COLOR}
 ROLE = QtCore.Qt.ItemDataRole.UserRole
 
 
@@ -62,7 +65,7 @@ class FindingsTree(QtWidgets.QTreeWidget):
                 [f"{kind_label(kind)} ({len(members)})", f"{self._total(members):,}"]
             )
             group.setData(0, ROLE, ("kind", kind))
-            group.setForeground(0, ERROR_COLOR if first.severity == "error" else WARNING_COLOR)
+            group.setForeground(0, SEVERITY_COLORS.get(first.severity, WARNING_COLOR))
             group.setToolTip(0, f"{first.severity}: {kind} ({len(members)} findings)")
             for index in members:
                 finding = self.findings[index]

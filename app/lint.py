@@ -52,10 +52,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="rigscope lint",
         description="Report what is wrong with a rig's skin weights: rows that do not sum "
-        "to 1, unweighted vertices, too many influences, negligible weights, weight on the "
-        "root, islands, distant influences and abrupt gradients.",
-        epilog="Exit status: 0 with warnings only (or none), 1 with errors (row sums, "
-        "unweighted vertices, non-finite weights), 2 on bad usage or an unreadable rig.",
+        "to 1, unweighted vertices (errors), too many influences, torn seams, islands, "
+        "distant influences (warnings), abrupt gradients, negligible weights and weight "
+        "on the root (info).",
+        epilog="Exit status: 0 with warnings or info only (or none), 1 with errors (row "
+        "sums, unweighted vertices, non-finite weights), 2 on bad usage or an unreadable "
+        "rig.",
     )
     parser.add_argument(
         "model", help="the rig: a 6.837 rig's base path or one of its files, or .gltf/.glb"
@@ -68,7 +70,22 @@ def build_parser() -> argparse.ArgumentParser:
         help="influences a vertex may have (default 4, as glTF players and game engines)",
     )
     parser.add_argument(
-        "--json", metavar="OUT.json", help="also write the findings as a JSON document"
+        "--json",
+        metavar="OUT.json",
+        help="also write the findings as a JSON document; '-' writes it to standard "
+        "output and the table to standard error",
+    )
+    parser.add_argument(
+        "--info",
+        action="store_true",
+        help="also list the info findings in the table (they are always in the JSON)",
+    )
+    parser.add_argument(
+        "--format",
+        choices=("text", "json"),
+        default="text",
+        help="json: the JSON document on standard output, the table on standard error "
+        "(as --json -)",
     )
     return parser
 
@@ -81,10 +98,14 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     try:
         args = build_parser().parse_args(list(sys.argv[2:] if argv is None else argv))
+        if args.format == "json" and args.json not in (None, "-"):
+            raise _UsageError("--format json writes to standard output: drop --json FILE")
+        to_stdout = args.format == "json" or args.json == "-"
         rig, weights = _load(args.model)
         findings = diagnose(rig, max_influences=args.max_influences, weights=weights)
-        if args.json:
-            atomic_write_text(args.json, json_text(to_json(rig.name, findings)))
+        document = json_text(to_json(rig.name, findings, rig.skeleton))
+        if args.json and not to_stdout:
+            atomic_write_text(args.json, document)
     except (_UsageError, RigFormatError) as error:
         return _fail(str(error))
     except OSError as error:
@@ -94,7 +115,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return CANCELLED
     except Exception as error:  # no traceback reaches the user
         return _fail(f"{type(error).__name__}: {error}")
-    print(format_table(rig, findings))
+    # Machine output on stdout, people's on stderr (as ruff --output-format json).
+    print(format_table(rig, findings, args.info), file=sys.stderr if to_stdout else sys.stdout)
+    if to_stdout:
+        sys.stdout.write(document)
     return ERRORS if has_errors(findings) else CLEAN
 
 
@@ -130,7 +154,10 @@ def json_text(document: dict) -> str:
     """The lint document as JSON text, one finding a line (vertex lists run long)."""
     findings = ",\n".join(f"  {json.dumps(finding)}" for finding in document["findings"])
     body = f"\n{findings}\n" if findings else ""
-    return f'{{"rig": {json.dumps(document["rig"])}, "findings": [{body}]}}\n'
+    head = ", ".join(
+        f"{json.dumps(k)}: {json.dumps(v)}" for k, v in document.items() if k != "findings"
+    )
+    return f'{{{head}, "findings": [{body}]}}\n'
 
 
 def _fail(message: str) -> int:
@@ -138,16 +165,20 @@ def _fail(message: str) -> int:
     return USAGE_ERROR
 
 
-def format_table(rig, findings) -> str:
+def format_table(rig, findings, show_info: bool = False) -> str:
     """The findings as an aligned text table (kind, severity, joint, vertices, message),
-    then one summary line."""
-    from skeleton_core.weights import joint_label
+    then one summary line. Info findings are only counted unless ``show_info``."""
+    from skeleton_core.weights import joint_label, summary_text
 
     name = rig.name or "rig"
-    errors = sum(f.severity == "error" for f in findings)
-    warnings = len(findings) - errors
     if not findings:
         return f"{name}: no problems found in {rig.num_vertices:,} vertices' weights"
+    hidden = 0 if show_info else sum(f.severity == "info" for f in findings)
+    note = f" (not listed: --info lists {'it' if hidden == 1 else 'them'})" if hidden else ""
+    summary = f"{name}: {summary_text(findings)}{note}"
+    findings = [f for f in findings if show_info or f.severity != "info"]
+    if not findings:
+        return summary
     header = ("kind", "severity", "joint", "vertices", "message")
     rows = [
         (
@@ -168,10 +199,6 @@ def format_table(rig, findings) -> str:
         ]
         return "  ".join([*padded, cells[4]])
 
-    summary = (
-        f"{name}: {errors} error{'' if errors == 1 else 's'}, "
-        f"{warnings} warning{'' if warnings == 1 else 's'}"
-    )
     return "\n".join([line(header), *(line(row) for row in rows), "", summary])
 
 

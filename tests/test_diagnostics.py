@@ -16,14 +16,22 @@ from weight_rigs import (
     KNEE,
     ROOT,
     ROWS,
+    blender_character,
     clean_weights,
+    first_copies,
+    mixamo_robot,
+    neighbour_lists,
+    part_groups,
     point_segment_distance,
     reference_distant,
     reference_gradient,
     reference_islands,
     reference_row_kinds,
+    reference_torn,
+    regions,
     split_at_row,
     strip_rig,
+    unity_character,
     vertex,
 )
 
@@ -75,7 +83,7 @@ def test_an_unweighted_vertex_is_an_error_and_its_edges_are_abrupt():
     assert unweighted.severity == "error" and unweighted.vertices.tolist() == [lone]
     # Its hip weight drops from 1 to 0 towards every neighbour: (0,0), (1,1), (2,0), (2,1).
     abrupt = only(findings, "abrupt-gradient")
-    assert abrupt.joint == HIP and abrupt.severity == "warning"
+    assert abrupt.joint == HIP and abrupt.severity == "info"
     neighbours = [vertex(0, 0), vertex(1, 1), vertex(2, 0), vertex(2, 1)]
     assert abrupt.vertices.tolist() == sorted([lone, *neighbours])
     assert "across 4 edges (up to 1)" in abrupt.message
@@ -110,40 +118,66 @@ def test_root_weight_names_its_vertices_and_the_root():
     weights = clean_weights()
     weights[vertex(0, 2), :2] = [0.1, 0.9]
     finding = only(diagnose(strip_rig(weights)), "root-weight")
-    assert finding.joint == ROOT and finding.severity == "warning"
+    assert finding.joint == ROOT and finding.severity == "info"
     assert finding.vertices.tolist() == [vertex(0, 2)]
     assert "joint root has weight on 1 vertex (up to 0.1)" in finding.message
+    assert ".attach has no root column" in finding.message
 
 
-def test_islands_each_smaller_island_is_one_finding_largest_first():
-    weights = clean_weights()
-    pair, single = [vertex(1, 0), vertex(1, 1)], vertex(1, 3)
-    for v in [*pair, single]:
-        weights[v, 1:] = [0.7, 0.3, 0.0]  # knee weight far below its own region
-    findings = diagnose(strip_rig(weights))
-    assert [f.kind for f in findings] == ["islands", "islands"]
-    first, second = findings
-    assert first.joint == second.joint == KNEE
-    assert first.vertices.tolist() == pair
-    assert second.vertices.tolist() == [single]
-    knee_region = 8 * COLUMNS  # rows 4..11
-    assert first.message == (
-        f"joint knee: 2 vertices in an island apart from the rest (3 separate islands; "
-        f"the largest holds {knee_region})"
-    )
-    assert second.message.startswith("joint knee: 1 vertex in an island apart")
-
-
-def test_islands_past_the_limit_share_one_finding():
+def test_a_joints_islands_are_one_finding_and_alike_ones_are_not_repeated():
     weights = clean_weights()
     strays = [vertex(0, 0), vertex(0, 3), vertex(2, 0), vertex(2, 3)]  # not neighbours
     for v in strays:
-        weights[v, 1:] = [0.8, 0.2, 0.0]
-    findings = by_kind(diagnose(strip_rig(weights), max_islands=1), "islands")
-    assert [f.vertices.tolist() for f in findings] == [[strays[0]], strays[1:]]
-    assert findings[1].message.startswith(
-        "joint knee: 3 more vertices in 3 further islands of at most 1 vertex (5 separate"
+        weights[v, 1:] = [0.7, 0.3, 0.0]  # knee weight far below its own region
+    findings = diagnose(strip_rig(weights))
+    assert [f.kind for f in findings] == ["islands"]
+    (finding,) = findings
+    assert finding.joint == KNEE and finding.severity == "warning"
+    assert finding.vertices.tolist() == strays
+    assert finding.message == (
+        "joint knee: 4 islands of 1 vertex (4 in all), weighted up to 0.3, cut off from "
+        "its main region within their mesh part"
     )
+
+
+def test_the_main_region_is_the_one_with_most_weight_not_most_vertices():
+    weights = clean_weights()
+    # The ankle's own region: rows 9-11, 12 vertices. A thin tail of 16 vertices (rows
+    # 0-3, weight 0.01 each) holds less weight: it is the island, not the ankle's region.
+    tail = [vertex(r, c) for r in range(4) for c in range(COLUMNS)]
+    weights[tail, 1:] = [0.99, 0.0, 0.01]
+    islands = diagnose(strip_rig(weights), island_weight=0.005)
+    assert [(f.kind, f.joint, f.vertices.tolist()) for f in islands] == [("islands", ANKLE, tail)]
+    # A stray too faint to pull the surface (0.01 < island_weight) is no island.
+    assert by_kind(diagnose(strip_rig(weights)), "islands") == []
+
+
+def two_strips(weights_a: np.ndarray, weights_b: np.ndarray) -> Rig:
+    """Two strip rigs' meshes side by side (the second moved 10 along x) as two
+    separate pieces of one mesh part, with the given (48, 4) weights each."""
+    rig = strip_rig()
+    vertices = np.concatenate([rig.mesh.vertices, rig.mesh.vertices + np.array([10.0, 0, 0])])
+    faces = np.concatenate([rig.mesh.faces, rig.mesh.faces + rig.num_vertices])
+    return Rig(rig.skeleton, Mesh(vertices, faces), np.concatenate([weights_a, weights_b]))
+
+
+def test_each_separate_piece_is_judged_alone():
+    # The second piece is a cap weighted wholly to the knee: a region of its own, in a
+    # piece of its own. Before, it was an island of the knee.
+    cap = np.zeros((ROWS * COLUMNS, 4))
+    cap[:, KNEE] = 1.0
+    rig = two_strips(clean_weights(), cap)
+    assert diagnose(rig) == []
+    # Within that piece, a knee patch cut off from the rest is an island, found there.
+    patch = clean_weights()
+    stray = [vertex(1, 1), vertex(1, 2)]
+    patch[stray, 1:] = [0.6, 0.4, 0.0]
+    rig = two_strips(clean_weights(), patch)
+    (finding,) = diagnose(rig)
+    assert finding.kind == "islands" and finding.joint == KNEE
+    assert finding.vertices.tolist() == [v + ROWS * COLUMNS for v in stray]
+    weights = np.asarray(rig.weights)
+    assert reference_islands(weights, rig.mesh.faces) == {KNEE: finding.vertices.tolist()}
 
 
 def test_a_stray_vertex_far_from_its_joint_is_a_distant_influence_and_an_island():
@@ -155,10 +189,10 @@ def test_a_stray_vertex_far_from_its_joint_is_a_distant_influence_and_an_island(
     distant = only(findings, "distant-influence")
     assert distant.joint == ANKLE and distant.vertices.tolist() == [stray]
     # The ankle's 12 true vertices lie 0.5 or 1.5 from its bone; the median of 13 is 1.5.
-    far = np.hypot(1.5, 6.0)
+    far = np.hypot(1.5, 6.0)  # and the hip's bone passes 1.5 from it
     assert distant.message == (
-        f"joint ankle: 1 vertex farther from its bone than 3 × its median distance (1.5); "
-        f"the farthest at {far:.2g}"
+        f"joint ankle: 1 vertex more than 3 × as far from its bones as its median vertex "
+        f"(1.5) and as from the nearest bone, weighted up to 0.2; the farthest at {far:.2g}"
     )
     assert only(findings, "islands").vertices.tolist() == [stray]
 
@@ -198,9 +232,15 @@ def test_findings_come_in_kind_order_and_serialise(tmp_path):
     assert kinds == sorted(kinds, key=KINDS.index)
     document = json.loads(json.dumps(to_json("Strip", findings)))
     assert document["rig"] == "Strip"
+    severities = [f.severity for f in findings]
+    assert document["summary"] == {s: severities.count(s) for s in ("error", "warning", "info")}
     assert [set(f) for f in document["findings"]] == [
         {"kind", "severity", "joint", "vertices", "message"}
     ] * len(findings)
+    named = to_json("Strip", findings, strip_rig().skeleton)["findings"]
+    assert [f["joint_name"] for f in named] == [
+        None if f.joint is None else ["root", "hip", "knee", "ankle"][f.joint] for f in findings
+    ]
     assert document["findings"][0] == {
         "kind": "row-sum",
         "severity": "error",
@@ -229,6 +269,9 @@ def test_a_mesh_split_at_a_seam_is_still_one_surface():
     weights[copy, 1:] = [0.0, 0.0, 1.0]  # the seam tears: the copy follows the ankle
     torn = Rig(rig.skeleton, mesh, weights)
     findings = diagnose(torn)
+    seam = only(findings, "torn-seam")
+    assert seam.severity == "warning" and seam.vertices.tolist() == [vertex(5, 0), copy]
+    assert seam.vertices.tolist() == reference_torn(weights, mesh.vertices)
     assert only(findings, "islands").vertices.tolist() == [copy]
     ankle = next(f for f in by_kind(findings, "abrupt-gradient") if f.joint == ANKLE)
     assert vertex(5, 0) in ankle.vertices and copy in ankle.vertices
@@ -248,9 +291,11 @@ def test_split_meshes_agree_with_the_references(seed):
     split = Rig(rig.skeleton, mesh, weights)
     findings = diagnose(split, gradient_threshold=0.4)
     islands = reference_islands(weights, mesh.faces, positions=mesh.vertices)
-    assert [(f.joint, f.vertices.tolist()) for f in by_kind(findings, "islands")] == [
-        (joint, island) for joint in sorted(islands) for island in islands[joint][1:]
-    ]
+    assert [(f.joint, f.vertices.tolist()) for f in by_kind(findings, "islands")] == sorted(
+        islands.items()
+    )
+    torn = reference_torn(weights, mesh.vertices)
+    assert [f.vertices.tolist() for f in by_kind(findings, "torn-seam")] == [torn] * bool(torn)
     gradient = reference_gradient(weights, mesh.faces, 0.4, positions=mesh.vertices)
     assert [(f.joint, f.vertices.tolist()) for f in by_kind(findings, "abrupt-gradient")] == [
         (joint, gradient[joint]) for joint in sorted(gradient)
@@ -358,9 +403,9 @@ def test_random_rigs_agree_with_the_references(seed):
         [expected_root] if expected_root else []
     )
     islands = reference_islands(weights, rig.mesh.faces)
-    assert [(f.joint, f.vertices.tolist()) for f in by_kind(findings, "islands")] == [
-        (joint, island) for joint in sorted(islands) for island in islands[joint][1:]
-    ]
+    assert [(f.joint, f.vertices.tolist()) for f in by_kind(findings, "islands")] == sorted(
+        islands.items()
+    )
     distant = reference_distant(rig, weights)
     assert [(f.joint, f.vertices.tolist()) for f in by_kind(findings, "distant-influence")] == [
         (joint, distant[joint]) for joint in sorted(distant)
@@ -390,3 +435,105 @@ def test_model1_diagnosis_agrees_with_the_references(models_dir):
 def test_grid_shape_constants_match_the_rig():
     rig = strip_rig()
     assert rig.num_vertices == ROWS * COLUMNS
+
+
+# --- rigs as exporters write them, and real files -------------------------------------
+
+
+def warnings_and_errors(findings):
+    return [f for f in findings if f.severity != "info"]
+
+
+@pytest.mark.parametrize("make", [blender_character, mixamo_robot, unity_character])
+def test_sound_exported_rigs_carry_no_error_or_warning(make):
+    rig = make()
+    findings = diagnose(rig)
+    assert warnings_and_errors(findings) == []
+    weights = np.asarray(rig.weights)
+    groups = part_groups(rig.mesh)
+    # The references agree that the weights are sound: separate pieces judged alone.
+    assert (
+        reference_islands(weights, rig.mesh.faces, positions=rig.mesh.vertices, groups=groups) == {}
+    )
+    assert reference_torn(weights, rig.mesh.vertices, groups) == []
+
+
+def test_the_mixamo_robot_spreads_each_joint_over_separate_pieces():
+    # What made the old whole-mesh count report dozens of islands and nothing else: each
+    # joint's weight covers its tube, its cap and the next tube, separate pieces.
+    rig = mixamo_robot()
+    weights = np.asarray(rig.weights)
+    neighbours = neighbour_lists(rig.mesh.faces, rig.num_vertices, rig.mesh.vertices)
+    assert len(regions(set(range(rig.num_vertices)), neighbours)) >= 18  # pieces
+    spread = 0
+    for joint in range(rig.num_joints):
+        inside = {i for i in range(rig.num_vertices) if weights[i, joint] > 1e-3}
+        spread += max(len(regions(inside, neighbours)) - 1, 0)
+    assert spread > 20
+    assert by_kind(diagnose(rig), "islands") == []
+
+
+def test_a_rigid_part_on_a_node_that_is_not_a_joint_is_sound():
+    rig = blender_character()
+    hat = rig.skeleton.names.index("Hat")
+    assert not rig.skeleton.is_joint[hat]
+    part = next(p for p in rig.mesh.parts if p.name == "Hat")
+    hat_vertices = range(part.vertex_start, part.vertex_stop)
+    weights = np.asarray(rig.weights)
+    assert np.all(weights[hat_vertices, hat] == 1.0)
+    involved = {v for f in diagnose(rig) for v in f.vertices.tolist()}
+    assert involved.isdisjoint(hat_vertices)
+    # A static mesh weighted to a root that is not a joint: no root weight either.
+    armature = rig.skeleton.root
+    static = weights.copy()
+    static[hat_vertices] = 0.0
+    static[hat_vertices, armature] = 1.0
+    assert by_kind(diagnose(rig, weights=static), "root-weight") == []
+
+
+def test_faults_planted_in_an_exported_rig_are_found_where_planted():
+    rig = blender_character()
+    weights = np.asarray(rig.weights).copy()
+    names = rig.skeleton.names
+    head, hips = names.index("Head"), names.index("Hips")
+    body = rig.mesh.parts[0]
+    # A torn seam: one UV-seam copy low on the body follows the head.
+    copy = 2 * 13 - 1  # ring 1's seam copy (13 vertices a ring, the last a copy)
+    assert copy in first_copies(rig.mesh.vertices, part_groups(rig.mesh))
+    weights[copy] = 0.0
+    weights[copy, head] = 1.0
+    # A patch of head weight on the hips' ring, cut off from the head's own: an island.
+    low = np.flatnonzero(rig.mesh.vertices[: body.vertex_stop, 1] < 0.96)[:5]
+    weights[low] = 0.0
+    weights[low, [hips]] = 0.6
+    weights[low, [head]] = 0.4
+    # Head weight on the foot: far from the head's bones, right by the foot's. On a
+    # separate piece (the leg) it is the head's only region there, so no island.
+    leg = rig.mesh.parts[1]
+    foot = leg.vertex_start + np.flatnonzero(
+        rig.mesh.vertices[leg.vertex_start : leg.vertex_stop, 1] < 0.15
+    )
+    weights[foot] *= 0.7
+    weights[foot, head] = 0.3
+    findings = diagnose(rig, weights=weights)
+    assert {f.kind for f in warnings_and_errors(findings)} == {
+        "torn-seam",
+        "islands",
+        "distant-influence",
+    }
+    groups = part_groups(rig.mesh)
+    assert only(findings, "torn-seam").vertices.tolist() == reference_torn(
+        weights, rig.mesh.vertices, groups
+    )
+    assert copy in only(findings, "torn-seam").vertices
+    islands = reference_islands(weights, rig.mesh.faces, positions=rig.mesh.vertices, groups=groups)
+    assert [(f.joint, f.vertices.tolist()) for f in by_kind(findings, "islands")] == sorted(
+        islands.items()
+    )
+    assert set(low) | {copy} <= set(islands[head])
+    assert set(islands[head]).isdisjoint(foot)
+    distant = reference_distant(rig, weights)
+    assert [(f.joint, f.vertices.tolist()) for f in by_kind(findings, "distant-influence")] == [
+        (joint, distant[joint]) for joint in sorted(distant)
+    ]
+    assert set(foot) <= set(distant[head])

@@ -4,8 +4,8 @@ Needs scipy (sparse matrices, graph components), so ``import skeleton_core`` doe
 load it: ``from skeleton_core.weights import diagnose``.
 
 - ``diagnose(rig) -> list[Finding]``: row sums, unweighted vertices, too many
-  influences, negligible weights, root weight, islands, distant influence, abrupt
-  gradients (``diagnostics``); ``to_json`` for the lint document.
+  influences, torn seams, islands, distant influence, abrupt gradients, negligible
+  weights, root weight (``diagnostics``); ``to_json`` for the lint document.
 - ``normalize``, ``clean``, ``limit_total``, ``smooth``: repairs returning a
   ``RepairResult`` (new weights, changed vertices, a report line) (``repair``).
 - ``joint_statistics``, ``influences_per_vertex``: for the statistics table and the
@@ -20,6 +20,8 @@ from .adjacency import MeshAdjacency, clear_adjacency_cache, mesh_adjacency
 from .diagnostics import (
     ERROR_KINDS,
     KINDS,
+    SEVERITIES,
+    SEVERITY,
     Finding,
     bind_positions,
     bone_distances,
@@ -27,6 +29,8 @@ from .diagnostics import (
     diagnose,
     has_errors,
     joint_label,
+    severity_counts,
+    summary_text,
     to_json,
 )
 from .repair import SMOOTH_FACTOR, RepairResult, clean, limit_total, normalize, smooth
@@ -40,6 +44,8 @@ from .statistics import (
 __all__ = [
     "ERROR_KINDS",
     "KINDS",
+    "SEVERITIES",
+    "SEVERITY",
     "SMOOTH_FACTOR",
     "Finding",
     "JointStatistics",
@@ -59,6 +65,8 @@ __all__ = [
     "limit_total",
     "mesh_adjacency",
     "normalize",
+    "severity_counts",
     "smooth",
+    "summary_text",
     "to_json",
 ]

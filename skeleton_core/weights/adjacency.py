@@ -8,6 +8,7 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse
 
+from .. import native
 from ..model.mesh import Mesh
 
 
@@ -19,24 +20,37 @@ class MeshAdjacency:
     edge to itself. With ``positions`` ((N, 3)), vertices at exactly the same position
     are neighbours too, each joined to the lowest-index one of its group: a glTF mesh is
     split into such copies wherever its UVs or normals change, yet each group is one
-    point of the surface (whose copies must move together, or the seam opens). A vertex
-    in no triangle and alone at its position has no neighbours.
+    point of the surface (whose copies must move together, or the seam opens). With
+    ``groups`` ((N,) int: each vertex's source primitive, ``Mesh.parts``), only copies
+    in the same group are joined: two meshes that touch are two objects, not a seam. A
+    vertex in no triangle and alone at its position has no neighbours.
 
     edges:     (E, 2) int64, each edge once as (a, b) with a < b, sorted.
     indptr, neighbours: CSR lists, (N + 1,) and (2E,) int64: vertex i's neighbours are
                ``neighbours[indptr[i]:indptr[i + 1]]``, ascending.
     degree:    (N,) int64 neighbour counts.
+    coincident: (first, other) (K,) int64 pairs joining each vertex at the position of a
+               lower-index one to the lowest of them (``coincident_pairs``); empty
+               without ``positions``.
+    parts:     (N,) int64 connected part of each vertex over these edges, numbered in
+               the order of their lowest vertex (a vertex alone is a part of its own).
     """
 
     def __init__(
-        self, faces: np.ndarray, num_vertices: int, positions: np.ndarray | None = None
+        self,
+        faces: np.ndarray,
+        num_vertices: int,
+        positions: np.ndarray | None = None,
+        groups: np.ndarray | None = None,
     ) -> None:
         faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
         a, b, c = faces.T
         pieces = [(np.minimum(a, b), np.maximum(a, b)), (np.minimum(b, c), np.maximum(b, c))]
         pieces.append((np.minimum(c, a), np.maximum(c, a)))
+        self.coincident = (np.zeros(0, dtype=np.int64),) * 2
         if positions is not None:
-            pieces.append(coincident_pairs(positions))
+            self.coincident = coincident_pairs(positions, groups)
+            pieces.append(self.coincident)
         low = np.concatenate([low for low, _ in pieces])
         high = np.concatenate([high for _, high in pieces])
         # One int64 key per edge, (low << shift) | high: sorting keys is far faster than
@@ -109,6 +123,13 @@ class MeshAdjacency:
         return counts, neighbours[positions]
 
     @cached_property
+    def parts(self) -> np.ndarray:
+        """(N,) int64 connected part of each vertex, in the order of their lowest vertex."""
+        _, labels = native.graph_components(self._higher_indptr, self._higher)
+        labels.flags.writeable = False
+        return labels
+
+    @cached_property
     def _higher(self) -> np.ndarray:
         """Each edge's higher end, edge by edge: the higher neighbour lists."""
         return self._keys & ((1 << self._shift) - 1)
@@ -119,16 +140,23 @@ class MeshAdjacency:
         return np.concatenate([[0], np.cumsum(counts)])
 
 
-def coincident_pairs(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def coincident_pairs(
+    positions: np.ndarray, groups: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """(first, other) (K,) int64 index pairs joining each vertex that shares its exact
-    position with others to the lowest-index one of them; (N, 3) ``positions``."""
+    position with others to the lowest-index one of them; (N, 3) ``positions``. With
+    (N,) int ``groups``, only vertices of the same group share a position."""
     points = np.ascontiguousarray(positions, dtype=np.float64) + 0.0  # -0.0 is 0.0
+    if groups is not None:  # the group as a fourth coordinate
+        points = np.column_stack([points, np.asarray(groups, dtype=np.float64)])
     # A hash of the coordinates' bits finds the candidates in one sort; an exact sort of
     # the candidates alone then groups them (hash collisions fall apart there).
     bits = points.view(np.uint64)
     hashed = bits[:, 0] * np.uint64(0x9E3779B97F4A7C15)
     hashed ^= bits[:, 1] * np.uint64(0xC2B2AE3D27D4EB4F)
     hashed ^= bits[:, 2] * np.uint64(0x165667B19E3779F9)
+    if groups is not None:
+        hashed ^= bits[:, 3] * np.uint64(0x27D4EB2F165667C5)
     order = np.argsort(hashed)
     equal = hashed[order[1:]] == hashed[order[:-1]]
     if not equal.any():
@@ -138,7 +166,7 @@ def coincident_pairs(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     candidate[order[1:][equal]] = candidate[order[:-1][equal]] = True
     vertices = np.flatnonzero(candidate)
     found = points[vertices]
-    vertices = vertices[np.lexsort((vertices, found[:, 2], found[:, 1], found[:, 0]))]
+    vertices = vertices[np.lexsort((vertices, *found.T[::-1]))]
     found = points[vertices]
     starts = np.concatenate([[True], np.any(found[1:] != found[:-1], axis=1)])
     firsts = vertices[starts][np.cumsum(starts) - 1]
@@ -152,12 +180,17 @@ _CACHE_SIZE = 4
 
 
 def mesh_adjacency(mesh: Mesh) -> MeshAdjacency:
-    """``mesh``'s adjacency (its coincident vertices joined), built once and kept while the
-    mesh's arrays live (a Mesh's arrays are read-only: they cannot change under it)."""
+    """``mesh``'s adjacency (its coincident vertices joined within each of its parts),
+    built once and kept while the mesh's arrays live (a Mesh's arrays are read-only:
+    they cannot change under it)."""
     for faces, vertices, adjacency in _CACHE:
         if faces() is mesh.faces and vertices() is mesh.vertices:
             return adjacency
-    adjacency = MeshAdjacency(mesh.faces, mesh.num_vertices, mesh.vertices)
+    groups = None
+    if len(mesh.parts) > 1:  # each vertex's source primitive
+        sizes = [part.vertex_stop - part.vertex_start for part in mesh.parts]
+        groups = np.repeat(np.arange(len(sizes)), sizes)
+    adjacency = MeshAdjacency(mesh.faces, mesh.num_vertices, mesh.vertices, groups)
     _CACHE[:] = [entry for entry in _CACHE if entry[0]() is not None][-(_CACHE_SIZE - 1) :]
     _CACHE.append((weakref.ref(mesh.faces), weakref.ref(mesh.vertices), adjacency))
     return adjacency

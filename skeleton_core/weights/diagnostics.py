@@ -2,7 +2,13 @@
 
 ``diagnose(rig)`` returns a list of ``Finding``: a kind, a severity, the joint (if one
 is at fault), the vertices involved and a one-line message. A kind with nothing to
-report gives no finding. The kinds, in the order they are reported:
+report gives no finding, and no two findings are alike. Severities: "error" (skinning
+goes wrong: lint exits 1), "warning" (a rigger would fix it), "info" (worth knowing, as
+common in sound professional rigs: left out of lint's exit status).
+
+A vertex weighted 1 to a node that is not a joint (``is_joint`` False: a rigid mesh
+moving with its glTF node) is a sound rigid part, judged as any other. The kinds, in the
+order they are reported:
 
 - ``row-sum`` (error): rows whose weights sum to more than ``row_tolerance`` away from 1,
   or hold a weight that is not finite or is negative (its own finding). Unweighted rows
@@ -10,27 +16,35 @@ report gives no finding. The kinds, in the order they are reported:
 - ``unweighted`` (error): vertices with no weight at all (skinning sends them to the
   origin). One finding.
 - ``too-many-influences`` (warning): vertices with more than ``max_influences``
-  non-zero weights. One finding.
-- ``negligible-weights`` (warning): vertices holding a weight w with 0 < w < epsilon, which
-  costs an influence and moves the vertex by next to nothing. One finding.
-- ``root-weight`` (warning): vertices with weight on the root joint, which the 6.837
-  format expects to be 0 (``.attach`` has no root column). One finding, joint = root.
-- ``islands`` (warning): for each joint, its vertices with w > epsilon are split into
-  connected components over the mesh's edges (``MeshAdjacency``: triangle edges, and
-  vertices at the very same position, as glTF splits a mesh at its seams). Every
-  component but the largest (ties: the one holding the lowest vertex index) is one
-  finding, largest first. Past ``max_islands`` of them for one joint, the rest share one
-  last finding, so a badly broken rig cannot bury the list under millions of findings.
+  non-zero weights (glTF players and game engines drop the rest). One finding.
+- ``torn-seam`` (warning): vertices at the very position of another (a surface point
+  that the exporter split at a UV or normal seam) whose weights differ from the other's
+  by more than ``seam_tolerance`` for some joint: posed, the surface opens there. One
+  finding.
+- ``islands`` (warning): within each connected part of the mesh (``MeshAdjacency``:
+  triangle edges, and vertices at the very same position, as glTF splits a mesh at its
+  seams), each joint's vertices with w > epsilon split into connected regions. The
+  region with the most weight is the joint's main one in that part; every other region
+  whose largest weight reaches ``island_weight`` is cut off from it. A separate part
+  (a joint cap, a rigid piece) is judged alone, so needing its own weighting is no
+  island. One finding per joint, holding all its islands.
 - ``distant-influence`` (warning): a vertex weighted to a joint (w > epsilon) lying
   farther from that joint's bones than ``distance_factor`` times the joint's median over
-  all its weighted vertices. The bones are the segments parent -> joint and joint -> each
-  child in the bind pose (the rest pose of a 6.837 rig), the distance that to the
-  nearest of them; a joint with no child has its parent's bone continue past it, as far
-  again (``bone_segments``, ``bone_distances``). One finding per joint.
-- ``abrupt-gradient`` (warning): mesh edges across which one joint's weight changes by
-  more than ``gradient_threshold`` (a seam's coincident copies with different weights
-  among them: posed, the seam opens). One finding per joint, holding both ends of every
-  such edge.
+  all its weighted vertices, with w times that distance at least ``min_pull`` of the
+  mesh's bounding-box diagonal (below, the pull is too weak to see). The bones are the
+  segments parent -> joint and joint -> each child in the bind pose (the rest pose of a
+  6.837 rig), the distance that to the nearest of them; a joint with no child has its
+  parent's bone continue past it, as far again (``bone_segments``, ``bone_distances``).
+  A node that is not a joint has no bone: it is not checked. One finding per joint.
+- ``abrupt-gradient`` (info): mesh edges across which one joint's weight changes by
+  more than ``gradient_threshold``. Low-poly and hard-surface rigs are weighted so on
+  purpose; on a dense organic mesh it marks a crease. One finding per joint, holding
+  both ends of every such edge.
+- ``negligible-weights`` (info): vertices holding a weight w with 0 < w < epsilon, which
+  costs an influence and moves the vertex by next to nothing. One finding.
+- ``root-weight`` (info): vertices with weight on the root when it is a joint of the
+  skin: normal in glTF, but a 6.837 ``.attach`` has no root column, so such weights
+  save as ``.glb`` only. One finding, joint = root.
 
 Findings come sorted by kind (as above), then by joint.
 """
@@ -45,20 +59,33 @@ import scipy.sparse
 from .. import native
 from ..model.rig import Rig
 from ..model.skeleton import Skeleton
-from ._common import as_csr, count, entry_rows, number, plural, vertex_array
+from ._common import as_csr, count, entry_rows, number, plural, span, vertex_array
 from .adjacency import MeshAdjacency, mesh_adjacency
 
 KINDS = (
     "row-sum",
     "unweighted",
     "too-many-influences",
-    "negligible-weights",
-    "root-weight",
+    "torn-seam",
     "islands",
     "distant-influence",
     "abrupt-gradient",
+    "negligible-weights",
+    "root-weight",
 )
-ERROR_KINDS = frozenset({"row-sum", "unweighted"})
+SEVERITIES = ("error", "warning", "info")
+SEVERITY = {
+    "row-sum": "error",
+    "unweighted": "error",
+    "too-many-influences": "warning",
+    "torn-seam": "warning",
+    "islands": "warning",
+    "distant-influence": "warning",
+    "abrupt-gradient": "info",
+    "negligible-weights": "info",
+    "root-weight": "info",
+}
+ERROR_KINDS = frozenset(kind for kind, severity in SEVERITY.items() if severity == "error")
 
 # Distances below this fraction of the mesh's bounding-box diagonal count as zero when
 # taking a joint's median (a median of 0 would flag every vertex off the bone).
@@ -70,10 +97,10 @@ class Finding:
     """One problem found in the weights.
 
     kind:     one of KINDS.
-    severity: "error" (row-sum, unweighted) or "warning".
+    severity: "error", "warning" or "info" (SEVERITY[kind]).
     joint:    the joint at fault, or None when the finding is about rows.
     vertices: (K,) int64, sorted, read-only: every vertex involved.
-    message:  one line for people, e.g. "joint l_elbow: 37 vertices in an island ...".
+    message:  one line for people, e.g. "joint l_elbow: 1 island of 37 vertices ...".
     """
 
     kind: str
@@ -97,9 +124,35 @@ class Finding:
         }
 
 
-def to_json(rig_name: str | None, findings: list[Finding]) -> dict:
-    """The lint document: {"rig": name, "findings": [each Finding's to_json()]}."""
-    return {"rig": rig_name, "findings": [finding.to_json() for finding in findings]}
+def to_json(
+    rig_name: str | None, findings: list[Finding], skeleton: Skeleton | None = None
+) -> dict:
+    """The lint document: {"rig": name, "summary": {severity: count}, "findings": [each
+    Finding's to_json(), with "joint_name" (None for no joint) when ``skeleton`` is
+    given]}."""
+    documents = []
+    for finding in findings:
+        document = finding.to_json()
+        if skeleton is not None:
+            joint = finding.joint
+            document["joint_name"] = None if joint is None else skeleton.names[joint]
+        documents.append(document)
+    return {"rig": rig_name, "summary": severity_counts(findings), "findings": documents}
+
+
+def severity_counts(findings: list[Finding]) -> dict[str, int]:
+    """{"error": n, "warning": n, "info": n}."""
+    return {severity: sum(f.severity == severity for f in findings) for severity in SEVERITIES}
+
+
+def summary_text(findings: list[Finding]) -> str:
+    """ "1 error, 3 warnings, 2 info"."""
+    counts = severity_counts(findings)
+    errors, warnings = counts["error"], counts["warning"]
+    return (
+        f"{errors} error{'' if errors == 1 else 's'}, "
+        f"{warnings} warning{'' if warnings == 1 else 's'}, {counts['info']} info"
+    )
 
 
 def has_errors(findings: list[Finding]) -> bool:
@@ -107,8 +160,7 @@ def has_errors(findings: list[Finding]) -> bool:
 
 
 def _finding(kind: str, joint: int | None, vertices: np.ndarray, message: str) -> Finding:
-    severity = "error" if kind in ERROR_KINDS else "warning"
-    return Finding(kind, severity, joint, vertex_array(vertices), message)
+    return Finding(kind, SEVERITY[kind], joint, vertex_array(vertices), message)
 
 
 def joint_label(skeleton: Skeleton, joint: int) -> str:
@@ -124,8 +176,10 @@ def diagnose(
     epsilon: float = 1e-3,
     row_tolerance: float = 1e-3,
     distance_factor: float = 3.0,
+    min_pull: float = 0.01,
     gradient_threshold: float = 0.5,
-    max_islands: int = 100,
+    island_weight: float = 0.05,
+    seam_tolerance: float = 0.01,
     weights=None,
     adjacency: MeshAdjacency | None = None,
 ) -> list[Finding]:
@@ -137,29 +191,33 @@ def diagnose(
         raise ValueError(f"max_influences must be at least 1, not {max_influences}")
     if not (epsilon >= 0 and row_tolerance >= 0 and distance_factor > 0):
         raise ValueError("epsilon and row_tolerance must be >= 0, distance_factor > 0")
-    if not gradient_threshold > 0 or max_islands < 1:
-        raise ValueError("gradient_threshold must be > 0 and max_islands at least 1")
+    if not (gradient_threshold > 0 and min_pull >= 0 and seam_tolerance >= 0):
+        raise ValueError("gradient_threshold must be > 0, min_pull and seam_tolerance >= 0")
+    if not island_weight >= 0:
+        raise ValueError("island_weight must be >= 0")
     matrix = as_csr(rig.weights if weights is None else weights)
     if matrix.shape != (rig.num_vertices, rig.num_joints):
         raise ValueError(f"weights must have shape {(rig.num_vertices, rig.num_joints)}")
     if adjacency is None:
         adjacency = mesh_adjacency(rig.mesh)
     rows = entry_rows(matrix)
-    findings = _row_findings(matrix, rows, max_influences, epsilon, row_tolerance)
-    findings += _root_findings(rig.skeleton, matrix)
+    findings = _row_findings(matrix, rows, max_influences, row_tolerance)
     # The geometric kinds look at sound weights only.
     sound = np.isfinite(matrix.data) & (matrix.data > 0)
     columns = _Columns(matrix, sound)
-    findings += _island_findings(rig.skeleton, columns, adjacency, epsilon, max_islands)
-    findings += _distance_findings(rig, columns, epsilon, distance_factor)
+    findings += _seam_findings(columns, adjacency, seam_tolerance)
+    findings += _island_findings(rig.skeleton, columns, adjacency, epsilon, island_weight)
+    findings += _distance_findings(rig, columns, epsilon, distance_factor, min_pull)
     findings += _gradient_findings(rig.skeleton, columns, adjacency, gradient_threshold)
+    findings += _negligible_findings(matrix, rows, epsilon)
+    findings += _root_findings(rig.skeleton, matrix)
     return findings
 
 
 # --- rows -----------------------------------------------------------------------
 
 
-def _row_findings(matrix, rows, max_influences, epsilon, row_tolerance) -> list[Finding]:
+def _row_findings(matrix, rows, max_influences, row_tolerance) -> list[Finding]:
     num_vertices = matrix.shape[0]
     data = matrix.data
     influences = np.diff(matrix.indptr)
@@ -216,26 +274,28 @@ def _row_findings(matrix, rows, max_influences, epsilon, row_tolerance) -> list[
                 f"{max_influences} influences (up to {influences.max()})",
             )
         )
-    small = (data > 0) & (data < epsilon)
-    if small.any():
-        vertices = np.zeros(num_vertices, dtype=bool)
-        vertices[rows[small]] = True
-        findings.append(
-            _finding(
-                "negligible-weights",
-                None,
-                vertices,
-                f"{plural(vertices.sum(), 'vertex', 'vertices')} "
-                f"{'carries' if vertices.sum() == 1 else 'carry'} "
-                f"{plural(small.sum(), 'weight')} below {number(epsilon)} that still "
-                f"{'costs' if small.sum() == 1 else 'cost'} an influence",
-            )
-        )
     return findings
+
+
+def _negligible_findings(matrix, rows, epsilon) -> list[Finding]:
+    small = (matrix.data > 0) & (matrix.data < epsilon)
+    if not small.any():
+        return []
+    vertices = np.zeros(matrix.shape[0], dtype=bool)
+    vertices[rows[small]] = True
+    message = (
+        f"{plural(vertices.sum(), 'vertex', 'vertices')} "
+        f"{'carries' if vertices.sum() == 1 else 'carry'} "
+        f"{plural(small.sum(), 'weight')} below {number(epsilon)} that still "
+        f"{'costs' if small.sum() == 1 else 'cost'} an influence"
+    )
+    return [_finding("negligible-weights", None, vertices, message)]
 
 
 def _root_findings(skeleton: Skeleton, matrix) -> list[Finding]:
     root = skeleton.root
+    if not skeleton.is_joint[root]:  # a carrier node's rigid parts are sound
+        return []
     column = matrix[:, [root]].tocoo()
     weighted = column.row[column.data > 0]
     if len(weighted) == 0:
@@ -243,8 +303,8 @@ def _root_findings(skeleton: Skeleton, matrix) -> list[Finding]:
     largest = number(column.data.max())
     message = (
         f"root {joint_label(skeleton, root)} has weight on "
-        f"{plural(len(weighted), 'vertex', 'vertices')} (up to {largest}); the 6.837 "
-        "format expects none (.attach has no root column)"
+        f"{plural(len(weighted), 'vertex', 'vertices')} (up to {largest}): a 6.837 "
+        ".attach has no root column, so these weights save as .glb only"
     )
     return [_finding("root-weight", root, weighted, message)]
 
@@ -254,7 +314,8 @@ def _root_findings(skeleton: Skeleton, matrix) -> list[Finding]:
 
 class _Columns:
     """The weights joint by joint: ``vertices(j)`` and ``values(j)`` are joint j's
-    weighted vertices (ascending) and their weights, sound entries only; ``weight``
+    weighted vertices (ascending) and their weights, sound entries only (``by_vertex``
+    the same as CSR); ``weight``
     is a (N,) float64 scratch column, zero between uses."""
 
     def __init__(self, matrix, sound: np.ndarray) -> None:
@@ -264,6 +325,7 @@ class _Columns:
             matrix = scipy.sparse.csr_array(
                 (matrix.data[sound], matrix.indices[sound], kept), shape=matrix.shape
             )
+        self.by_vertex = matrix
         by_joint = matrix.tocsc()  # a linear pass; rows stay ascending within each column
         self._vertices = by_joint.indices  # int32 or int64, as scipy chose
         self._values = by_joint.data
@@ -277,18 +339,21 @@ class _Columns:
         return self._values[self._starts[joint] : self._starts[joint + 1]]
 
 
-def _island_findings(skeleton, columns: _Columns, adjacency, epsilon, max_islands):
+def _island_findings(skeleton, columns: _Columns, adjacency, epsilon, island_weight):
     """Connected components of one graph whose nodes are the (vertex, joint) pairs with
     w > epsilon, two nodes joined when they share the joint and a mesh edge: each
-    component is one island of one joint."""
-    edge_counts, targets, node_joints = [], [], []
-    node_vertices: dict[int, np.ndarray] = {}  # joint -> its nodes' vertices, ascending
-    first_node: dict[int, int] = {}
+    component is one island of one joint, inside one connected part of the mesh. In each
+    (joint, part) the island with the most weight is the joint's main region there; the
+    others whose largest weight reaches ``island_weight`` are strays: one finding per
+    joint holds them all."""
+    edge_counts, targets, node_joints, node_weights = [], [], [], []
+    node_vertices = []
     index = np.int64  # the union-find kernel's node numbers
     node = np.full(columns.num_vertices, -1, dtype=index)  # vertex -> node, per joint
     num_nodes = 0
     for joint in range(columns.num_joints):
-        vertices = columns.vertices(joint)[columns.values(joint) > epsilon]
+        weighted = columns.values(joint) > epsilon
+        vertices = columns.vertices(joint)[weighted]
         if len(vertices) < 2:
             continue
         node[vertices] = np.arange(num_nodes, num_nodes + len(vertices), dtype=index)
@@ -302,7 +367,8 @@ def _island_findings(skeleton, columns: _Columns, adjacency, epsilon, max_island
         edge_counts.append(kept[run_ends] - kept[run_ends - counts])
         targets.append(neighbour[inside])
         node[vertices] = -1
-        node_vertices[joint], first_node[joint] = vertices, num_nodes
+        node_vertices.append(vertices)
+        node_weights.append(columns.values(joint)[weighted])
         node_joints.append(np.full(len(vertices), joint))
         num_nodes += len(vertices)
     if num_nodes == 0:
@@ -312,43 +378,45 @@ def _island_findings(skeleton, columns: _Columns, adjacency, epsilon, max_island
     # Union-find (compiled): csgraph's undirected search would first transpose the
     # graph, the dearest step at a million vertices.
     num_islands, labels = native.graph_components(indptr, targets)
-    island_joints = np.empty(num_islands, dtype=np.int64)
-    island_joints[labels] = np.concatenate(node_joints)  # one joint per island
-    per_joint = np.bincount(island_joints, minlength=columns.num_joints)
+    vertices = np.concatenate(node_vertices).astype(np.int64)
+    joints = np.concatenate(node_joints)
+    weights = np.concatenate(node_weights)
+    # Per island: its joint and mesh part (one each), its lowest vertex (its first node:
+    # labels follow their lowest node, and a joint's nodes ascend with their vertices),
+    # its total and its largest weight.
+    firsts = np.full(num_islands, num_nodes, dtype=np.int64)
+    np.minimum.at(firsts, labels, np.arange(num_nodes))
+    island_joints, lowest = joints[firsts], vertices[firsts]
+    island_parts = adjacency.parts[lowest]
+    totals = np.bincount(labels, weights=weights, minlength=num_islands)
+    peaks = np.zeros(num_islands)
+    np.maximum.at(peaks, labels, weights)
+    # The main island of each (joint, part): the most weight, then the lowest vertex.
+    order = np.lexsort((lowest, -totals, island_parts, island_joints))
+    same = (island_joints[order[1:]] == island_joints[order[:-1]]) & (
+        island_parts[order[1:]] == island_parts[order[:-1]]
+    )
+    stray = np.zeros(num_islands, dtype=bool)
+    stray[order[1:][same]] = True
+    stray &= peaks >= island_weight
+    if not stray.any():
+        return []
+    sizes = np.bincount(labels, minlength=num_islands)
     findings = []
-    for joint in np.flatnonzero(per_joint > 1):
-        # The joint's nodes are one run: its islands are the labels in that run.
-        first, vertices = first_node[joint], node_vertices[joint]
-        local = labels[first : first + len(vertices)]
-        members = np.argsort(local, kind="stable")  # island by island, vertices ascending
-        grouped = local[members]
-        starts = np.flatnonzero(np.concatenate([[True], grouped[1:] != grouped[:-1]]))
-        sizes = np.diff(np.append(starts, len(grouped)))
-        islands = grouped[starts]
-        # Largest first; among equals, the one holding the lowest vertex.
-        ranked = np.lexsort((vertices[members[starts]], -sizes))
-        label = joint_label(skeleton, int(joint))
-        summary = (
-            f"{count(len(islands))} separate islands; the largest holds {count(sizes[ranked[0]])}"
+    node_stray = stray[labels]
+    for joint in np.unique(island_joints[stray]):
+        strays = np.flatnonzero(stray & (island_joints == joint))
+        members = vertices[node_stray & (joints == joint)]
+        largest, peak = sizes[strays].max(), number(peaks[strays].max())
+        sized = f"{span(sizes[strays].min(), largest)} {'vertex' if largest == 1 else 'vertices'}"
+        if len(strays) > 1:
+            sized += f" ({count(len(members))} in all)"
+        message = (
+            f"{joint_label(skeleton, int(joint))}: {plural(len(strays), 'island')} of "
+            f"{sized}, weighted up to {peak}, cut off from its main region within "
+            f"{'its' if len(strays) == 1 else 'their'} mesh part"
         )
-        for island in ranked[1 : max_islands + 1]:
-            message = (
-                f"{label}: {plural(sizes[island], 'vertex', 'vertices')} in an island apart "
-                f"from the rest ({summary})"
-            )
-            island_vertices = vertices[members[starts[island] : starts[island] + sizes[island]]]
-            findings.append(_finding("islands", int(joint), island_vertices, message))
-        rest = ranked[max_islands + 1 :]
-        if len(rest):
-            in_rest = np.zeros(num_islands, dtype=bool)
-            in_rest[islands[rest]] = True
-            mask = in_rest[local]
-            message = (
-                f"{label}: {plural(mask.sum(), 'more vertex', 'more vertices')} in "
-                f"{plural(len(rest), 'further island')} of at most "
-                f"{plural(sizes[rest].max(), 'vertex', 'vertices')} ({summary})"
-            )
-            findings.append(_finding("islands", int(joint), vertices[mask], message))
+        findings.append(_finding("islands", int(joint), members, message))
     return findings
 
 
@@ -412,29 +480,66 @@ def bone_distances(points: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> 
     return np.sqrt(np.maximum(nearest2, 0.0))
 
 
-def _distance_findings(rig: Rig, columns: _Columns, epsilon, distance_factor):
+def _distance_findings(rig: Rig, columns: _Columns, epsilon, distance_factor, min_pull):
     skeleton = rig.skeleton
     vertices = rig.mesh.vertices
     if len(vertices) == 0:
         return []
-    floor = DISTANCE_FLOOR * float(np.linalg.norm(np.ptp(vertices, axis=0)))
+    diagonal = float(np.linalg.norm(np.ptp(vertices, axis=0)))
+    floor = DISTANCE_FLOOR * diagonal
+    bones = bone_segments(skeleton, bind_positions(rig))
+    # Every true joint's bones: the bone a vertex lies by, whichever joint's it is.
+    every = np.concatenate([bones[j] for j in np.flatnonzero(skeleton.is_joint)])
     findings = []
-    for joint, segments in enumerate(bone_segments(skeleton, bind_positions(rig))):
-        weighted = columns.vertices(joint)[columns.values(joint) > epsilon]
-        if len(weighted) == 0:
+    for joint, segments in enumerate(bones):
+        if not skeleton.is_joint[joint]:  # no bone: a rigid part's node
             continue
+        values = columns.values(joint)
+        weighted = values > epsilon
+        if not weighted.any():
+            continue
+        values, weighted = values[weighted], columns.vertices(joint)[weighted]
         distances = bone_distances(vertices[weighted], segments[:, 0], segments[:, 1])
         median = max(float(np.median(distances)), floor)
-        far = distances > distance_factor * median
-        if not far.any():
+        far = np.flatnonzero(
+            (distances > distance_factor * median) & (values * distances >= min_pull * diagonal)
+        )
+        if len(far):  # far from its own bones, and as far from them than from another's
+            nearest = bone_distances(vertices[weighted[far]], every[:, 0], every[:, 1])
+            far = far[distances[far] > distance_factor * np.maximum(nearest, floor)]
+        if not len(far):
             continue
         message = (
-            f"{joint_label(skeleton, joint)}: {plural(far.sum(), 'vertex', 'vertices')} "
-            f"farther from its bone than {number(distance_factor)} × its median distance "
-            f"({number(median)}); the farthest at {number(distances.max())}"
+            f"{joint_label(skeleton, joint)}: {plural(len(far), 'vertex', 'vertices')} "
+            f"more than {number(distance_factor)} × as far from its bones as its median vertex "
+            f"({number(median)}) and as from the nearest bone, weighted up to "
+            f"{number(values[far].max())}; the farthest at {number(distances[far].max())}"
         )
         findings.append(_finding("distant-influence", joint, weighted[far], message))
     return findings
+
+
+def _seam_findings(columns: _Columns, adjacency, tolerance) -> list[Finding]:
+    """Coincident vertex pairs (``adjacency.coincident``) whose weights differ by more
+    than ``tolerance`` for some joint: both ends of each, one finding."""
+    first, other = adjacency.coincident
+    if len(first) == 0:
+        return []
+    difference = (columns.by_vertex[first] - columns.by_vertex[other]).tocsr()
+    difference.data = np.abs(difference.data)
+    largest = np.zeros(len(first))
+    rows = entry_rows(difference)
+    np.maximum.at(largest, rows, difference.data)
+    torn = largest > tolerance
+    if not torn.any():
+        return []
+    ends = vertex_array(np.concatenate([first[torn], other[torn]]))
+    message = (
+        f"{plural(len(ends), 'vertex', 'vertices')} on seams whose weights differ from "
+        f"another vertex's at the same position (by up to {number(largest[torn].max())}): "
+        "posed, the surface opens there"
+    )
+    return [_finding("torn-seam", None, ends, message)]
 
 
 def _gradient_findings(skeleton, columns: _Columns, adjacency, threshold):
