@@ -9,7 +9,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from weight_rigs import clean_weights, strip_rig, vertex
+from weight_rigs import (
+    clean_weights,
+    mixamo_robot,
+    strip_rig,
+    unity_character,
+    vertex,
+    whole_scene_rig,
+)
 
 from app.cli import main
 from skeleton_core import load_rig, write_attach, write_glb, write_obj, write_skel
@@ -55,21 +62,21 @@ def table_lines(stdout: str) -> list[list[str]]:
 
 def test_lint_model1_reports_the_influence_counts_numpy_counts(models_dir, tmp_path, capsys):
     out = tmp_path / "lint.json"
-    assert main(["lint", str(models_dir / "Model1"), "--json", str(out)]) == 0
+    assert main(["lint", str(models_dir / "Model1"), "--json", str(out), "--info"]) == 0
     stdout = capsys.readouterr().out
     weights = np.asarray(load_rig(models_dir / "Model1").weights)
     many = np.flatnonzero(np.count_nonzero(weights, axis=1) > 4)
     negligible = np.flatnonzero(((weights > 0) & (weights < 1e-3)).any(axis=1))
     rows = {row[0]: row for row in table_lines(stdout)}
     assert rows["too-many-influences"][1:4] == ["warning", "—", f"{len(many):,}"]
-    assert rows["negligible-weights"][1:4] == ["warning", "—", f"{len(negligible):,}"]
+    assert rows["negligible-weights"][1:4] == ["info", "—", f"{len(negligible):,}"]
     assert stdout.rstrip().splitlines()[-1].startswith("Model1: 0 errors, ")
     document = json.loads(out.read_text())
     assert document["rig"] == "Model1"
     found = {f["kind"]: f for f in document["findings"] if f["joint"] is None}
     assert found["too-many-influences"]["vertices"] == many.tolist()
     assert found["negligible-weights"]["vertices"] == negligible.tolist()
-    assert all(f["severity"] == "warning" for f in document["findings"])
+    assert not [f for f in document["findings"] if f["severity"] == "error"]
 
 
 def test_lint_max_influences_moves_the_limit(models_dir, capsys):
@@ -243,3 +250,156 @@ def test_lint_reports_unsound_weights_as_errors_and_exits_1(models_dir, tmp_path
 
     with pytest.raises(RigFormatError, match=r"broken\.attach:8:|Model1\.attach:8:"):
         load_rig(base)
+
+
+# --- machine output ----------------------------------------------------------------
+
+
+def expected_document(rig, weights=None) -> dict:
+    """The lint document written from its schema (README), finding by finding."""
+    findings = diagnose(rig, weights=weights)
+    return {
+        "rig": rig.name,
+        "summary": {
+            s: sum(f.severity == s for f in findings) for s in ("error", "warning", "info")
+        },
+        "findings": [
+            {
+                "kind": f.kind,
+                "severity": f.severity,
+                "joint": f.joint,
+                "vertices": f.vertices.tolist(),
+                "message": f.message,
+                "joint_name": None if f.joint is None else rig.skeleton.names[f.joint],
+            }
+            for f in findings
+        ],
+    }
+
+
+@pytest.mark.parametrize("flags", [["--json", "-"], ["--format", "json"]])
+def test_lint_json_goes_to_stdout_and_the_table_to_stderr(models_dir, capsys, flags):
+    model = str(models_dir / "Model1")
+    assert main(["lint", model, *flags]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out) == expected_document(load_rig(models_dir / "Model1"))
+    assert main(["lint", model]) == 0  # the same table as a plain run prints
+    assert captured.err == capsys.readouterr().out
+    assert captured.err.splitlines()[0].split() == [
+        "kind",
+        "severity",
+        "joint",
+        "vertices",
+        "message",
+    ]
+
+
+def test_lint_json_on_stdout_keeps_the_exit_statuses(tmp_path, capsys):
+    weights = clean_weights()
+    weights[vertex(2, 1)] *= 1.5
+    base = write_rig(tmp_path / "bad", strip_rig(weights))
+    assert main(["lint", str(base), "--json", "-"]) == 1
+    captured = capsys.readouterr()
+    document = json.loads(captured.out)
+    assert document == expected_document(load_rig(base))
+    assert document["summary"]["error"] == 1
+    assert "row-sum" in captured.err and captured.err.rstrip().endswith(
+        "1 error, 0 warnings, 0 info"
+    )
+    assert main(["lint", str(write_rig(tmp_path / "good", strip_rig())), "--format", "json"]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out) == {
+        "rig": "Strip",
+        "summary": {"error": 0, "warning": 0, "info": 0},
+        "findings": [],
+    }
+    assert captured.err == "Strip: no problems found in 48 vertices' weights\n"
+    for args in (
+        ["nowhere/Model9", "--json", "-"],
+        [str(base), "--format", "json", "--json", "x.json"],
+    ):
+        assert main(["lint", *args]) == 2
+        captured = capsys.readouterr()
+        assert captured.out == "" and captured.err.startswith("rigscope lint: error: ")
+    assert not (Path.cwd() / "x.json").exists()
+
+
+def test_info_findings_are_counted_and_listed_with_info(tmp_path, capsys):
+    weights = clean_weights()
+    weights[vertex(0, 2), :2] = [0.1, 0.9]  # root weight: info
+    glb = tmp_path / "strip.glb"
+    write_glb(glb, strip_rig(weights))
+    assert main(["lint", str(glb)]) == 0
+    out = capsys.readouterr().out
+    assert out == "strip: 0 errors, 0 warnings, 1 info (not listed: --info lists it)\n"
+    assert main(["lint", str(glb), "--info"]) == 0
+    rows = table_lines(capsys.readouterr().out)
+    assert [row[:4] for row in rows] == [["root-weight", "info", "joint root", "1"]]
+
+
+# --- real rigs and rigs as exporters write them ------------------------------------------
+
+
+def warning_rows(stdout: str) -> list[list[str]]:
+    return [row for row in table_lines(stdout) if row[1] != "info"]
+
+
+@pytest.mark.parametrize("name", ["Model1", "Model2", "Model3", "Model4"])
+def test_lint_of_the_6837_rigs_warns_of_their_influence_counts_only(models_dir, capsys, name):
+    # Their weights are sound, but hold up to 13 influences where a game engine takes 4.
+    assert main(["lint", str(models_dir / name)]) == 0
+    weights = np.asarray(load_rig(models_dir / name).weights)
+    many = int(np.count_nonzero(np.count_nonzero(weights, axis=1) > 4))
+    rows = warning_rows(capsys.readouterr().out)
+    assert [row[:4] for row in rows] == [["too-many-influences", "warning", "—", f"{many:,}"]]
+
+
+def test_lint_of_robot_expressive_and_rigged_figure_finds_nothing_to_fix(gltf_dir, capsys):
+    # Professional rigs: RiggedFigure's low-poly weights step across edge loops and the
+    # robot's mechanical hands are weighted hard, which is their design (info only).
+    robot = gltf_dir / "RobotExpressive.glb"
+    assert robot.is_file(), f"{robot} is needed (see ../shared/data/gltf/README.md)"
+    for path in (robot, gltf_dir / "RiggedFigure.gltf"):
+        assert main(["lint", str(path), "--json", "-"]) == 0
+        document = json.loads(capsys.readouterr().out)
+        assert [f for f in document["findings"] if f["severity"] != "info"] == []
+    # The whole robot, all 19 meshes (15 of them rigid parts under joints, weighted 1 to
+    # their nodes) read by the plain reference reader as the spec's node tree poses them.
+    whole = whole_scene_rig(robot)
+    assert whole.num_vertices == 7214 and len(whole.mesh.parts) == 19
+    assert [f for f in diagnose(whole) if f.severity != "info"] == []
+
+
+def test_lint_of_rigged_simple_finds_its_three_torn_vertices(gltf_dir, capsys):
+    # Three vertices of the far cap are weighted wholly to the first bone: posed, they
+    # stay behind with it, tearing the cap. Every warning is about them.
+    path = gltf_dir / "RiggedSimple.gltf"
+    rig = load_rig(path)
+    weights = rig.weights.toarray()
+    names = rig.skeleton.names
+    bone, far_bone = names.index("Bone"), names.index("Bone.001")
+    beyond = np.linalg.inv(rig.inverse_bind_matrices[far_bone])[2, 3]
+    stray = np.flatnonzero((weights[:, bone] > 0.5) & (rig.mesh.vertices[:, 2] > beyond))
+    assert len(stray) == 3
+    assert main(["lint", str(path), "--json", "-"]) == 0
+    document = json.loads(capsys.readouterr().out)
+    warnings = {f["kind"]: f for f in document["findings"] if f["severity"] != "info"}
+    assert set(warnings) == {"torn-seam", "islands", "distant-influence"}
+    assert warnings["islands"]["vertices"] == warnings["distant-influence"]["vertices"]
+    assert warnings["islands"]["vertices"] == stray.tolist()
+    assert warnings["islands"]["joint_name"] == "Bone"
+    assert set(stray) <= set(warnings["torn-seam"]["vertices"])
+
+
+@pytest.mark.parametrize("make", [mixamo_robot, unity_character])
+def test_lint_of_exported_glb_fixtures_reports_nothing_to_fix(tmp_path, capsys, make):
+    rig = make()
+    path = tmp_path / f"{rig.name}.glb"
+    write_glb(path, rig)
+    assert main(["lint", str(path), "--json", "-"]) == 0
+    captured = capsys.readouterr()
+    document = json.loads(captured.out)
+    assert [f for f in document["findings"] if f["severity"] != "info"] == []
+    assert warning_rows(captured.err) == []
+    last = captured.err.rstrip().splitlines()[-1]
+    assert last.startswith((f"{rig.name}: 0 errors, 0 warnings", f"{rig.name}: no problems"))
