@@ -19,6 +19,7 @@ from weight_rigs import (
     blender_character,
     clean_weights,
     first_copies,
+    mesh_edges,
     mixamo_robot,
     neighbour_lists,
     part_groups,
@@ -36,12 +37,14 @@ from weight_rigs import (
 )
 
 from skeleton_core import Mesh, Rig, Skeleton
+from skeleton_core.model.mesh import MeshPart
 from skeleton_core.weights import (
     KINDS,
     MeshAdjacency,
     bone_distances,
     bone_segments,
     diagnose,
+    mesh_adjacency,
     to_json,
 )
 
@@ -322,6 +325,27 @@ def test_adjacency_joins_coincident_vertices_to_the_lowest_of_them():
     adjacency = MeshAdjacency(np.array([[0, 1, 5]]), 6, positions)
     assert adjacency.edges.tolist() == [[0, 1], [0, 2], [0, 5], [1, 3], [1, 4], [1, 5]]
     assert MeshAdjacency(np.array([[0, 1, 5]]), 6).edges.tolist() == [[0, 1], [0, 5], [1, 5]]
+
+
+def test_copies_join_within_one_primitive_only_and_parts_follow_the_edges():
+    # Two primitives, each a triangle; vertex 3 of the second sits on vertex 0 of the
+    # first, vertex 5 on vertex 4 (the second's own seam copy).
+    positions = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 0], [2, 0, 0], [2, 0, 0]])
+    faces = np.array([[0, 1, 2], [3, 4, 5]])
+    groups = np.array([0, 0, 0, 1, 1, 1])
+    apart = MeshAdjacency(faces, 6, positions, groups)
+    assert apart.edges.tolist() == [[0, 1], [0, 2], [1, 2], [3, 4], [3, 5], [4, 5]]
+    assert [c.tolist() for c in apart.coincident] == [[4], [5]]
+    assert apart.parts.tolist() == [0, 0, 0, 1, 1, 1]
+    joined = MeshAdjacency(faces, 6, positions)
+    assert [c.tolist() for c in joined.coincident] == [[0, 4], [3, 5]]
+    assert joined.parts.tolist() == [0] * 6
+    expected = mesh_edges(faces, positions, groups)
+    assert {tuple(e) for e in apart.edges.tolist()} == expected
+    # A Mesh's parts are its primitives: mesh_adjacency keeps them apart.
+    parts = [MeshPart("a", 0, 3, 0, 1), MeshPart("b", 3, 6, 1, 2)]
+    mesh = Mesh(positions, faces, parts)
+    assert mesh_adjacency(mesh).edges.tolist() == apart.edges.tolist()
 
 
 def test_bone_distances_match_a_plain_point_to_segment_distance():

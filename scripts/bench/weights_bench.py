@@ -139,7 +139,7 @@ def diagnose_rows(model: Rig, tube: Rig, synthetic: Rig, config: BenchConfig) ->
             "",
             None,
             f"worst case: random triangles and weights, {islands:,} island findings "
-            "(100 a joint, the rest in one)",
+            "(one a joint, all its islands)",
         )
     )
     return found

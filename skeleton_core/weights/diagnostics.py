@@ -346,8 +346,7 @@ def _island_findings(skeleton, columns: _Columns, adjacency, epsilon, island_wei
     (joint, part) the island with the most weight is the joint's main region there; the
     others whose largest weight reaches ``island_weight`` are strays: one finding per
     joint holds them all."""
-    edge_counts, targets, node_joints, node_weights = [], [], [], []
-    node_vertices = []
+    edge_counts, targets, node_joints, node_weights, node_vertices = [], [], [], [], []
     index = np.int64  # the union-find kernel's node numbers
     node = np.full(columns.num_vertices, -1, dtype=index)  # vertex -> node, per joint
     num_nodes = 0
@@ -369,7 +368,7 @@ def _island_findings(skeleton, columns: _Columns, adjacency, epsilon, island_wei
         node[vertices] = -1
         node_vertices.append(vertices)
         node_weights.append(columns.values(joint)[weighted])
-        node_joints.append(np.full(len(vertices), joint))
+        node_joints.append(joint)
         num_nodes += len(vertices)
     if num_nodes == 0:
         return []
@@ -378,46 +377,54 @@ def _island_findings(skeleton, columns: _Columns, adjacency, epsilon, island_wei
     # Union-find (compiled): csgraph's undirected search would first transpose the
     # graph, the dearest step at a million vertices.
     num_islands, labels = native.graph_components(indptr, targets)
-    vertices = np.concatenate(node_vertices).astype(np.int64)
-    joints = np.concatenate(node_joints)
-    weights = np.concatenate(node_weights)
-    # Per island: its joint and mesh part (one each), its lowest vertex (its first node:
-    # labels follow their lowest node, and a joint's nodes ascend with their vertices),
-    # its total and its largest weight.
-    firsts = np.full(num_islands, num_nodes, dtype=np.int64)
-    np.minimum.at(firsts, labels, np.arange(num_nodes))
-    island_joints, lowest = joints[firsts], vertices[firsts]
-    island_parts = adjacency.parts[lowest]
-    totals = np.bincount(labels, weights=weights, minlength=num_islands)
+    # A joint's nodes are one run, and labels follow their lowest node: its islands are
+    # the run's labels, from its first node's on. Most joints have one.
+    run_starts = np.cumsum([0] + [len(v) for v in node_vertices])
+    first_labels = np.append(labels[run_starts[:-1]], num_islands)
+    findings = []
+    for k in np.flatnonzero(np.diff(first_labels) > 1):
+        local = labels[run_starts[k] : run_starts[k + 1]] - first_labels[k]
+        finding = _joint_islands(
+            skeleton, node_joints[k], node_vertices[k], node_weights[k], local,
+            adjacency.parts, island_weight,
+        )  # fmt: skip
+        if finding is not None:
+            findings.append(finding)
+    return findings
+
+
+def _joint_islands(skeleton, joint, vertices, weights, local, parts, island_weight):
+    """The islands finding of one joint whose (K,) ascending ``vertices`` with their
+    ``weights`` fall in islands 0..I-1 (``local`` (K,), numbered by lowest vertex), or
+    None: per mesh part, every island but the one with the most weight (then the lowest
+    vertex) whose largest weight reaches ``island_weight``."""
+    num_islands = int(local.max()) + 1
+    lowest = np.full(num_islands, len(vertices), dtype=np.int64)
+    np.minimum.at(lowest, local, np.arange(len(vertices)))
+    lowest = np.asarray(vertices, dtype=np.int64)[lowest]
+    island_parts = parts[lowest]
+    totals = np.bincount(local, weights=weights, minlength=num_islands)
     peaks = np.zeros(num_islands)
-    np.maximum.at(peaks, labels, weights)
-    # The main island of each (joint, part): the most weight, then the lowest vertex.
-    order = np.lexsort((lowest, -totals, island_parts, island_joints))
-    same = (island_joints[order[1:]] == island_joints[order[:-1]]) & (
-        island_parts[order[1:]] == island_parts[order[:-1]]
-    )
+    np.maximum.at(peaks, local, weights)
+    # The main island of each part: the most weight, then the lowest vertex.
+    order = np.lexsort((lowest, -totals, island_parts))
     stray = np.zeros(num_islands, dtype=bool)
-    stray[order[1:][same]] = True
+    stray[order[1:][island_parts[order[1:]] == island_parts[order[:-1]]]] = True
     stray &= peaks >= island_weight
     if not stray.any():
-        return []
-    sizes = np.bincount(labels, minlength=num_islands)
-    findings = []
-    node_stray = stray[labels]
-    for joint in np.unique(island_joints[stray]):
-        strays = np.flatnonzero(stray & (island_joints == joint))
-        members = vertices[node_stray & (joints == joint)]
-        largest, peak = sizes[strays].max(), number(peaks[strays].max())
-        sized = f"{span(sizes[strays].min(), largest)} {'vertex' if largest == 1 else 'vertices'}"
-        if len(strays) > 1:
-            sized += f" ({count(len(members))} in all)"
-        message = (
-            f"{joint_label(skeleton, int(joint))}: {plural(len(strays), 'island')} of "
-            f"{sized}, weighted up to {peak}, cut off from its main region within "
-            f"{'its' if len(strays) == 1 else 'their'} mesh part"
-        )
-        findings.append(_finding("islands", int(joint), members, message))
-    return findings
+        return None
+    sizes = np.bincount(local, minlength=num_islands)[stray]
+    members = vertices[stray[local]]
+    largest = sizes.max()
+    sized = f"{span(sizes.min(), largest)} {'vertex' if largest == 1 else 'vertices'}"
+    if len(sizes) > 1:
+        sized += f" ({count(len(members))} in all)"
+    message = (
+        f"{joint_label(skeleton, joint)}: {plural(len(sizes), 'island')} of {sized}, "
+        f"weighted up to {number(peaks[stray].max())}, cut off from its main region within "
+        f"{'its' if len(sizes) == 1 else 'their'} mesh part"
+    )
+    return _finding("islands", joint, members, message)
 
 
 def bind_positions(rig: Rig) -> np.ndarray:
