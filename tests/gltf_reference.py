@@ -277,3 +277,159 @@ def chain_document(builder: Builder, joints: int = 3, carrier: bool = False) -> 
     builder.doc["scene"] = 0
     builder.doc["skins"] = [{"joints": chain}]
     return builder.doc
+
+
+# --- the whole scene ----------------------------------------------------------------
+
+
+class SceneReference:
+    """Every mesh node of a file's scene as the spec places it, at rest or at time t of
+    an animation: a skinned node by its own skin (sum_j w_j G_j IBM_j v, the node's own
+    transform ignored, spec 3.7.3), any other by its node (G_node v); morph weights
+    from the animation's ``weights`` channel, else the node's, else the mesh's. Nodes in
+    index order, primitives in order. Accessors are decoded once."""
+
+    def __init__(self, path: Path) -> None:
+        self.document, self.buffers = load(path)
+        self._decoded: dict[int, np.ndarray] = {}
+
+    def values(self, index: int) -> np.ndarray:
+        if index not in self._decoded:
+            self._decoded[index] = np.array(accessor(self.document, self.buffers, index))
+        return self._decoded[index]
+
+    def mesh_nodes(self) -> list[int]:
+        """The scene's mesh nodes: scene ``scene``, else 0, else every root (spec 3.5.1)."""
+        document = self.document
+        nodes = document["nodes"]
+        if document.get("scenes"):
+            roots = document["scenes"][document.get("scene", 0)].get("nodes", [])
+        else:
+            children = {c for n in nodes for c in n.get("children", [])}
+            roots = [i for i in range(len(nodes)) if i not in children]
+        found: list[int] = []
+
+        def visit(i: int) -> None:
+            found.append(i)
+            for child in nodes[i].get("children", []):
+                visit(child)
+
+        for root in roots:
+            visit(root)
+        return sorted(i for i in found if "mesh" in nodes[i])
+
+    def animation_state(self, animation: int, t: float) -> tuple[dict, dict]:
+        """(node -> local matrix, node -> morph weights) at time t of ``animation``."""
+        document = self.document
+        spec = document["animations"][animation]
+        trs: dict[int, dict] = {}
+        morph: dict[int, np.ndarray] = {}
+        for channel in spec["channels"]:
+            node, path = channel["target"].get("node"), channel["target"]["path"]
+            if node is None:
+                continue
+            sampler = spec["samplers"][channel["sampler"]]
+            value = self._sample(sampler, path, t)
+            if path == "weights":
+                morph[node] = value
+                continue
+            local = trs.setdefault(
+                node,
+                {
+                    key: document["nodes"][node].get(key, default)
+                    for key, default in (
+                        ("translation", [0, 0, 0]),
+                        ("rotation", [0, 0, 0, 1]),
+                        ("scale", [1, 1, 1]),
+                    )
+                },
+            )
+            local[path] = value
+        return {node: local_matrix(values) for node, values in trs.items()}, morph
+
+    def _sample(self, sampler: dict, path: str, t: float) -> np.ndarray:
+        """The spec's interpolation (Appendix C) of one sampler at time t, clamped."""
+        times = self.values(sampler["input"])[:, 0]
+        output = self.values(sampler["output"]).reshape(-1)
+        kind = sampler.get("interpolation", "LINEAR")
+        per_key = 3 if kind == "CUBICSPLINE" else 1
+        keys = output.reshape(len(times), per_key, -1)
+        t = min(max(t, times[0]), times[-1])
+        k = max(i for i in range(len(times)) if times[i] <= t)
+        if kind == "STEP" or k == len(times) - 1:
+            value = keys[k, per_key // 2]
+        else:
+            dt = times[k + 1] - times[k]
+            s = (t - times[k]) / dt
+            if kind == "CUBICSPLINE":
+                p0, m0 = keys[k, 1], dt * keys[k, 2]
+                p1, m1 = keys[k + 1, 1], dt * keys[k + 1, 0]
+                value = (
+                    (2 * s**3 - 3 * s**2 + 1) * p0
+                    + (s**3 - 2 * s**2 + s) * m0
+                    + (-2 * s**3 + 3 * s**2) * p1
+                    + (s**3 - s**2) * m1
+                )
+            elif path == "rotation":
+                value = _slerp(keys[k, 0], keys[k + 1, 0], s)
+            else:
+                value = (1 - s) * keys[k, 0] + s * keys[k + 1, 0]
+        if path == "rotation":
+            value = value / np.linalg.norm(value)
+        return value
+
+    def positions(self, animation: int | None = None, t: float = 0.0) -> np.ndarray:
+        """(N, 3) world positions of every vertex of the scene's mesh nodes."""
+        document = self.document
+        locals_, morph = ({}, {}) if animation is None else self.animation_state(animation, t)
+        globals_ = global_matrices(document, locals_=locals_)
+        out = []
+        for index in self.mesh_nodes():
+            node = document["nodes"][index]
+            mesh = document["meshes"][node["mesh"]]
+            if "skin" in node:
+                skin = document["skins"][node["skin"]]
+                if "inverseBindMatrices" in skin:
+                    flat = self.values(skin["inverseBindMatrices"])
+                    ibms = [np.array(m).reshape(4, 4).T for m in flat]
+                else:
+                    ibms = [np.eye(4)] * len(skin["joints"])
+                matrices = [globals_[j] @ ibms[k] for k, j in enumerate(skin["joints"])]
+            for primitive in mesh["primitives"]:
+                attributes = primitive["attributes"]
+                points = self.values(attributes["POSITION"]).copy()
+                targets = primitive.get("targets", [])
+                default = node.get("weights", mesh.get("weights", [0.0] * len(targets)))
+                weights_now = morph.get(index, default)
+                for k, target in enumerate(targets):
+                    if "POSITION" in target:
+                        points += weights_now[k] * self.values(target["POSITION"])
+                if "skin" not in node:
+                    for v in points:
+                        out.append((globals_[index] @ np.append(v, 1.0))[:3])
+                    continue
+                sets = 0
+                while f"JOINTS_{sets}" in attributes:
+                    sets += 1
+                joints = [self.values(attributes[f"JOINTS_{s}"]) for s in range(sets)]
+                weights = [self.values(attributes[f"WEIGHTS_{s}"]) for s in range(sets)]
+                for i, v in enumerate(points):
+                    total = np.zeros(4)
+                    for s in range(sets):
+                        for c in range(4):
+                            if weights[s][i][c]:
+                                matrix = matrices[int(joints[s][i][c])]
+                                total += weights[s][i][c] * (matrix @ np.append(v, 1.0))
+                    out.append(total[:3])
+        return np.array(out)
+
+
+def _slerp(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
+    """Spherical interpolation of unit quaternions along the shorter arc."""
+    dot = float(np.dot(a, b))
+    if dot < 0:
+        b, dot = -b, -dot
+    if dot > 0.9995:
+        return (1 - s) * a + s * b
+    angle = math.acos(dot)
+    return (math.sin((1 - s) * angle) * a + math.sin(s * angle) * b) / math.sin(angle)

@@ -23,7 +23,8 @@ def load_animations(path: str | os.PathLike, rig: Rig) -> list[Clip]:
     nodes = getattr(rig, "source_nodes", None)
     if nodes is None or len(nodes) != rig.num_joints:
         raise doc.error(None, "the rig was not read from a glTF file")
-    joint_of_node = {node: joint for joint, node in enumerate(nodes)}
+    # -1: a node of ours (a binding node, the scene root), which no channel addresses.
+    joint_of_node = {node: joint for joint, node in enumerate(nodes) if node >= 0}
     skeleton = rig.skeleton
     rest = (skeleton.offsets, skeleton.rest_rotations, skeleton.rest_scales)
     clips = []

@@ -17,7 +17,7 @@
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -28,6 +28,7 @@ from ..model.morph import MorphTargets
 from ..model.rig import Rig
 from ..model.skeleton import Skeleton
 from ..model.transforms import matrix_to_quaternion, rigid_inverse
+from . import gltf_scene
 from .gltf_container import GltfDocument
 
 GLTF_SUFFIXES = (".gltf", ".glb")
@@ -84,6 +85,8 @@ class _Reader:
                 )
         self.quantized = "KHR_mesh_quantization" in required
         self.nodes = self._nodes()
+        self._joint_lists: dict[int, list[int]] = {}
+        self._mesh_node_list: list[tuple[int, int, int | None]] | None = None
 
     # --- the node graph ---------------------------------------------------------------
 
@@ -161,19 +164,34 @@ class _Reader:
     # --- skins and meshes ------------------------------------------------------------
 
     def skins(self) -> list[GltfSkin]:
+        """The whole scene (index None), then every skin of the file. Linear in nodes,
+        meshes and primitives."""
         doc = self.doc
-        skins = doc.items("skins")
-        if not skins:
-            raise doc.error(None, "the file has no skin: there is nothing to bind a mesh to")
-        out = []
-        for index, spec in enumerate(skins):
-            joints = self._joints(index)
-            vertices = sum(self._vertex_count(mesh) for _node, mesh in self._skinned_meshes(index))
+        by_skin: dict[int | None, list[int]] = {}
+        for node, mesh, skin in self._mesh_nodes():
+            by_skin.setdefault(skin, []).append(mesh)
+        scene = self._scene_parts()
+        if not scene:
+            raise doc.error(None, "the scene has no mesh node: there is nothing to show")
+        scene_joints = {n for _, _, skin in scene if skin is not None for n in self._joints(skin)}
+        scene_joints.update(node for node, _, skin in scene if skin is None)
+        out = [
+            GltfSkin(
+                None,
+                "the whole scene",
+                len(scene_joints),
+                sum(self._vertex_count(mesh) for _, mesh, _ in scene),
+            )
+        ]
+        for index, spec in enumerate(doc.items("skins")):
             name = doc.get(spec, "name", str, f"skins[{index}]", f"skin {index}")
-            out.append(GltfSkin(index, name, len(joints), vertices))
+            vertices = sum(self._vertex_count(mesh) for mesh in by_skin.get(index, []))
+            out.append(GltfSkin(index, name, len(self._joints(index)), vertices))
         return out
 
     def _joints(self, skin: int) -> list[int]:
+        if skin in self._joint_lists:
+            return self._joint_lists[skin]
         doc, where = self.doc, f"skins[{skin}]"
         joints = doc.get(doc.items("skins")[skin], "joints", list, where)
         if not joints:
@@ -185,16 +203,50 @@ class _Reader:
                 raise doc.error(f"{where}.joints[{k}]", f"{joint} is not a node index")
         if len(set(joints)) != len(joints):
             raise doc.error(f"{where}.joints", "a node is listed twice")
+        self._joint_lists[skin] = joints
         return joints
 
-    def _skinned_meshes(self, skin: int) -> list[tuple[int, int]]:
-        """(node, mesh) of every node that draws a mesh with this skin."""
-        doc, found = self.doc, []
-        for index, spec in enumerate(doc.items("nodes")):
-            where = f"nodes[{index}]"
-            if doc.index(spec, "skin", "skins", where, None) == skin and "mesh" in spec:
-                found.append((index, doc.index(spec, "mesh", "meshes", where)))
-        return found
+    def _mesh_nodes(self) -> list[tuple[int, int, int | None]]:
+        """(node, mesh, skin or None) of every node that draws a mesh, in node order:
+        one pass over the nodes, kept."""
+        if self._mesh_node_list is None:
+            doc, found = self.doc, []
+            for index, spec in enumerate(doc.items("nodes")):
+                where = f"nodes[{index}]"
+                skin = doc.index(spec, "skin", "skins", where, None)
+                if "mesh" in spec:
+                    found.append((index, doc.index(spec, "mesh", "meshes", where), skin))
+            self._mesh_node_list = found
+        return self._mesh_node_list
+
+    def _scene_parts(self) -> list[tuple[int, int, int | None]]:
+        """The mesh nodes of the scene shown: ``scene``, else scene 0, else every root's
+        tree (spec 3.5.1), in node order."""
+        doc = self.doc
+        scenes = doc.items("scenes")
+        if scenes:
+            scene = doc.index(doc.json, "scene", "scenes", "", 0)
+            where = f"scenes[{scene}]"
+            roots = doc.get(scenes[scene], "nodes", list, where, [])
+            for k, root in enumerate(roots):
+                if isinstance(root, bool) or not isinstance(root, int):
+                    raise doc.error(f"{where}.nodes[{k}]", f"{root!r:.40} is not a node index")
+                if not 0 <= root < len(self.nodes):
+                    raise doc.error(f"{where}.nodes[{k}]", f"{root} is not a node index")
+        else:
+            roots = [n for n, node in enumerate(self.nodes) if node.parent == -1]
+        children: list[list[int]] = [[] for _ in self.nodes]
+        for n, node in enumerate(self.nodes):
+            if node.parent != -1:
+                children[node.parent].append(n)
+        shown = np.zeros(len(self.nodes), bool)
+        stack = list(roots)
+        while stack:
+            n = stack.pop()
+            if not shown[n]:
+                shown[n] = True
+                stack.extend(children[n])
+        return [part for part in self._mesh_nodes() if shown[part[0]]]
 
     def _primitives(self, mesh: int) -> list[dict]:
         where = f"meshes[{mesh}]"
@@ -214,106 +266,62 @@ class _Reader:
         return total
 
     def rig(self, skin: int | None) -> Rig:
+        """Skin ``skin``'s mesh nodes, or (None) every mesh node of the scene."""
         doc = self.doc
-        skins = self.skins()
         if skin is None:
-            skin = max(skins, key=lambda s: s.num_vertices).index  # the first of equals
-        elif not 0 <= skin < len(skins):
-            raise doc.error(None, f"there is no skin {skin}: the file has {len(skins)}")
-        meshes = self._skinned_meshes(skin)
-        if not meshes:
-            raise doc.error(f"skins[{skin}]", "no mesh node uses this skin")
-        joints = self._joints(skin)
-        skeleton, nodes = self._skeleton(joints, skin)
-        mesh, weights = self._mesh(meshes, len(joints), len(nodes))
-        ibms = self._inverse_bind_matrices(skin, joints, skeleton)
-        name = doc.path.stem
-        try:
-            rig = Rig(skeleton, mesh, weights, name, inverse_bind_matrices=ibms)
-        except ValueError as error:
-            raise doc.error(f"skins[{skin}]", str(error)) from None
-        rig.source_nodes = tuple(nodes)
-        rig.morph_targets = self.morph_targets
-        return rig
+            parts = self._scene_parts()
+            if not parts:
+                raise doc.error(None, "the scene has no mesh node: there is nothing to show")
+        else:
+            count = len(doc.items("skins"))
+            if not 0 <= skin < count:
+                raise doc.error(None, f"there is no skin {skin}: the file has {count}")
+            parts = [part for part in self._mesh_nodes() if part[2] == skin]
+            if not parts:
+                raise doc.error(f"skins[{skin}]", "no mesh node uses this skin")
+        read = [self._part(node, mesh, skin) for node, mesh, skin in parts]
+        return _SceneRig(self, read).rig()
 
-    def _skeleton(self, joints: list[int], skin: int) -> tuple[Skeleton, list[int]]:
-        """The skin's joints, then their non-joint ancestors; and the node of each."""
-        nodes = list(joints)
-        included = set(nodes)
-        for joint in joints:
-            parent = self.nodes[joint].parent
-            while parent != -1 and parent not in included:
-                nodes.append(parent)
-                included.add(parent)
-                parent = self.nodes[parent].parent
-        roots = [n for n in nodes if self.nodes[n].parent == -1]
-        if len(roots) > 1:
-            raise self.doc.error(
-                f"skins[{skin}].joints", f"the joints have no common root (nodes {roots})"
-            )
-        position = {node: k for k, node in enumerate(nodes)}
-        parents = [position.get(self.nodes[n].parent, -1) for n in nodes]
-        specs = self.doc.items("nodes")
-        names = []
-        for node in nodes:
-            name = specs[node].get("name")
-            names.append(name if isinstance(name, str) and name else f"node {node}")
-        skeleton = Skeleton(
-            np.array([self.nodes[n].translation for n in nodes]),
-            parents,
-            _unique(names),
-            rest_rotations=np.array([self.nodes[n].rotation for n in nodes]),
-            rest_scales=np.array([self.nodes[n].scale for n in nodes]),
-            is_joint=[k < len(joints) for k in range(len(nodes))],
-        )
-        return skeleton, nodes
-
-    def _mesh(self, meshes: list[tuple[int, int]], num_joints: int, num_columns: int):
-        points, faces, parts, joint_lists, weight_lists = [], [], [], [], []
-        morphs: list[MorphTargets] = []
+    def _part(self, node: int, mesh: int, skin: int | None) -> _ReadPart:
+        """One mesh node's primitives merged: points (default morph weights in), local
+        faces, primitive runs, per-vertex influences and morph offsets."""
+        mesh_spec = self.doc.items("meshes")[mesh]
+        mesh_name = mesh_spec.get("name") if isinstance(mesh_spec.get("name"), str) else None
+        num_joints = len(self._joints(skin)) if skin is not None else 1
+        points, faces, runs, joint_lists, weight_lists, node_deltas = [], [], [], [], [], []
         vertex_count = face_count = 0
-        for node, mesh in meshes:
-            mesh_spec = self.doc.items("meshes")[mesh]
-            mesh_name = mesh_spec.get("name") if isinstance(mesh_spec.get("name"), str) else None
-            node_start, node_deltas = vertex_count, []
-            for k, primitive in enumerate(self._primitives(mesh)):
-                where = f"meshes[{mesh}].primitives[{k}]"
-                position, deltas = self._positions(primitive, where, node, mesh)
-                if k and len(deltas) != len(node_deltas[0][1]):
-                    raise self.doc.error(
-                        f"{where}.targets", "every primitive of a mesh needs the same targets"
-                    )
-                node_deltas.append((len(position), deltas))
-                triangles = self._triangles(primitive, where, len(position))
-                joints, weights = self._influences(primitive, where, len(position), num_joints)
-                points.append(position)
-                faces.append(triangles + vertex_count if vertex_count else triangles)
-                joint_lists.append(joints)
-                weight_lists.append(weights)
-                name = f"{mesh_name or f'mesh {mesh}'}/{k}"
-                parts.append(
-                    MeshPart(
-                        name,
-                        vertex_count,
-                        vertex_count + len(position),
-                        face_count,
-                        face_count + len(triangles),
-                    )
+        for k, primitive in enumerate(self._primitives(mesh)):
+            where = f"meshes[{mesh}].primitives[{k}]"
+            position, deltas = self._positions(primitive, where, node, mesh)
+            if k and len(deltas) != len(node_deltas[0][1]):
+                raise self.doc.error(
+                    f"{where}.targets", "every primitive of a mesh needs the same targets"
                 )
-                vertex_count += len(position)
-                face_count += len(triangles)
-            morph = self._morph_targets(node, mesh, node_start, node_deltas)
-            if morph is not None:
-                morphs.append(morph)
-        self.morph_targets = tuple(morphs)
+            node_deltas.append((len(position), deltas))
+            triangles = self._triangles(primitive, where, len(position))
+            if skin is None:
+                joints = np.zeros((len(position), 1), np.uint8)
+                weights = np.ones((len(position), 1), np.float32)
+            else:
+                joints, weights = self._influences(primitive, where, len(position), num_joints)
+            points.append(position)
+            faces.append(triangles + vertex_count if vertex_count else triangles)
+            joint_lists.append(joints)
+            weight_lists.append(weights)
+            runs.append((f"{mesh_name or f'mesh {mesh}'}/{k}", len(position), len(triangles)))
+            vertex_count += len(position)
+            face_count += len(triangles)
         width = max(j.shape[1] for j in joint_lists)  # primitives may have fewer sets
-        influences = Influences(
+        return _ReadPart(
+            node,
+            skin,
+            _joined(points),
+            _joined(faces),
+            runs,
             _joined([_padded(j, width) for j in joint_lists]),
             _joined([_padded(w, width) for w in weight_lists]),
-            num_columns,
+            self._morph_targets(node, mesh, 0, node_deltas),
         )
-        # Fresh arrays of ours (decoded, offset or joined): the Mesh may keep them.
-        return Mesh(_joined(points), _joined(faces), parts, copy=False), influences
 
     def _positions(
         self, primitive: dict, where: str, node: int, mesh: int
@@ -460,31 +468,211 @@ class _Reader:
             raise doc.error(f"{where}.attributes", "weights must be finite and non-negative")
         return joints, weights
 
-    def _inverse_bind_matrices(self, skin: int, joints: list[int], skeleton: Skeleton):
+    def _skin_ibms(self, skin: int) -> np.ndarray:
+        """Skin ``skin``'s (K, 4, 4) inverse bind matrices (identity when absent)."""
         doc, where = self.doc, f"skins[{skin}]"
         spec = doc.items("skins")[skin]
-        # Non-joint ancestors carry no weight: the inverse of their rest transform keeps
-        # them at rest, as for any rig without given bind matrices.
-        rest = skeleton.rest_world_transforms
-        ibms = np.linalg.inv(rest) if np.any(skeleton.rest_scales != 1) else rigid_inverse(rest)
-        if "inverseBindMatrices" in spec:
-            accessor = doc.index(spec, "inverseBindMatrices", "accessors", where)
-            given = doc.accessor(accessor)
-            if given.shape[1:] != (4, 4) or len(given) < len(joints):
-                raise doc.error(
-                    f"{where}.inverseBindMatrices",
-                    f"expected {len(joints)} MAT4, got {len(given)} of shape {given.shape[1:]}",
-                )
-            ibms[: len(joints)] = given[: len(joints)]
-            bottom = ibms[: len(joints), 3]
-            if not np.allclose(bottom, [0.0, 0.0, 0.0, 1.0], atol=1e-6):
-                raise doc.error(f"{where}.inverseBindMatrices", "last rows must be 0 0 0 1")
-            ibms[: len(joints), 3] = [0.0, 0.0, 0.0, 1.0]
-        else:
-            ibms[: len(joints)] = np.eye(4)  # the spec's default
+        count = len(self._joints(skin))
+        if "inverseBindMatrices" not in spec:
+            return np.repeat(np.eye(4)[None], count, axis=0)  # the spec's default
+        accessor = doc.index(spec, "inverseBindMatrices", "accessors", where)
+        given = doc.accessor(accessor)
+        if given.shape[1:] != (4, 4) or len(given) < count:
+            raise doc.error(
+                f"{where}.inverseBindMatrices",
+                f"expected {count} MAT4, got {len(given)} of shape {given.shape[1:]}",
+            )
+        ibms = np.array(given[:count], dtype=np.float64)
+        if not np.allclose(ibms[:, 3], [0.0, 0.0, 0.0, 1.0], atol=1e-6):
+            raise doc.error(f"{where}.inverseBindMatrices", "last rows must be 0 0 0 1")
+        ibms[:, 3] = [0.0, 0.0, 0.0, 1.0]
         if not np.all(np.isfinite(ibms)):
             raise doc.error(f"{where}.inverseBindMatrices", "must be finite")
+        if np.any(np.abs(np.linalg.det(ibms[:, :3, :3])) < 1e-30):
+            raise doc.error(f"{where}.inverseBindMatrices", "a matrix is singular")
         return ibms
+
+    def node_name(self, node: int) -> str:
+        name = self.doc.items("nodes")[node].get("name")
+        return name if isinstance(name, str) and name else f"node {node}"
+
+
+@dataclass
+class _ReadPart:
+    """One mesh node as read: (n, 3) points, (T, 3) faces of its own, primitive runs
+    (name, vertices, faces), (n, K) joint indices into its skin's list (rigid: all 0)
+    and weights, and its morph targets (from vertex 0) or None."""
+
+    node: int
+    skin: int | None
+    points: np.ndarray
+    faces: np.ndarray
+    runs: list[tuple[str, int, int]]
+    joints: np.ndarray
+    weights: np.ndarray
+    morph: MorphTargets | None
+
+
+class _SceneRig:
+    """The rig of some mesh nodes: the skeleton of every node they bind (skins' joints
+    in skin order, rigid parts' nodes, then their ancestors; binding nodes after, and a
+    node "scene" above several roots), their points moved by ``gltf_scene.bind``."""
+
+    def __init__(self, reader: _Reader, parts: list[_ReadPart]) -> None:
+        self.reader, self.parts = reader, parts
+
+    def rig(self) -> Rig:
+        reader, parts = self.reader, self.parts
+        nodes, position = self._file_nodes()
+        names = [reader.node_name(n) for n in nodes]
+        file_nodes = reader.nodes
+        parents = [position.get(file_nodes[n].parent, -1) for n in nodes]
+        trs = [
+            [file_nodes[n].translation for n in nodes],
+            [file_nodes[n].rotation for n in nodes],
+            [file_nodes[n].scale for n in nodes],
+        ]
+        is_joint = [self._is_joint(n) for n in nodes]
+        source = list(nodes)
+        if parents.count(-1) > 1:  # a static mesh beside the armature: one root above
+            parents = [len(nodes) if p == -1 else p for p in parents]
+            self._append(names, parents, trs, is_joint, source, "scene", -1)
+        rest = self._skeleton(names, parents, trs, is_joint).rest_world_transforms
+        first_binding = len(source)
+        bound = gltf_scene.bind(
+            [self._binding(part, rest, position) for part in parts], position, first_binding
+        )
+        for column, _ibm, s in bound.binding_nodes:
+            skin = parts[s].skin
+            self._append(
+                names, parents, trs, is_joint, source, f"{names[column]} (skin {skin})", column
+            )
+        skeleton = self._skeleton(names, parents, trs, is_joint)
+        ibms = _inverse_rest(skeleton)
+        for column, ibm in bound.references.items():
+            ibms[column] = ibm
+        for k, (_column, ibm, _s) in enumerate(bound.binding_nodes):
+            ibms[first_binding + k] = ibm
+        ibms[:, 3] = [0.0, 0.0, 0.0, 1.0]
+        mesh, influences, morphs = self._mesh(bound, skeleton.num_joints)
+        try:
+            rig = Rig(skeleton, mesh, influences, reader.doc.path.stem, inverse_bind_matrices=ibms)
+        except ValueError as error:
+            raise reader.doc.error(None, str(error)) from None
+        rig.source_nodes = tuple(source)
+        rig.morph_targets = morphs
+        return rig
+
+    def _file_nodes(self) -> tuple[list[int], dict[int, int]]:
+        """The file nodes of the skeleton, in order, and each one's position."""
+        reader, nodes, position = self.reader, [], {}
+
+        def add(node: int) -> None:
+            if node not in position:
+                position[node] = len(nodes)
+                nodes.append(node)
+
+        skins = dict.fromkeys(part.skin for part in self.parts if part.skin is not None)
+        for skin in skins:
+            for joint in reader._joints(skin):
+                add(joint)
+        self.joints = set(nodes)
+        for part in self.parts:
+            if part.skin is None:
+                add(part.node)
+        for node in list(nodes):
+            parent = reader.nodes[node].parent
+            while parent != -1 and parent not in position:
+                add(parent)
+                parent = reader.nodes[parent].parent
+        return nodes, position
+
+    def _is_joint(self, node: int) -> bool:
+        return node in self.joints
+
+    @staticmethod
+    def _append(names, parents, trs, is_joint, source, name: str, parent: int) -> None:
+        """A node of ours (not the file's): identity local transform under ``parent``."""
+        names.append(name)
+        parents.append(parent)
+        for values, identity in zip(trs, ([0.0] * 3, [0.0, 0.0, 0.0, 1.0], [1.0] * 3)):
+            values.append(np.array(identity))
+        is_joint.append(False)
+        source.append(-1)
+
+    @staticmethod
+    def _skeleton(names, parents, trs, is_joint) -> Skeleton:
+        translations, rotations, scales = (np.array(values) for values in trs)
+        return Skeleton(
+            translations,
+            parents,
+            _unique(list(names)),
+            rest_rotations=rotations,
+            rest_scales=scales,
+            is_joint=is_joint,
+        )
+
+    def _binding(self, part: _ReadPart, rest: np.ndarray, position: dict) -> gltf_scene.Part:
+        """What ``gltf_scene.bind`` needs of a part: a rigid one is a one-joint skin with
+        the identity IBM, whose points move first to their node's rest world place."""
+        if part.skin is None:
+            joints, ibms, default = [part.node], np.eye(4)[None], rest[position[part.node]]
+        else:
+            joints, ibms, default = self.reader._joints(part.skin), None, np.eye(4)
+            ibms = self.reader._skin_ibms(part.skin)
+        weighted = np.unique(part.joints[part.weights != 0])
+        extent = float(np.sqrt(np.max(np.einsum("ij,ij->i", part.points, part.points), initial=0)))
+        return gltf_scene.Part(part.node, part.skin, joints, ibms, weighted, extent, default)
+
+    def _mesh(self, bound: gltf_scene.Bindings, num_columns: int):
+        """The parts' points moved, faces and runs offset, weights on their columns."""
+        points, faces, runs, joint_lists, weight_lists, morphs = [], [], [], [], [], []
+        vertex_count = face_count = 0
+        for part, move, columns in zip(self.parts, bound.moves, bound.columns, strict=True):
+            moved = part.points
+            if not np.array_equal(move, np.eye(4)):
+                moved = part.points @ move[:3, :3].T + move[:3, 3]
+            points.append(moved)
+            faces.append(part.faces + vertex_count if vertex_count else part.faces)
+            # A zero weight may name any joint (padding): clipped, it names a real one.
+            joint_lists.append(columns[np.minimum(part.joints, len(columns) - 1)])
+            weight_lists.append(part.weights)
+            if part.morph is not None:
+                deltas = part.morph.deltas
+                if not np.array_equal(move[:3, :3], np.eye(3)):
+                    deltas = (deltas @ move[:3, :3].T).astype(np.float32)
+                morphs.append(
+                    replace(
+                        part.morph,
+                        start=vertex_count,
+                        stop=vertex_count + len(moved),
+                        deltas=deltas,
+                    )
+                )
+            start, face_start = vertex_count, face_count
+            for name, count, triangles in part.runs:
+                runs.append(
+                    MeshPart(name, start, start + count, face_start, face_start + triangles)
+                )
+                start, face_start = start + count, face_start + triangles
+            vertex_count += len(moved)
+            face_count += len(part.faces)
+        width = max(j.shape[1] for j in joint_lists)
+        influences = Influences(
+            _joined([_padded(j, width) for j in joint_lists]),
+            _joined([_padded(w, width) for w in weight_lists]),
+            num_columns,
+        )
+        # Fresh arrays of ours (decoded, offset or joined): the Mesh may keep them.
+        mesh = Mesh(_joined(points), _joined(faces), runs, copy=False)
+        return mesh, influences, tuple(morphs)
+
+
+def _inverse_rest(skeleton: Skeleton) -> np.ndarray:
+    """(J, 4, 4) inverses of the rest world transforms: a node no part weights stays at
+    rest, as for any rig without given bind matrices."""
+    rest = skeleton.rest_world_transforms
+    return np.linalg.inv(rest) if np.any(skeleton.rest_scales != 1) else rigid_inverse(rest)
 
 
 def _joined(arrays: list[np.ndarray]) -> np.ndarray:
