@@ -74,8 +74,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--skin",
         type=_skin_index,
         metavar="K",
-        help="which skin of a glTF file holding several, by index from 0 (default: the "
-        "window asks; batch mode takes the one with the most skinned vertices)",
+        help="open only skin K of a glTF file, by index from 0 (default: the whole scene, "
+        "every mesh node; the window asks when the file holds several skins)",
     )
     parser.add_argument("--pose", metavar="POSE.json", help="pose file to apply")
     parser.add_argument("--screenshot", metavar="OUT.png", help="render an image and exit")

@@ -253,16 +253,19 @@ class MainWindow(QtWidgets.QMainWindow):
     def open_rig(self, path: str | os.PathLike, skin: int | None = None) -> bool:
         """Load and show a rig: a base path or any of a 6.837 rig's three files, or a
         .gltf / .glb file. ``skin`` picks one of a glTF file's skins by index; left None,
-        a file with several asks which (cancelling keeps the current rig).
+        a file with several asks: the whole scene or which skin (cancelling keeps the
+        current rig); with one or none, the whole scene opens.
 
         On failure, show why in a message box and keep the current rig unchanged.
         """
         try:
             found = rig_source.skins(path)
-            if skin is None and len(found) > 1:
-                skin = self.choose_skin(path, found)
-                if skin is None:
+            several = len(rig_source.file_skins(found)) > 1
+            if skin is None and several:
+                chosen = self.choose_skin(path, found)
+                if chosen is None:
                     return False
+                skin = chosen.index  # None: the whole scene
             elif skin is not None:
                 rig_source.check_skin(path, skin, found)
             rig = rig_source.load(path, skin)
@@ -291,7 +294,7 @@ class MainWindow(QtWidgets.QMainWindow):
             return False
         # The skin is part of the document's name only where there was a choice, so a
         # one-skin file is one document however it was opened.
-        self.document.begin(Path(path), skin if len(found) > 1 else None)
+        self.document.begin(Path(path), skin if several else None)
         self.preferences.add_recent_model(str(path))
         self._show_weights_report()
         opened = f"Opened {rig.name}: {rig.num_joints} joints, {rig.num_vertices} vertices"
@@ -315,20 +318,22 @@ class MainWindow(QtWidgets.QMainWindow):
             return ""
         return f"; {len(clips)} animation{'s' if len(clips) != 1 else ''}"
 
-    def choose_skin(self, path: str | os.PathLike, found: list) -> int | None:
-        """Ask which of a file's skins to open; its index, or None if cancelled."""
+    def choose_skin(self, path: str | os.PathLike, found: list):
+        """Ask what of a file to open: the whole scene or one of its skins. The chosen
+        ``GltfSkin`` (index None: the whole scene), or None if cancelled."""
         labels = rig_source.skin_labels(found)
+        count = len(rig_source.file_skins(found))
         text, ok = QtWidgets.QInputDialog.getItem(
             self,
             "Choose a skin",
-            f"{Path(path).name} holds {len(found)} skins. Open which one?",
+            f"{Path(path).name} holds {count} skins. Open the whole scene or one skin?",
             labels,
             rig_source.default_skin(found),
             False,
         )
         if not ok or text not in labels:
             return None
-        return found[labels.index(text)].index
+        return found[labels.index(text)]
 
     def fill_recent_menu(self, menu: QtWidgets.QMenu) -> None:
         """File → Open Recent, filled as it opens."""

@@ -324,6 +324,7 @@ def test_several_primitives_and_mesh_nodes_merge_with_their_parts(tmp_path):
     primitive = doc["meshes"][0]["primitives"][0]
     doc["meshes"][0]["primitives"].append(copy.deepcopy(primitive))
     doc["nodes"].append({"name": "second", "mesh": 0, "skin": 0})
+    doc["scenes"][0]["nodes"].append(len(doc["nodes"]) - 1)
     path = write(tmp_path, builder)
     rig = load_rig(path)
     assert rig.num_vertices == 4 * 8
@@ -423,6 +424,7 @@ def test_several_skins_default_to_the_largest(tmp_path):
     path = write(tmp_path, builder)
     skins = gltf_skins(path)
     assert [(s.index, s.name, s.num_joints, s.num_vertices) for s in skins] == [
+        (None, "the whole scene", 3, 8),  # node "small" is not in the scene
         (0, "little", 1, 3),
         (1, "skin 1", 3, 8),
     ]
@@ -475,7 +477,9 @@ def broken(tmp_path: Path, change) -> Path:
             lambda d: d.update(extensionsRequired=["KHR_draco_mesh_compression"]),
             r"extensionsRequired\[0\]: the extension 'KHR_draco_mesh_compression' is not supported",
         ),
-        (lambda d: d.pop("skins"), "the file has no skin"),
+        (lambda d: d.pop("skins"), r"nodes\[0\]\.skin: 0 is not an index of skins"),
+        (lambda d: d["scenes"][0].update(nodes=[1]), "the scene has no mesh node"),
+        (lambda d: d["scenes"][0].update(nodes=[9]), r"scenes\[0\]\.nodes\[0\]: 9 is not a node"),
         (
             lambda d: d["buffers"][0].update(uri="../secret.bin"),
             r"buffers\[0\]\.uri: '../secret.bin' leads outside",
@@ -512,10 +516,6 @@ def broken(tmp_path: Path, change) -> Path:
         (
             lambda d: d["nodes"][0].update(children=[2]),
             r"nodes\[1\]\.children\[0\]: node 2 already has parent 0",
-        ),
-        (
-            lambda d: d["nodes"][1].update(children=[]),
-            r"skins\[0\]\.joints: the joints have no common root",
         ),
         (
             lambda d: d["skins"][0].update(joints=[1, 2, 2]),

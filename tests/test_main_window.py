@@ -643,16 +643,23 @@ def test_a_file_with_several_skins_asks_which(make_window, two_skins, choose):
     assert window.open_rig(two_skins)
     [(title, label, items, current, editable)] = choose.asked
     assert "skin" in title.lower() and "Twins.gltf" in label and "2 skins" in label
-    assert items == ["Left — 2 joints, 4 vertices", "Right — 3 joints, 6 vertices"]
-    assert current == 1, "the reader's default (most vertices) is offered first"
+    assert items == [
+        "the whole scene — 5 joints, 10 vertices",
+        "Left — 2 joints, 4 vertices",
+        "Right — 3 joints, 6 vertices",
+    ]
+    assert current == 0, "the reader's default (the whole scene) is offered first"
     assert editable is False
     rig = window.state.rig
     assert rig.skeleton.names[:2] == ("left_hip", "left_knee") and rig.num_vertices == 4
     assert window.rig_skin == 0
     np.testing.assert_array_equal(window.viewport.mesh.points, rig.skin(window.state.pose))
-    choose.answer = items[1]
+    choose.answer = items[2]
     assert window.open_rig(two_skins)
     assert window.state.rig.num_vertices == 6 and window.rig_skin == 1
+    choose.answer = items[0]
+    assert window.open_rig(two_skins)
+    assert window.state.rig.num_vertices == 10 and window.rig_skin is None
 
 
 def test_cancelling_the_skin_chooser_keeps_the_rig(make_window, models_dir, two_skins, choose):

@@ -1,13 +1,22 @@
 """Skinned glTF 2.0 rigs (.gltf and .glb) as Rigs, as the specification defines them.
 
-- The skeleton holds the skin's joints, in the skin's order (so weight column j is
-  ``skin.joints[j]``), then every non-joint ancestor up to the scene root: the joints'
-  world transforms include them (glTF issue #1784). Those carry no weight and are
-  marked ``is_joint = False``.
-- The skinned mesh node's own transform is ignored (spec 3.7.3); every mesh node
-  bound to the skin, and each of its primitives, is merged into one Mesh whose
-  ``parts`` remember them. Strips and fans become triangles; points and lines add
-  their vertices (skinned and coloured like any) but no faces.
+- By default the rig is the whole scene (``scene``, else scene 0, else every root):
+  every mesh node, skinned by its own skin or, without one, rigidly with its node
+  (weight 1 on that node: world = G_node v). ``skin=K`` reads only skin K's meshes.
+- The skeleton holds the skins' joints, the first skin's in its order (so weight
+  column j is ``skins[K].joints[j]`` when one skin is read), the rigid parts' nodes,
+  then every ancestor up to the scene root: the joints' world transforms include
+  them (glTF issue #1784). All but the skins' joints are marked ``is_joint = False``
+  (a rigid part's node carries the part's weight). Several roots (a static mesh
+  beside the armature) get one node of ours above them, "scene".
+- Each skin keeps its own inverse bind matrices: ``gltf_scene.bind`` moves a skin's
+  points where its matrices differ from the rig's by one offset, or gives it binding
+  nodes (children of the joints, named "j1 (skin 2)") where they differ joint by joint.
+  ``rig.source_nodes`` is -1 for those nodes of ours.
+- The skinned mesh node's own transform is ignored (spec 3.7.3); every mesh node and
+  each of its primitives is merged into one Mesh whose ``parts`` remember them.
+  Strips and fans become triangles; points and lines add their vertices (skinned and
+  coloured like any) but no faces.
 - Default morph weights (the node's, else the mesh's) are applied before skinning; the
   targets' offsets stay on the rig (``rig.morph_targets``) for animated weights.
 - Skinning is ``sum_j w_j * G_joint_j * IBM_j * v``: G from the node graph, the IBMs from
@@ -43,21 +52,25 @@ FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 @dataclass(frozen=True)
 class GltfSkin:
-    """One skin of a file: its index, name, joint count and skinned vertex count."""
+    """One skin of a file: its index (None: the whole scene), name, joint count and
+    skinned vertex count."""
 
-    index: int
+    index: int | None
     name: str
     num_joints: int
     num_vertices: int
 
 
 def gltf_skins(path: str | os.PathLike) -> list[GltfSkin]:
-    """The skins in a .gltf or .glb, for choosing one. Raises RigFormatError."""
+    """What a .gltf or .glb offers to open: first the whole scene (index None: every
+    mesh node, its joints and rigid parts' nodes counted), then each skin. Raises
+    RigFormatError."""
     return _Reader(GltfDocument(path)).skins()
 
 
 def read_gltf(path: str | os.PathLike, skin: int | None = None) -> Rig:
-    """The rig of skin ``skin`` (default: the one with the most skinned vertices).
+    """The rig of skin ``skin``'s meshes, or by default of the whole scene: every mesh
+    node, skinned or rigid (see the module's notes).
 
     Raises RigFormatError naming the file and the JSON location at fault.
     """
@@ -85,6 +98,7 @@ class _Reader:
                 )
         self.quantized = "KHR_mesh_quantization" in required
         self.nodes = self._nodes()
+        self.node_specs = doc.items("nodes")
         self._joint_lists: dict[int, list[int]] = {}
         self._mesh_node_list: list[tuple[int, int, int | None]] | None = None
 
@@ -211,7 +225,7 @@ class _Reader:
         one pass over the nodes, kept."""
         if self._mesh_node_list is None:
             doc, found = self.doc, []
-            for index, spec in enumerate(doc.items("nodes")):
+            for index, spec in enumerate(self.node_specs):
                 where = f"nodes[{index}]"
                 skin = doc.index(spec, "skin", "skins", where, None)
                 if "mesh" in spec:
@@ -379,7 +393,7 @@ class _Reader:
 
     def _morph_weights(self, node: int, mesh: int, count: int) -> np.ndarray:
         for spec, where in (
-            (self.doc.items("nodes")[node], f"nodes[{node}]"),
+            (self.node_specs[node], f"nodes[{node}]"),
             (self.doc.items("meshes")[mesh], f"meshes[{mesh}]"),
         ):
             if "weights" in spec:
@@ -493,7 +507,7 @@ class _Reader:
         return ibms
 
     def node_name(self, node: int) -> str:
-        name = self.doc.items("nodes")[node].get("name")
+        name = self.node_specs[node].get("name")
         return name if isinstance(name, str) and name else f"node {node}"
 
 
