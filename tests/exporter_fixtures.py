@@ -232,9 +232,7 @@ def rigid_parts(path: Path) -> Path:
          "translation": [0.5, 0.2, 0]},
         parent=2,
     )  # fmt: skip
-    belt = _node(
-        builder, {"name": "Belt", "mesh": _mesh(builder, "Belt", *_box(0.6))}, parent=0
-    )
+    belt = _node(builder, {"name": "Belt", "mesh": _mesh(builder, "Belt", *_box(0.6))}, parent=0)
     pedestal = _node(
         builder,
         {"name": "Pedestal", "mesh": _mesh(builder, "Pedestal", *_box(1.0)),

@@ -354,6 +354,8 @@ class SceneReference:
         kind = sampler.get("interpolation", "LINEAR")
         per_key = 3 if kind == "CUBICSPLINE" else 1
         keys = output.reshape(len(times), per_key, -1)
+        if path == "rotation" and kind != "CUBICSPLINE":  # unit quaternions, as the
+            keys = keys / np.linalg.norm(keys, axis=-1, keepdims=True)  # spec says
         t = min(max(t, times[0]), times[-1])
         k = max(i for i in range(len(times)) if times[i] <= t)
         if kind == "STEP" or k == len(times) - 1:
@@ -429,7 +431,7 @@ def _slerp(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
     dot = float(np.dot(a, b))
     if dot < 0:
         b, dot = -b, -dot
-    if dot > 0.9995:
-        return (1 - s) * a + s * b
-    angle = math.acos(dot)
+    angle = math.acos(min(dot, 1.0))
+    if math.sin(angle) < 1e-9:  # the same rotation
+        return a
     return (math.sin((1 - s) * angle) * a + math.sin(s * angle) * b) / math.sin(angle)

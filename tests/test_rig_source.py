@@ -50,7 +50,9 @@ def test_the_default_is_the_first_skin_with_the_most_vertices():
 
 def test_check_skin_names_the_file_and_the_choices(tmp_path):
     skins = [GltfSkin(0, "a", 2, 10), GltfSkin(1, "b", 3, 40)]
-    rig_source.check_skin(tmp_path / "x.gltf", 1, [GltfSkin(None, "the whole scene", 5, 50), *skins])
+    rig_source.check_skin(
+        tmp_path / "x.gltf", 1, [GltfSkin(None, "the whole scene", 5, 50), *skins]
+    )
     with pytest.raises(RigFormatError, match=r"x\.gltf: no skin 2: .* 2 skins \(indices 0\.\.1\)"):
         rig_source.check_skin(tmp_path / "x.gltf", 2, skins)
     rig_source.check_skin(tmp_path / "Model1", 0, [])  # a 6.837 rig has the one skin 0

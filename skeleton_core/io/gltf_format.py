@@ -182,7 +182,7 @@ class _Reader:
         meshes and primitives."""
         doc = self.doc
         by_skin: dict[int | None, list[int]] = {}
-        for node, mesh, skin in self._mesh_nodes():
+        for _node, mesh, skin in self._mesh_nodes():
             by_skin.setdefault(skin, []).append(mesh)
         scene = self._scene_parts()
         if not scene:
@@ -609,7 +609,7 @@ class _SceneRig:
         """A node of ours (not the file's): identity local transform under ``parent``."""
         names.append(name)
         parents.append(parent)
-        for values, identity in zip(trs, ([0.0] * 3, [0.0, 0.0, 0.0, 1.0], [1.0] * 3)):
+        for values, identity in zip(trs, ([0.0] * 3, [0.0, 0.0, 0.0, 1.0], [1.0] * 3), strict=True):
             values.append(np.array(identity))
         is_joint.append(False)
         source.append(-1)
