@@ -13,6 +13,13 @@ from app.state import ViewerState
 
 JOINT_ROLE = QtCore.Qt.ItemDataRole.UserRole
 NOT_A_JOINT_TIP = "not a joint of the skin: moves its children, has no weights"
+# A non-joint node with weight: a glTF mesh node whose part moves rigidly with it, or a
+# binding node of ours ("j1 (skin 2)") holding one skin's own bind matrix of its parent.
+RIGID_PART_TIP = "not a joint of a skin: a mesh part moves rigidly with it (weight 1)"
+BINDING_TIP = (
+    "not a file node: moves exactly with its parent joint, binding one skin's vertices "
+    "with that skin's own bind matrix"
+)
 
 
 class JointTree(QtWidgets.QTreeWidget):
@@ -55,11 +62,18 @@ class JointTree(QtWidgets.QTreeWidget):
             if not skeleton.is_joint[joint]:
                 for column in (0, 1):
                     item.setForeground(column, greyed)
-                    item.setToolTip(column, NOT_A_JOINT_TIP)
+                    item.setToolTip(column, self._not_a_joint_tip(joint))
             self._items[joint] = item
         self.expandAll()
         self.blockSignals(False)
         self._show_selection(self.state.selected_joint)
+
+    def _not_a_joint_tip(self, joint: int) -> str:
+        rig = self.state.rig
+        if not rig.weighted_joints[joint]:
+            return NOT_A_JOINT_TIP
+        sources = rig.source_nodes
+        return BINDING_TIP if sources is not None and sources[joint] < 0 else RIGID_PART_TIP
 
     def _show_selection(self, joint: int) -> None:
         if 0 <= joint < len(self._items) and self.currentItem() is not self._items[joint]:

@@ -297,7 +297,7 @@ def test_skin_errors_name_the_flag_and_the_choices(capsys, model, tmp_path):
 
 def test_skin_picks_one_of_several_in_batch_mode(capsys, tmp_path):
     twins = write_two_skin_gltf(tmp_path / "Twins.gltf")
-    for skin, vertices in ((None, 6), (0, 4), (1, 6)):
+    for skin, vertices in ((None, 10), (0, 4), (1, 6)):  # default: the whole scene
         out = tmp_path / f"skin-{skin}.obj"
         flags = [] if skin is None else ["--skin", skin]
         assert shoot(capsys, twins, *flags, "--export", out) == (0, "", "")

@@ -479,14 +479,16 @@ def test_non_joint_nodes_are_plain_nodes(tmp_path):
     np.testing.assert_array_equal(glb.weights(), np.asarray(rig.weights)[:, 1:])
 
 
-def test_weight_on_a_non_joint_node_is_refused(tmp_path):
+def test_weight_on_a_non_joint_node_makes_it_a_skin_joint(tmp_path):
     rig = carrier_rig()
     weights = np.asarray(rig.weights).copy()
-    weights[2] = [0.5, 0.25, 0.25]
-    bad = Rig(rig.skeleton, rig.mesh, weights)
-    with pytest.raises(ValueError, match=r"vertex 2 .*'carrier'.* not a joint"):
-        write_glb(tmp_path / "rig.glb", bad, normalize_weights=False)
-    assert not any(tmp_path.iterdir())
+    weights[2] = [0.5, 0.25, 0.25]  # as a glTF rigid part's node has
+    weighted = Rig(rig.skeleton, rig.mesh, weights)
+    pose = np.array([[0.3, 0.0, 0.2], [0.0, 0.5, 0.0], [0.2, 0.0, -0.4]])
+    write_glb(tmp_path / "rig.glb", weighted, pose, normalize_weights=False)
+    glb = read_back(tmp_path / "rig.glb")
+    assert glb.gltf.skins[0].joints == [0, 1, 2]
+    assert_skins_like(glb, weighted, pose)
 
 
 @pytest.mark.parametrize(("count", "kind"), [(256, UNSIGNED_BYTE), (257, UNSIGNED_SHORT)])
@@ -812,3 +814,27 @@ def test_a_clip_of_no_tracks_writes_no_animation(models_dir, tmp_path, validate)
     path = tmp_path / "still.glb"
     write_glb(path, rig, clip=KeyedClip.empty("still", rig.num_joints).to_clip(rig.skeleton))
     assert not GlbFile(path).gltf.animations
+
+
+# --- whole scenes ---------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("source", ["fixture", "RobotExpressive.glb"])
+def test_a_whole_scene_exports_with_its_rigid_parts(tmp_path, gltf_dir, validate, source):
+    from exporter_fixtures import rigid_parts
+
+    path = rigid_parts(tmp_path / "robot.glb") if source == "fixture" else gltf_dir / source
+    rig = load_rig(path)
+    rigid = np.flatnonzero(rig.weighted_joints & ~rig.skeleton.is_joint)
+    assert len(rigid) >= 4, "the rig has rigid parts, weighted to non-joint nodes"
+    angles = np.zeros((rig.num_joints, 3))
+    angles[rigid] = [0.3, -0.2, 0.5]  # the rigid parts' own nodes turned
+    angles[rig.skeleton.is_joint] = [0.1, 0.2, -0.1]
+    out = tmp_path / "whole.glb"
+    write_glb(out, rig)
+    assert_valid(validate(out), warnings_allowed=source != "fixture")
+    back = load_rig(out)
+    back_angles = np.zeros((back.num_joints, 3))
+    for joint, name in enumerate(rig.skeleton.names):
+        back_angles[back.skeleton.joint_index(name)] = angles[joint]
+    assert_close_skins(back.skin(back_angles), rig.skin(angles))

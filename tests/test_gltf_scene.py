@@ -11,10 +11,10 @@ from conftest import GLTF_SAMPLES
 from exporter_fixtures import rigid_parts, threejs_skins
 from scipy.spatial import cKDTree
 
-from skeleton_core import load_animations, load_rig
+from skeleton_core import Mesh, Rig, Skeleton, load_animations, load_rig
 from skeleton_core.io import gltf_skins, read_gltf
 from skeleton_core.io.gltf_container import GltfDocument
-from skeleton_core.weights.diagnostics import bind_positions
+from skeleton_core.weights.diagnostics import bind_positions, diagnose
 
 ROBOT = "RobotExpressive.glb"
 
@@ -144,3 +144,54 @@ def test_many_skins_load_without_a_scan_per_skin(tmp_path, monkeypatch):
     few = count_node_lookups(monkeypatch, threejs_skins(tmp_path / "few.glb", count=2))
     many = count_node_lookups(monkeypatch, threejs_skins(tmp_path / "many.glb", count=40))
     assert few == many, "the node array is looked up a fixed number of times"
+
+
+def rigid_root_rig(root_is_joint: bool) -> Rig:
+    """A mesh node at the root carrying a rigid part (weight 1 on it, one vertex far
+    out) above a joint with a skinned strip."""
+    skeleton = Skeleton(
+        [[0.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+        [-1, 0],
+        ["Pedestal", "spine"],
+        is_joint=[root_is_joint, True],
+    )
+    rigid = [[0.1, 0, 0], [0, 0.1, 0], [0.1, 0.1, 0], [0.05, 0.05, 0.1], [9.0, 0, 0]]
+    strip = [[0, 1, 0], [0.2, 1, 0], [0, 2, 0], [0.2, 2, 0]]
+    faces = [[0, 1, 2], [1, 2, 3], [0, 3, 4], [5, 6, 7], [6, 8, 7]]
+    weights = np.zeros((9, 2))
+    weights[:5, 0] = 1.0
+    weights[5:, 1] = 1.0
+    return Rig(skeleton, Mesh(rigid + strip, faces), weights)
+
+
+def test_a_rigid_part_on_a_non_joint_node_is_no_weight_warning():
+    kinds = {f.kind for f in diagnose(rigid_root_rig(root_is_joint=True))}
+    assert {"root-weight", "distant-influence"} <= kinds, "on a joint, both would fire"
+    rig = rigid_root_rig(root_is_joint=False)
+    found = [f for f in diagnose(rig) if f.kind in ("root-weight", "distant-influence")]
+    assert found == [], "a rigid part's weight 1 on its node is the file's, by design"
+    assert rig.weighted_joints.tolist() == [True, True]
+
+
+def test_the_joint_tree_says_what_each_greyed_node_carries(qtbot, tmp_path):
+    from app.joint_tree import BINDING_TIP, NOT_A_JOINT_TIP, RIGID_PART_TIP, JointTree
+    from app.state import ViewerState
+
+    state = ViewerState()
+    tree = JointTree(state)
+    qtbot.addWidget(tree)
+    expected = {}
+    for path in (rigid_parts(tmp_path / "robot.glb"), threejs_skins(tmp_path / "j.glb", 3, True)):
+        rig = load_rig(path)
+        state.set_rig(rig)
+        items = {}
+        stack = [tree.topLevelItem(k) for k in range(tree.topLevelItemCount())]
+        while stack:
+            item = stack.pop()
+            items[item.text(0)] = item.toolTip(0)
+            stack += [item.child(k) for k in range(item.childCount())]
+        expected.update({name: items[name] for name in items})
+    assert RIGID_PART_TIP in expected["Head"] and RIGID_PART_TIP in expected["Pedestal"]
+    assert NOT_A_JOINT_TIP in expected["Armature"] and NOT_A_JOINT_TIP in expected["scene"]
+    assert BINDING_TIP in expected["j1 (skin 2)"]
+    assert RIGID_PART_TIP not in expected["j0"] and NOT_A_JOINT_TIP not in expected["j0"]

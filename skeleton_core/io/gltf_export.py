@@ -4,8 +4,9 @@
   rest TRS, or the pose's when one is given. Node J is the mesh node, with "mesh" and
   "skin" and no transform (a skinned mesh's own transform is ignored, spec 3.7.3). The
   one scene's roots are the skeleton root and the mesh node.
-- The skin's joints are the ``is_joint`` nodes in index order; a non-joint node (an
-  ancestor that only carries joints) is a plain node. Weight column j of a joint becomes
+- The skin's joints are the ``is_joint`` nodes and the nodes carrying weight (a glTF
+  rigid part's node, a binding node) in index order; any other node (an ancestor that
+  only carries joints) is a plain node. Weight column j of a joint becomes
   its position in ``skin.joints``. ``skeleton`` is the root; the inverse bind matrices
   are the joints' own, column-major float MAT4.
 - One primitive per mesh part, triangles with uint32 indices re-based to the part's
@@ -119,9 +120,9 @@ def gltf_document(
     animation."""
     skeleton = rig.skeleton
     translations, rotations, scales = _pose_trs(skeleton, pose)
-    joints = np.flatnonzero(skeleton.is_joint)
+    joints = np.flatnonzero(skeleton.is_joint | rig.weighted_joints)
     if len(joints) == 0:
-        raise ValueError("the skeleton has no joints (is_joint is all False): nothing to skin")
+        raise ValueError("the skeleton has no joints and no weights: nothing to skin")
     if len(joints) > MAX_UNSIGNED_SHORT_JOINTS:
         raise ValueError(
             f"{len(joints)} joints: glTF joint indices hold at most {MAX_UNSIGNED_SHORT_JOINTS}"

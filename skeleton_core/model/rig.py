@@ -198,6 +198,22 @@ class Rig:
             return np.asarray(scipy.sparse.csr_array(self.weights).argmax(axis=1)).ravel()
         return np.argmax(np.asarray(self.weights), axis=1)
 
+    @cached_property
+    def weighted_joints(self) -> np.ndarray:
+        """(J,) bool, read-only: whether any vertex has weight on each joint (a glTF
+        rigid part's node does, though ``is_joint`` is False there)."""
+        weights = self.weights
+        if issparse(weights):
+            import scipy.sparse
+
+            matrix = scipy.sparse.csr_array(weights)
+            used = np.zeros(self.num_joints, bool)
+            used[matrix.indices[matrix.data != 0]] = True
+        else:
+            used = np.any(np.asarray(weights) != 0, axis=0)
+        used.flags.writeable = False
+        return used
+
     def weight_row(self, vertex: int) -> np.ndarray:
         """Every joint's weight on vertex ``vertex``, (J,) float64."""
         if issparse(self.weights):

@@ -14,7 +14,8 @@ report gives no finding. The kinds, in the order they are reported:
 - ``negligible-weights`` (warning): vertices holding a weight w with 0 < w < epsilon, which
   costs an influence and moves the vertex by next to nothing. One finding.
 - ``root-weight`` (warning): vertices with weight on the root joint, which the 6.837
-  format expects to be 0 (``.attach`` has no root column). One finding, joint = root.
+  format expects to be 0 (``.attach`` has no root column). One finding, joint = root;
+  none when the root is not a joint (``is_joint`` False: a glTF rigid part's node).
 - ``islands`` (warning): for each joint, its vertices with w > epsilon are split into
   connected components over the mesh's edges (``MeshAdjacency``: triangle edges, and
   vertices at the very same position, as glTF splits a mesh at its seams). Every
@@ -26,7 +27,8 @@ report gives no finding. The kinds, in the order they are reported:
   all its weighted vertices. The bones are the segments parent -> joint and joint -> each
   child in the bind pose (the rest pose of a 6.837 rig), the distance that to the
   nearest of them; a joint with no child has its parent's bone continue past it, as far
-  again (``bone_segments``, ``bone_distances``). One finding per joint.
+  again (``bone_segments``, ``bone_distances``). One finding per joint; none for a node
+  that is not a joint (a glTF rigid part's node, weighted 1 over its part by design).
 - ``abrupt-gradient`` (warning): mesh edges across which one joint's weight changes by
   more than ``gradient_threshold`` (a seam's coincident copies with different weights
   among them: posed, the seam opens). One finding per joint, holding both ends of every
@@ -236,6 +238,8 @@ def _row_findings(matrix, rows, max_influences, epsilon, row_tolerance) -> list[
 
 def _root_findings(skeleton: Skeleton, matrix) -> list[Finding]:
     root = skeleton.root
+    if not skeleton.is_joint[root]:
+        return []  # a glTF node, not a joint: a rigid part's weight 1 on it is the file's
     column = matrix[:, [root]].tocoo()
     weighted = column.row[column.data > 0]
     if len(weighted) == 0:
@@ -420,6 +424,8 @@ def _distance_findings(rig: Rig, columns: _Columns, epsilon, distance_factor):
     floor = DISTANCE_FLOOR * float(np.linalg.norm(np.ptp(vertices, axis=0)))
     findings = []
     for joint, segments in enumerate(bone_segments(skeleton, bind_positions(rig))):
+        if not skeleton.is_joint[joint]:
+            continue  # a glTF rigid part's node: weight 1 on the part by construction
         weighted = columns.vertices(joint)[columns.values(joint) > epsilon]
         if len(weighted) == 0:
             continue
