@@ -253,14 +253,14 @@ class MainWindow(QtWidgets.QMainWindow):
     def open_rig(self, path: str | os.PathLike, skin: int | None = None) -> bool:
         """Load and show a rig: a base path or any of a 6.837 rig's three files, or a
         .gltf / .glb file. ``skin`` picks one of a glTF file's skins by index; left None,
-        a file with several asks: the whole scene or which skin (cancelling keeps the
-        current rig); with one or none, the whole scene opens.
+        a file whose skins bind several skeletons asks: the whole scene or which skin
+        (cancelling keeps the current rig); otherwise the whole scene opens.
 
         On failure, show why in a message box and keep the current rig unchanged.
         """
         try:
             found = rig_source.skins(path)
-            several = len(rig_source.file_skins(found)) > 1
+            several = rig_source.asks_for_a_skin(found)
             if skin is None and several:
                 chosen = self.choose_skin(path, found)
                 if chosen is None:
@@ -292,9 +292,9 @@ class MainWindow(QtWidgets.QMainWindow):
                 state.select_joint(previous[2])
             QtWidgets.QMessageBox.critical(self, "Cannot show rig", f"{path}: {error}")
             return False
-        # The skin is part of the document's name only where there was a choice, so a
-        # one-skin file is one document however it was opened.
-        self.document.begin(Path(path), skin if several else None)
+        # The skin is part of the document's name only where the file has several (the
+        # whole scene is None), so a one-skin file is one document however it was opened.
+        self.document.begin(Path(path), skin if len(rig_source.file_skins(found)) > 1 else None)
         self.preferences.add_recent_model(str(path))
         self._show_weights_report()
         opened = f"Opened {rig.name}: {rig.num_joints} joints, {rig.num_vertices} vertices"

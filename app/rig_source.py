@@ -31,6 +31,13 @@ def file_skins(found: list) -> list:
     return [skin for skin in found if skin.index is not None]
 
 
+def asks_for_a_skin(found: list) -> bool:
+    """Whether to offer a choice: the file's skins bind more than one skeleton (skins
+    sharing joints, as three.js writes one per mesh, are one character)."""
+    skins = file_skins(found)
+    return len({s.index if s.skeleton is None else s.skeleton for s in skins}) > 1
+
+
 def skin_labels(found: list) -> list[str]:
     """One label per skin, in order; a label shared by two skins gets its index too."""
     labels = [skin_label(skin) for skin in found]

@@ -10,6 +10,7 @@ import pytest
 from conftest import GLTF_SAMPLES
 from exporter_fixtures import rigid_parts, threejs_skins
 from scipy.spatial import cKDTree
+from test_gltf_format import strip_mesh
 
 from skeleton_core import Mesh, Rig, Skeleton, load_animations, load_rig
 from skeleton_core.io import gltf_skins, read_gltf
@@ -195,3 +196,17 @@ def test_the_joint_tree_says_what_each_greyed_node_carries(qtbot, tmp_path):
     assert NOT_A_JOINT_TIP in expected["Armature"] and NOT_A_JOINT_TIP in expected["scene"]
     assert BINDING_TIP in expected["j1 (skin 2)"]
     assert RIGID_PART_TIP not in expected["j0"] and NOT_A_JOINT_TIP not in expected["j0"]
+
+
+def test_skins_sharing_joints_through_a_third_are_one_skeleton(tmp_path):
+    builder = gref.Builder()
+    gref.chain_document(builder, joints=4)
+    strip_mesh(builder)
+    doc = builder.doc
+    chain = doc["skins"][0]["joints"]
+    doc["skins"] = [{"joints": chain[:2]}, {"joints": chain[3:]}, {"joints": chain[1:4]}]
+    path = builder.write(tmp_path / "linked.gltf")
+    assert [s.skeleton for s in gltf_skins(path)] == [None, 0, 0, 0]
+    doc["skins"].pop()
+    path = builder.write(tmp_path / "apart.gltf")
+    assert [s.skeleton for s in gltf_skins(path)] == [None, 0, 1]

@@ -687,6 +687,21 @@ def test_a_skin_given_by_index_is_not_asked(make_window, two_skins, choose, dial
     assert window.state.rig.num_vertices == 4
 
 
+@pytest.mark.parametrize("name", ["RobotExpressive.glb", "three.glb"])
+def test_skins_of_one_character_open_whole_without_asking(
+    make_window, gltf_dir, tmp_path, choose, name
+):
+    from exporter_fixtures import threejs_skins
+
+    path = gltf_dir / name if name.endswith("Expressive.glb") else threejs_skins(tmp_path / name)
+    window = make_window(path)
+    assert choose.asked == [], "its skins share one skeleton: nothing to choose"
+    rig = window.state.rig
+    assert rig.num_vertices == (7214 if name.startswith("Robot") else 60)
+    np.testing.assert_array_equal(window.viewport.mesh.points, rig.skin(window.state.pose))
+    assert window.rig_skin is None
+
+
 def test_a_file_with_one_skin_does_not_ask(make_window, gltf_dir, choose):
     window = make_window(gltf_dir / "RiggedFigure.gltf")
     assert choose.asked == []

@@ -65,3 +65,20 @@ def test_load_takes_the_skin_asked_for(tmp_path, models_dir):
     assert rig_source.load(twins).num_vertices == 10, "the whole scene: both skins"
     assert rig_source.load(twins, 0).num_vertices == 4
     assert rig_source.load(models_dir / "Model1", 0).num_joints == 18
+
+
+def test_skins_of_one_skeleton_open_whole_without_asking(tmp_path, gltf_dir):
+    from exporter_fixtures import threejs_skins
+
+    for path in (threejs_skins(tmp_path / "three.glb"), gltf_dir / "RobotExpressive.glb"):
+        found = rig_source.skins(path)
+        assert len(rig_source.file_skins(found)) >= 3
+        assert {s.skeleton for s in rig_source.file_skins(found)} == {0}
+        assert not rig_source.asks_for_a_skin(found)
+    twins = rig_source.skins(write_two_skin_gltf(tmp_path / "Twins.gltf"))
+    assert [s.skeleton for s in twins] == [None, 0, 1], "no joint in common"
+    assert rig_source.asks_for_a_skin(twins)
+    # Skins linked through a third share one skeleton.
+    linked = [GltfSkin(0, "a", 2, 1, 0), GltfSkin(1, "b", 2, 1, 1), GltfSkin(2, "c", 2, 1, 0)]
+    assert rig_source.asks_for_a_skin(linked)
+    assert not rig_source.asks_for_a_skin([GltfSkin(0, "a", 2, 1, 0), GltfSkin(2, "c", 2, 1, 0)])

@@ -53,12 +53,14 @@ FLOAT32_MAX = float(np.finfo(np.float32).max)
 @dataclass(frozen=True)
 class GltfSkin:
     """One skin of a file: its index (None: the whole scene), name, joint count and
-    skinned vertex count."""
+    skinned vertex count; ``skeleton``: the lowest index of the skins it shares joints
+    with, directly or through others (skins of one skeleton), None for the scene."""
 
     index: int | None
     name: str
     num_joints: int
     num_vertices: int
+    skeleton: int | None = None
 
 
 def gltf_skins(path: str | os.PathLike) -> list[GltfSkin]:
@@ -197,11 +199,32 @@ class _Reader:
                 sum(self._vertex_count(mesh) for _, mesh, _ in scene),
             )
         ]
-        for index, spec in enumerate(doc.items("skins")):
+        skins = doc.items("skins")
+        groups = self._skeletons(len(skins))
+        for index, spec in enumerate(skins):
             name = doc.get(spec, "name", str, f"skins[{index}]", f"skin {index}")
             vertices = sum(self._vertex_count(mesh) for mesh in by_skin.get(index, []))
-            out.append(GltfSkin(index, name, len(self._joints(index)), vertices))
+            out.append(GltfSkin(index, name, len(self._joints(index)), vertices, groups[index]))
         return out
+
+    def _skeletons(self, count: int) -> list[int]:
+        """Each skin's skeleton: the lowest skin index it shares joints with, directly or
+        through other skins (a union-find over the joints, linear in them)."""
+        group = list(range(count))
+
+        def find(skin: int) -> int:
+            while group[skin] != skin:
+                group[skin] = group[group[skin]]
+                skin = group[skin]
+            return skin
+
+        owner: dict[int, int] = {}
+        for skin in range(count):
+            for joint in self._joints(skin):
+                other = owner.setdefault(joint, skin)
+                a, b = find(skin), find(other)
+                group[max(a, b)] = min(a, b)
+        return [find(skin) for skin in range(count)]
 
     def _joints(self, skin: int) -> list[int]:
         if skin in self._joint_lists:
