@@ -1,8 +1,9 @@
 """glTF 2.0 animations as Clips of a rig read from the same file.
 
-Channels on nodes the rig holds (its joints and their non-joint ancestors, which move
-them) become tracks; ``weights`` channels on the rig's mesh nodes drive their morph
-targets (``MorphTrack``); channels on other nodes are ignored.
+Channels on nodes the rig holds (its joints, its rigid parts' nodes and their
+ancestors, which move them) become tracks; ``weights`` channels on the rig's mesh nodes
+drive their morph targets (``MorphTrack``); channels on other nodes are ignored (nodes
+of the reader's own, ``source_nodes`` -1, have none).
 """
 
 from __future__ import annotations
