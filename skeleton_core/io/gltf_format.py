@@ -26,19 +26,16 @@
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
 from .. import native
-from ..deform.skin_weights import Influences
-from ..model.mesh import Mesh, MeshPart
 from ..model.morph import MorphTargets
 from ..model.rig import Rig
-from ..model.skeleton import Skeleton
-from ..model.transforms import matrix_to_quaternion, rigid_inverse
-from . import gltf_scene
+from ..model.transforms import matrix_to_quaternion
 from .gltf_container import GltfDocument
+from .gltf_scene import ReadPart, SceneRig, joined, padded
 
 GLTF_SUFFIXES = (".gltf", ".glb")
 SUPPORTED_REQUIRED_EXTENSIONS = {"KHR_mesh_quantization"}
@@ -189,7 +186,7 @@ class _Reader:
         scene = self._scene_parts()
         if not scene:
             raise doc.error(None, "the scene has no mesh node: there is nothing to show")
-        scene_joints = {n for _, _, skin in scene if skin is not None for n in self._joints(skin)}
+        scene_joints = {n for _, _, skin in scene if skin is not None for n in self.joints(skin)}
         scene_joints.update(node for node, _, skin in scene if skin is None)
         out = [
             GltfSkin(
@@ -204,7 +201,7 @@ class _Reader:
         for index, spec in enumerate(skins):
             name = doc.get(spec, "name", str, f"skins[{index}]", f"skin {index}")
             vertices = sum(self._vertex_count(mesh) for mesh in by_skin.get(index, []))
-            out.append(GltfSkin(index, name, len(self._joints(index)), vertices, groups[index]))
+            out.append(GltfSkin(index, name, len(self.joints(index)), vertices, groups[index]))
         return out
 
     def _skeletons(self, count: int) -> list[int]:
@@ -220,13 +217,13 @@ class _Reader:
 
         owner: dict[int, int] = {}
         for skin in range(count):
-            for joint in self._joints(skin):
+            for joint in self.joints(skin):
                 other = owner.setdefault(joint, skin)
                 a, b = find(skin), find(other)
                 group[max(a, b)] = min(a, b)
         return [find(skin) for skin in range(count)]
 
-    def _joints(self, skin: int) -> list[int]:
+    def joints(self, skin: int) -> list[int]:
         if skin in self._joint_lists:
             return self._joint_lists[skin]
         doc, where = self.doc, f"skins[{skin}]"
@@ -317,14 +314,14 @@ class _Reader:
             if not parts:
                 raise doc.error(f"skins[{skin}]", "no mesh node uses this skin")
         read = [self._part(node, mesh, skin) for node, mesh, skin in parts]
-        return _SceneRig(self, read).rig()
+        return SceneRig(self, read).rig()
 
-    def _part(self, node: int, mesh: int, skin: int | None) -> _ReadPart:
+    def _part(self, node: int, mesh: int, skin: int | None) -> ReadPart:
         """One mesh node's primitives merged: points (default morph weights in), local
         faces, primitive runs, per-vertex influences and morph offsets."""
         mesh_spec = self.doc.items("meshes")[mesh]
         mesh_name = mesh_spec.get("name") if isinstance(mesh_spec.get("name"), str) else None
-        num_joints = len(self._joints(skin)) if skin is not None else 1
+        num_joints = len(self.joints(skin)) if skin is not None else 1
         points, faces, runs, joint_lists, weight_lists, node_deltas = [], [], [], [], [], []
         vertex_count = face_count = 0
         for k, primitive in enumerate(self._primitives(mesh)):
@@ -349,14 +346,14 @@ class _Reader:
             vertex_count += len(position)
             face_count += len(triangles)
         width = max(j.shape[1] for j in joint_lists)  # primitives may have fewer sets
-        return _ReadPart(
+        return ReadPart(
             node,
             skin,
-            _joined(points),
-            _joined(faces),
+            joined(points),
+            joined(faces),
             runs,
-            _joined([_padded(j, width) for j in joint_lists]),
-            _joined([_padded(w, width) for w in weight_lists]),
+            joined([padded(j, width) for j in joint_lists]),
+            joined([padded(w, width) for w in weight_lists]),
             self._morph_targets(node, mesh, 0, node_deltas),
         )
 
@@ -505,11 +502,11 @@ class _Reader:
             raise doc.error(f"{where}.attributes", "weights must be finite and non-negative")
         return joints, weights
 
-    def _skin_ibms(self, skin: int) -> np.ndarray:
+    def skin_ibms(self, skin: int) -> np.ndarray:
         """Skin ``skin``'s (K, 4, 4) inverse bind matrices (identity when absent)."""
         doc, where = self.doc, f"skins[{skin}]"
         spec = doc.items("skins")[skin]
-        count = len(self._joints(skin))
+        count = len(self.joints(skin))
         if "inverseBindMatrices" not in spec:
             return np.repeat(np.eye(4)[None], count, axis=0)  # the spec's default
         accessor = doc.index(spec, "inverseBindMatrices", "accessors", where)
@@ -534,196 +531,6 @@ class _Reader:
         return name if isinstance(name, str) and name else f"node {node}"
 
 
-@dataclass
-class _ReadPart:
-    """One mesh node as read: (n, 3) points, (T, 3) faces of its own, primitive runs
-    (name, vertices, faces), (n, K) joint indices into its skin's list (rigid: all 0)
-    and weights, and its morph targets (from vertex 0) or None."""
-
-    node: int
-    skin: int | None
-    points: np.ndarray
-    faces: np.ndarray
-    runs: list[tuple[str, int, int]]
-    joints: np.ndarray
-    weights: np.ndarray
-    morph: MorphTargets | None
-
-
-class _SceneRig:
-    """The rig of some mesh nodes: the skeleton of every node they bind (skins' joints
-    in skin order, rigid parts' nodes, then their ancestors; binding nodes after, and a
-    node "scene" above several roots), their points moved by ``gltf_scene.bind``."""
-
-    def __init__(self, reader: _Reader, parts: list[_ReadPart]) -> None:
-        self.reader, self.parts = reader, parts
-
-    def rig(self) -> Rig:
-        reader, parts = self.reader, self.parts
-        nodes, position = self._file_nodes()
-        names = [reader.node_name(n) for n in nodes]
-        file_nodes = reader.nodes
-        parents = [position.get(file_nodes[n].parent, -1) for n in nodes]
-        trs = [
-            [file_nodes[n].translation for n in nodes],
-            [file_nodes[n].rotation for n in nodes],
-            [file_nodes[n].scale for n in nodes],
-        ]
-        is_joint = [self._is_joint(n) for n in nodes]
-        source = list(nodes)
-        if parents.count(-1) > 1:  # a static mesh beside the armature: one root above
-            parents = [len(nodes) if p == -1 else p for p in parents]
-            self._append(names, parents, trs, is_joint, source, "scene", -1)
-        rest = self._skeleton(names, parents, trs, is_joint).rest_world_transforms
-        first_binding = len(source)
-        bound = gltf_scene.bind(
-            [self._binding(part, rest, position) for part in parts], position, first_binding
-        )
-        for column, _ibm, s in bound.binding_nodes:
-            skin = parts[s].skin
-            self._append(
-                names, parents, trs, is_joint, source, f"{names[column]} (skin {skin})", column
-            )
-        skeleton = self._skeleton(names, parents, trs, is_joint)
-        ibms = _inverse_rest(skeleton)
-        for column, ibm in bound.references.items():
-            ibms[column] = ibm
-        for k, (_column, ibm, _s) in enumerate(bound.binding_nodes):
-            ibms[first_binding + k] = ibm
-        ibms[:, 3] = [0.0, 0.0, 0.0, 1.0]
-        mesh, influences, morphs = self._mesh(bound, skeleton.num_joints)
-        try:
-            rig = Rig(skeleton, mesh, influences, reader.doc.path.stem, inverse_bind_matrices=ibms)
-        except ValueError as error:
-            raise reader.doc.error(None, str(error)) from None
-        rig.source_nodes = tuple(source)
-        rig.morph_targets = morphs
-        return rig
-
-    def _file_nodes(self) -> tuple[list[int], dict[int, int]]:
-        """The file nodes of the skeleton, in order, and each one's position."""
-        reader, nodes, position = self.reader, [], {}
-
-        def add(node: int) -> None:
-            if node not in position:
-                position[node] = len(nodes)
-                nodes.append(node)
-
-        skins = dict.fromkeys(part.skin for part in self.parts if part.skin is not None)
-        for skin in skins:
-            for joint in reader._joints(skin):
-                add(joint)
-        self.joints = set(nodes)
-        for part in self.parts:
-            if part.skin is None:
-                add(part.node)
-        for node in list(nodes):
-            parent = reader.nodes[node].parent
-            while parent != -1 and parent not in position:
-                add(parent)
-                parent = reader.nodes[parent].parent
-        return nodes, position
-
-    def _is_joint(self, node: int) -> bool:
-        return node in self.joints
-
-    @staticmethod
-    def _append(names, parents, trs, is_joint, source, name: str, parent: int) -> None:
-        """A node of ours (not the file's): identity local transform under ``parent``."""
-        names.append(name)
-        parents.append(parent)
-        for values, identity in zip(trs, ([0.0] * 3, [0.0, 0.0, 0.0, 1.0], [1.0] * 3), strict=True):
-            values.append(np.array(identity))
-        is_joint.append(False)
-        source.append(-1)
-
-    @staticmethod
-    def _skeleton(names, parents, trs, is_joint) -> Skeleton:
-        translations, rotations, scales = (np.array(values) for values in trs)
-        return Skeleton(
-            translations,
-            parents,
-            _unique(list(names)),
-            rest_rotations=rotations,
-            rest_scales=scales,
-            is_joint=is_joint,
-        )
-
-    def _binding(self, part: _ReadPart, rest: np.ndarray, position: dict) -> gltf_scene.Part:
-        """What ``gltf_scene.bind`` needs of a part: a rigid one is a one-joint skin with
-        the identity IBM, whose points move first to their node's rest world place."""
-        if part.skin is None:
-            joints, ibms, default = [part.node], np.eye(4)[None], rest[position[part.node]]
-        else:
-            joints, ibms, default = self.reader._joints(part.skin), None, np.eye(4)
-            ibms = self.reader._skin_ibms(part.skin)
-        weighted = np.unique(part.joints[part.weights != 0])
-        extent = float(np.sqrt(np.max(np.einsum("ij,ij->i", part.points, part.points), initial=0)))
-        return gltf_scene.Part(part.node, part.skin, joints, ibms, weighted, extent, default)
-
-    def _mesh(self, bound: gltf_scene.Bindings, num_columns: int):
-        """The parts' points moved, faces and runs offset, weights on their columns."""
-        points, faces, runs, joint_lists, weight_lists, morphs = [], [], [], [], [], []
-        vertex_count = face_count = 0
-        for part, move, columns in zip(self.parts, bound.moves, bound.columns, strict=True):
-            moved = part.points
-            if not np.array_equal(move, np.eye(4)):
-                moved = part.points @ move[:3, :3].T + move[:3, 3]
-            points.append(moved)
-            faces.append(part.faces + vertex_count if vertex_count else part.faces)
-            # A zero weight may name any joint (padding): clipped, it names a real one.
-            joint_lists.append(columns[np.minimum(part.joints, len(columns) - 1)])
-            weight_lists.append(part.weights)
-            if part.morph is not None:
-                deltas = part.morph.deltas
-                if not np.array_equal(move[:3, :3], np.eye(3)):
-                    deltas = (deltas @ move[:3, :3].T).astype(np.float32)
-                morphs.append(
-                    replace(
-                        part.morph,
-                        start=vertex_count,
-                        stop=vertex_count + len(moved),
-                        deltas=deltas,
-                    )
-                )
-            start, face_start = vertex_count, face_count
-            for name, count, triangles in part.runs:
-                runs.append(
-                    MeshPart(name, start, start + count, face_start, face_start + triangles)
-                )
-                start, face_start = start + count, face_start + triangles
-            vertex_count += len(moved)
-            face_count += len(part.faces)
-        width = max(j.shape[1] for j in joint_lists)
-        influences = Influences(
-            _joined([_padded(j, width) for j in joint_lists]),
-            _joined([_padded(w, width) for w in weight_lists]),
-            num_columns,
-        )
-        # Fresh arrays of ours (decoded, offset or joined): the Mesh may keep them.
-        mesh = Mesh(_joined(points), _joined(faces), runs, copy=False)
-        return mesh, influences, tuple(morphs)
-
-
-def _inverse_rest(skeleton: Skeleton) -> np.ndarray:
-    """(J, 4, 4) inverses of the rest world transforms: a node no part weights stays at
-    rest, as for any rig without given bind matrices."""
-    rest = skeleton.rest_world_transforms
-    return np.linalg.inv(rest) if np.any(skeleton.rest_scales != 1) else rigid_inverse(rest)
-
-
-def _joined(arrays: list[np.ndarray]) -> np.ndarray:
-    """The arrays one after another (the one array itself when alone: no copy)."""
-    return arrays[0] if len(arrays) == 1 else np.concatenate(arrays)
-
-
-def _padded(values: np.ndarray, width: int) -> np.ndarray:
-    """(N, K) values widened with zero columns to (N, width)."""
-    if values.shape[1] == width:
-        return values
-    return np.hstack([values, np.zeros((len(values), width - values.shape[1]), values.dtype)])
-
-
 def triangulate(indices: np.ndarray, mode: int) -> np.ndarray:
     """(T, 3) triangles of an index list in glTF ``mode`` 4, 5 (strip) or 6 (fan)."""
     indices = np.asarray(indices, dtype=np.int64)
@@ -734,26 +541,6 @@ def triangulate(indices: np.ndarray, mode: int) -> np.ndarray:
     if mode == TRIANGLE_STRIP:  # spec 3.7.2.1: p_i, p_{i+(1+i%2)}, p_{i+(2-i%2)}
         return np.column_stack([indices[i], indices[i + 1 + i % 2], indices[i + 2 - i % 2]])
     return np.column_stack([indices[i + 1], indices[i + 2], np.full(count, indices[0])])
-
-
-def _unique(names: list[str]) -> list[str]:
-    """Names made unique by numbering repeats ("Bone", "Bone (2)"), so poses match by name."""
-    seen: dict[str, int] = {}
-    taken = set(names)
-    out = []
-    for name in names:
-        if name not in seen:
-            seen[name] = 1
-            out.append(name)
-            continue
-        while True:
-            seen[name] += 1
-            candidate = f"{name} ({seen[name]})"
-            if candidate not in taken:
-                break
-        taken.add(candidate)
-        out.append(candidate)
-    return out
 
 
 def is_gltf(path: str | os.PathLike) -> bool:
