@@ -226,13 +226,13 @@ def rigid_parts(path: Path) -> Path:
         parent=3,
     )
     shoulder_mesh = _mesh(builder, "Shoulder", *_box(0.3))
-    shoulder = _node(
+    _node(
         builder,
         {"name": "Shoulder", "mesh": shoulder_mesh, "rotation": _turn("y", 30),
          "translation": [0.5, 0.2, 0]},
         parent=2,
     )  # fmt: skip
-    belt = _node(builder, {"name": "Belt", "mesh": _mesh(builder, "Belt", *_box(0.6))}, parent=0)
+    _node(builder, {"name": "Belt", "mesh": _mesh(builder, "Belt", *_box(0.6))}, parent=0)
     pedestal = _node(
         builder,
         {"name": "Pedestal", "mesh": _mesh(builder, "Pedestal", *_box(1.0)),
@@ -254,5 +254,4 @@ def rigid_parts(path: Path) -> Path:
         "Slide",
         [(pedestal, "translation", [0.0, 2.0], [[0, -0.6, 0], [1, -0.6, math.pi / 4]])],
     )
-    del shoulder, belt
     return builder.write(path, glb=path.suffix == ".glb")
