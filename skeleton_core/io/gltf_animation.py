@@ -1,8 +1,9 @@
 """glTF 2.0 animations as Clips of a rig read from the same file.
 
-Channels on nodes the rig holds (its joints and their non-joint ancestors, which move
-them) become tracks; ``weights`` channels on the rig's mesh nodes drive their morph
-targets (``MorphTrack``); channels on other nodes are ignored.
+Channels on nodes the rig holds (its joints, its rigid parts' nodes and their
+ancestors, which move them) become tracks; ``weights`` channels on the rig's mesh nodes
+drive their morph targets (``MorphTrack``); channels on other nodes are ignored (nodes
+of the reader's own, ``source_nodes`` -1, have none).
 """
 
 from __future__ import annotations
@@ -23,7 +24,8 @@ def load_animations(path: str | os.PathLike, rig: Rig) -> list[Clip]:
     nodes = getattr(rig, "source_nodes", None)
     if nodes is None or len(nodes) != rig.num_joints:
         raise doc.error(None, "the rig was not read from a glTF file")
-    joint_of_node = {node: joint for joint, node in enumerate(nodes)}
+    # -1: a node of ours (a binding node, the scene root), which no channel addresses.
+    joint_of_node = {node: joint for joint, node in enumerate(nodes) if node >= 0}
     skeleton = rig.skeleton
     rest = (skeleton.offsets, skeleton.rest_rotations, skeleton.rest_scales)
     clips = []

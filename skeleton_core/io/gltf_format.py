@@ -1,13 +1,22 @@
 """Skinned glTF 2.0 rigs (.gltf and .glb) as Rigs, as the specification defines them.
 
-- The skeleton holds the skin's joints, in the skin's order (so weight column j is
-  ``skin.joints[j]``), then every non-joint ancestor up to the scene root: the joints'
-  world transforms include them (glTF issue #1784). Those carry no weight and are
-  marked ``is_joint = False``.
-- The skinned mesh node's own transform is ignored (spec 3.7.3); every mesh node
-  bound to the skin, and each of its primitives, is merged into one Mesh whose
-  ``parts`` remember them. Strips and fans become triangles; points and lines add
-  their vertices (skinned and coloured like any) but no faces.
+- By default the rig is the whole scene (``scene``, else scene 0, else every root):
+  every mesh node, skinned by its own skin or, without one, rigidly with its node
+  (weight 1 on that node: world = G_node v). ``skin=K`` reads only skin K's meshes.
+- The skeleton holds the skins' joints, the first skin's in its order (so weight
+  column j is ``skins[K].joints[j]`` when one skin is read), the rigid parts' nodes,
+  then every ancestor up to the scene root: the joints' world transforms include
+  them (glTF issue #1784). All but the skins' joints are marked ``is_joint = False``
+  (a rigid part's node carries the part's weight). Several roots (a static mesh
+  beside the armature) get one node of ours above them, "scene".
+- Each skin keeps its own inverse bind matrices: ``gltf_scene.bind`` moves a skin's
+  points where its matrices differ from the rig's by one offset, or gives it binding
+  nodes (children of the joints, named "j1 (skin 2)") where they differ joint by joint.
+  ``rig.source_nodes`` is -1 for those nodes of ours.
+- The skinned mesh node's own transform is ignored (spec 3.7.3); every mesh node and
+  each of its primitives is merged into one Mesh whose ``parts`` remember them.
+  Strips and fans become triangles; points and lines add their vertices (skinned and
+  coloured like any) but no faces.
 - Default morph weights (the node's, else the mesh's) are applied before skinning; the
   targets' offsets stay on the rig (``rig.morph_targets``) for animated weights.
 - Skinning is ``sum_j w_j * G_joint_j * IBM_j * v``: G from the node graph, the IBMs from
@@ -22,13 +31,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import native
-from ..deform.skin_weights import Influences
-from ..model.mesh import Mesh, MeshPart
 from ..model.morph import MorphTargets
 from ..model.rig import Rig
-from ..model.skeleton import Skeleton
-from ..model.transforms import matrix_to_quaternion, rigid_inverse
+from ..model.transforms import matrix_to_quaternion
 from .gltf_container import GltfDocument
+from .gltf_scene import ReadPart, SceneRig, joined, padded
 
 GLTF_SUFFIXES = (".gltf", ".glb")
 SUPPORTED_REQUIRED_EXTENSIONS = {"KHR_mesh_quantization"}
@@ -42,21 +49,27 @@ FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 @dataclass(frozen=True)
 class GltfSkin:
-    """One skin of a file: its index, name, joint count and skinned vertex count."""
+    """One skin of a file: its index (None: the whole scene), name, joint count and
+    skinned vertex count; ``skeleton``: the lowest index of the skins it shares joints
+    with, directly or through others (skins of one skeleton), None for the scene."""
 
-    index: int
+    index: int | None
     name: str
     num_joints: int
     num_vertices: int
+    skeleton: int | None = None
 
 
 def gltf_skins(path: str | os.PathLike) -> list[GltfSkin]:
-    """The skins in a .gltf or .glb, for choosing one. Raises RigFormatError."""
+    """What a .gltf or .glb offers to open: first the whole scene (index None: every
+    mesh node, its joints and rigid parts' nodes counted), then each skin. Raises
+    RigFormatError."""
     return _Reader(GltfDocument(path)).skins()
 
 
 def read_gltf(path: str | os.PathLike, skin: int | None = None) -> Rig:
-    """The rig of skin ``skin`` (default: the one with the most skinned vertices).
+    """The rig of skin ``skin``'s meshes, or by default of the whole scene: every mesh
+    node, skinned or rigid (see the module's notes).
 
     Raises RigFormatError naming the file and the JSON location at fault.
     """
@@ -84,6 +97,9 @@ class _Reader:
                 )
         self.quantized = "KHR_mesh_quantization" in required
         self.nodes = self._nodes()
+        self.node_specs = doc.items("nodes")
+        self._joint_lists: dict[int, list[int]] = {}
+        self._mesh_node_list: list[tuple[int, int, int | None]] | None = None
 
     # --- the node graph ---------------------------------------------------------------
 
@@ -161,19 +177,55 @@ class _Reader:
     # --- skins and meshes ------------------------------------------------------------
 
     def skins(self) -> list[GltfSkin]:
+        """The whole scene (index None), then every skin of the file. Linear in nodes,
+        meshes and primitives."""
         doc = self.doc
+        by_skin: dict[int | None, list[int]] = {}
+        for _node, mesh, skin in self._mesh_nodes():
+            by_skin.setdefault(skin, []).append(mesh)
+        scene = self._scene_parts()
+        if not scene:
+            raise doc.error(None, "the scene has no mesh node: there is nothing to show")
+        scene_joints = {n for _, _, skin in scene if skin is not None for n in self.joints(skin)}
+        scene_joints.update(node for node, _, skin in scene if skin is None)
+        out = [
+            GltfSkin(
+                None,
+                "the whole scene",
+                len(scene_joints),
+                sum(self._vertex_count(mesh) for _, mesh, _ in scene),
+            )
+        ]
         skins = doc.items("skins")
-        if not skins:
-            raise doc.error(None, "the file has no skin: there is nothing to bind a mesh to")
-        out = []
+        groups = self._skeletons(len(skins))
         for index, spec in enumerate(skins):
-            joints = self._joints(index)
-            vertices = sum(self._vertex_count(mesh) for _node, mesh in self._skinned_meshes(index))
             name = doc.get(spec, "name", str, f"skins[{index}]", f"skin {index}")
-            out.append(GltfSkin(index, name, len(joints), vertices))
+            vertices = sum(self._vertex_count(mesh) for mesh in by_skin.get(index, []))
+            out.append(GltfSkin(index, name, len(self.joints(index)), vertices, groups[index]))
         return out
 
-    def _joints(self, skin: int) -> list[int]:
+    def _skeletons(self, count: int) -> list[int]:
+        """Each skin's skeleton: the lowest skin index it shares joints with, directly or
+        through other skins (a union-find over the joints, linear in them)."""
+        group = list(range(count))
+
+        def find(skin: int) -> int:
+            while group[skin] != skin:
+                group[skin] = group[group[skin]]
+                skin = group[skin]
+            return skin
+
+        owner: dict[int, int] = {}
+        for skin in range(count):
+            for joint in self.joints(skin):
+                other = owner.setdefault(joint, skin)
+                a, b = find(skin), find(other)
+                group[max(a, b)] = min(a, b)
+        return [find(skin) for skin in range(count)]
+
+    def joints(self, skin: int) -> list[int]:
+        if skin in self._joint_lists:
+            return self._joint_lists[skin]
         doc, where = self.doc, f"skins[{skin}]"
         joints = doc.get(doc.items("skins")[skin], "joints", list, where)
         if not joints:
@@ -185,16 +237,50 @@ class _Reader:
                 raise doc.error(f"{where}.joints[{k}]", f"{joint} is not a node index")
         if len(set(joints)) != len(joints):
             raise doc.error(f"{where}.joints", "a node is listed twice")
+        self._joint_lists[skin] = joints
         return joints
 
-    def _skinned_meshes(self, skin: int) -> list[tuple[int, int]]:
-        """(node, mesh) of every node that draws a mesh with this skin."""
-        doc, found = self.doc, []
-        for index, spec in enumerate(doc.items("nodes")):
-            where = f"nodes[{index}]"
-            if doc.index(spec, "skin", "skins", where, None) == skin and "mesh" in spec:
-                found.append((index, doc.index(spec, "mesh", "meshes", where)))
-        return found
+    def _mesh_nodes(self) -> list[tuple[int, int, int | None]]:
+        """(node, mesh, skin or None) of every node that draws a mesh, in node order:
+        one pass over the nodes, kept."""
+        if self._mesh_node_list is None:
+            doc, found = self.doc, []
+            for index, spec in enumerate(self.node_specs):
+                where = f"nodes[{index}]"
+                skin = doc.index(spec, "skin", "skins", where, None)
+                if "mesh" in spec:
+                    found.append((index, doc.index(spec, "mesh", "meshes", where), skin))
+            self._mesh_node_list = found
+        return self._mesh_node_list
+
+    def _scene_parts(self) -> list[tuple[int, int, int | None]]:
+        """The mesh nodes of the scene shown: ``scene``, else scene 0, else every root's
+        tree (spec 3.5.1), in node order."""
+        doc = self.doc
+        scenes = doc.items("scenes")
+        if scenes:
+            scene = doc.index(doc.json, "scene", "scenes", "", 0)
+            where = f"scenes[{scene}]"
+            roots = doc.get(scenes[scene], "nodes", list, where, [])
+            for k, root in enumerate(roots):
+                if isinstance(root, bool) or not isinstance(root, int):
+                    raise doc.error(f"{where}.nodes[{k}]", f"{root!r:.40} is not a node index")
+                if not 0 <= root < len(self.nodes):
+                    raise doc.error(f"{where}.nodes[{k}]", f"{root} is not a node index")
+        else:
+            roots = [n for n, node in enumerate(self.nodes) if node.parent == -1]
+        children: list[list[int]] = [[] for _ in self.nodes]
+        for n, node in enumerate(self.nodes):
+            if node.parent != -1:
+                children[node.parent].append(n)
+        shown = np.zeros(len(self.nodes), bool)
+        stack = list(roots)
+        while stack:
+            n = stack.pop()
+            if not shown[n]:
+                shown[n] = True
+                stack.extend(children[n])
+        return [part for part in self._mesh_nodes() if shown[part[0]]]
 
     def _primitives(self, mesh: int) -> list[dict]:
         where = f"meshes[{mesh}]"
@@ -214,106 +300,62 @@ class _Reader:
         return total
 
     def rig(self, skin: int | None) -> Rig:
+        """Skin ``skin``'s mesh nodes, or (None) every mesh node of the scene."""
         doc = self.doc
-        skins = self.skins()
         if skin is None:
-            skin = max(skins, key=lambda s: s.num_vertices).index  # the first of equals
-        elif not 0 <= skin < len(skins):
-            raise doc.error(None, f"there is no skin {skin}: the file has {len(skins)}")
-        meshes = self._skinned_meshes(skin)
-        if not meshes:
-            raise doc.error(f"skins[{skin}]", "no mesh node uses this skin")
-        joints = self._joints(skin)
-        skeleton, nodes = self._skeleton(joints, skin)
-        mesh, weights = self._mesh(meshes, len(joints), len(nodes))
-        ibms = self._inverse_bind_matrices(skin, joints, skeleton)
-        name = doc.path.stem
-        try:
-            rig = Rig(skeleton, mesh, weights, name, inverse_bind_matrices=ibms)
-        except ValueError as error:
-            raise doc.error(f"skins[{skin}]", str(error)) from None
-        rig.source_nodes = tuple(nodes)
-        rig.morph_targets = self.morph_targets
-        return rig
+            parts = self._scene_parts()
+            if not parts:
+                raise doc.error(None, "the scene has no mesh node: there is nothing to show")
+        else:
+            count = len(doc.items("skins"))
+            if not 0 <= skin < count:
+                raise doc.error(None, f"there is no skin {skin}: the file has {count}")
+            parts = [part for part in self._mesh_nodes() if part[2] == skin]
+            if not parts:
+                raise doc.error(f"skins[{skin}]", "no mesh node uses this skin")
+        read = [self._part(node, mesh, skin) for node, mesh, skin in parts]
+        return SceneRig(self, read).rig()
 
-    def _skeleton(self, joints: list[int], skin: int) -> tuple[Skeleton, list[int]]:
-        """The skin's joints, then their non-joint ancestors; and the node of each."""
-        nodes = list(joints)
-        included = set(nodes)
-        for joint in joints:
-            parent = self.nodes[joint].parent
-            while parent != -1 and parent not in included:
-                nodes.append(parent)
-                included.add(parent)
-                parent = self.nodes[parent].parent
-        roots = [n for n in nodes if self.nodes[n].parent == -1]
-        if len(roots) > 1:
-            raise self.doc.error(
-                f"skins[{skin}].joints", f"the joints have no common root (nodes {roots})"
-            )
-        position = {node: k for k, node in enumerate(nodes)}
-        parents = [position.get(self.nodes[n].parent, -1) for n in nodes]
-        specs = self.doc.items("nodes")
-        names = []
-        for node in nodes:
-            name = specs[node].get("name")
-            names.append(name if isinstance(name, str) and name else f"node {node}")
-        skeleton = Skeleton(
-            np.array([self.nodes[n].translation for n in nodes]),
-            parents,
-            _unique(names),
-            rest_rotations=np.array([self.nodes[n].rotation for n in nodes]),
-            rest_scales=np.array([self.nodes[n].scale for n in nodes]),
-            is_joint=[k < len(joints) for k in range(len(nodes))],
-        )
-        return skeleton, nodes
-
-    def _mesh(self, meshes: list[tuple[int, int]], num_joints: int, num_columns: int):
-        points, faces, parts, joint_lists, weight_lists = [], [], [], [], []
-        morphs: list[MorphTargets] = []
+    def _part(self, node: int, mesh: int, skin: int | None) -> ReadPart:
+        """One mesh node's primitives merged: points (default morph weights in), local
+        faces, primitive runs, per-vertex influences and morph offsets."""
+        mesh_spec = self.doc.items("meshes")[mesh]
+        mesh_name = mesh_spec.get("name") if isinstance(mesh_spec.get("name"), str) else None
+        num_joints = len(self.joints(skin)) if skin is not None else 1
+        points, faces, runs, joint_lists, weight_lists, node_deltas = [], [], [], [], [], []
         vertex_count = face_count = 0
-        for node, mesh in meshes:
-            mesh_spec = self.doc.items("meshes")[mesh]
-            mesh_name = mesh_spec.get("name") if isinstance(mesh_spec.get("name"), str) else None
-            node_start, node_deltas = vertex_count, []
-            for k, primitive in enumerate(self._primitives(mesh)):
-                where = f"meshes[{mesh}].primitives[{k}]"
-                position, deltas = self._positions(primitive, where, node, mesh)
-                if k and len(deltas) != len(node_deltas[0][1]):
-                    raise self.doc.error(
-                        f"{where}.targets", "every primitive of a mesh needs the same targets"
-                    )
-                node_deltas.append((len(position), deltas))
-                triangles = self._triangles(primitive, where, len(position))
-                joints, weights = self._influences(primitive, where, len(position), num_joints)
-                points.append(position)
-                faces.append(triangles + vertex_count if vertex_count else triangles)
-                joint_lists.append(joints)
-                weight_lists.append(weights)
-                name = f"{mesh_name or f'mesh {mesh}'}/{k}"
-                parts.append(
-                    MeshPart(
-                        name,
-                        vertex_count,
-                        vertex_count + len(position),
-                        face_count,
-                        face_count + len(triangles),
-                    )
+        for k, primitive in enumerate(self._primitives(mesh)):
+            where = f"meshes[{mesh}].primitives[{k}]"
+            position, deltas = self._positions(primitive, where, node, mesh)
+            if k and len(deltas) != len(node_deltas[0][1]):
+                raise self.doc.error(
+                    f"{where}.targets", "every primitive of a mesh needs the same targets"
                 )
-                vertex_count += len(position)
-                face_count += len(triangles)
-            morph = self._morph_targets(node, mesh, node_start, node_deltas)
-            if morph is not None:
-                morphs.append(morph)
-        self.morph_targets = tuple(morphs)
+            node_deltas.append((len(position), deltas))
+            triangles = self._triangles(primitive, where, len(position))
+            if skin is None:
+                joints = np.zeros((len(position), 1), np.uint8)
+                weights = np.ones((len(position), 1), np.float32)
+            else:
+                joints, weights = self._influences(primitive, where, len(position), num_joints)
+            points.append(position)
+            faces.append(triangles + vertex_count if vertex_count else triangles)
+            joint_lists.append(joints)
+            weight_lists.append(weights)
+            runs.append((f"{mesh_name or f'mesh {mesh}'}/{k}", len(position), len(triangles)))
+            vertex_count += len(position)
+            face_count += len(triangles)
         width = max(j.shape[1] for j in joint_lists)  # primitives may have fewer sets
-        influences = Influences(
-            _joined([_padded(j, width) for j in joint_lists]),
-            _joined([_padded(w, width) for w in weight_lists]),
-            num_columns,
+        return ReadPart(
+            node,
+            skin,
+            joined(points),
+            joined(faces),
+            runs,
+            joined([padded(j, width) for j in joint_lists]),
+            joined([padded(w, width) for w in weight_lists]),
+            self._morph_targets(node, mesh, 0, node_deltas),
         )
-        # Fresh arrays of ours (decoded, offset or joined): the Mesh may keep them.
-        return Mesh(_joined(points), _joined(faces), parts, copy=False), influences
 
     def _positions(
         self, primitive: dict, where: str, node: int, mesh: int
@@ -372,7 +414,7 @@ class _Reader:
 
     def _morph_weights(self, node: int, mesh: int, count: int) -> np.ndarray:
         for spec, where in (
-            (self.doc.items("nodes")[node], f"nodes[{node}]"),
+            (self.node_specs[node], f"nodes[{node}]"),
             (self.doc.items("meshes")[mesh], f"meshes[{mesh}]"),
         ):
             if "weights" in spec:
@@ -461,43 +503,33 @@ class _Reader:
             raise doc.error(f"{where}.attributes", "weights must be finite and non-negative")
         return joints, weights
 
-    def _inverse_bind_matrices(self, skin: int, joints: list[int], skeleton: Skeleton):
+    def skin_ibms(self, skin: int) -> np.ndarray:
+        """Skin ``skin``'s (K, 4, 4) inverse bind matrices (identity when absent)."""
         doc, where = self.doc, f"skins[{skin}]"
         spec = doc.items("skins")[skin]
-        # Non-joint ancestors carry no weight: the inverse of their rest transform keeps
-        # them at rest, as for any rig without given bind matrices.
-        rest = skeleton.rest_world_transforms
-        ibms = np.linalg.inv(rest) if np.any(skeleton.rest_scales != 1) else rigid_inverse(rest)
-        if "inverseBindMatrices" in spec:
-            accessor = doc.index(spec, "inverseBindMatrices", "accessors", where)
-            given = doc.accessor(accessor)
-            if given.shape[1:] != (4, 4) or len(given) < len(joints):
-                raise doc.error(
-                    f"{where}.inverseBindMatrices",
-                    f"expected {len(joints)} MAT4, got {len(given)} of shape {given.shape[1:]}",
-                )
-            ibms[: len(joints)] = given[: len(joints)]
-            bottom = ibms[: len(joints), 3]
-            if not np.allclose(bottom, [0.0, 0.0, 0.0, 1.0], atol=1e-6):
-                raise doc.error(f"{where}.inverseBindMatrices", "last rows must be 0 0 0 1")
-            ibms[: len(joints), 3] = [0.0, 0.0, 0.0, 1.0]
-        else:
-            ibms[: len(joints)] = np.eye(4)  # the spec's default
+        count = len(self.joints(skin))
+        if "inverseBindMatrices" not in spec:
+            return np.repeat(np.eye(4)[None], count, axis=0)  # the spec's default
+        accessor = doc.index(spec, "inverseBindMatrices", "accessors", where)
+        given = doc.accessor(accessor)
+        if given.shape[1:] != (4, 4) or len(given) < count:
+            raise doc.error(
+                f"{where}.inverseBindMatrices",
+                f"expected {count} MAT4, got {len(given)} of shape {given.shape[1:]}",
+            )
+        ibms = np.array(given[:count], dtype=np.float64)
+        if not np.allclose(ibms[:, 3], [0.0, 0.0, 0.0, 1.0], atol=1e-6):
+            raise doc.error(f"{where}.inverseBindMatrices", "last rows must be 0 0 0 1")
+        ibms[:, 3] = [0.0, 0.0, 0.0, 1.0]
         if not np.all(np.isfinite(ibms)):
             raise doc.error(f"{where}.inverseBindMatrices", "must be finite")
+        if np.any(np.abs(np.linalg.det(ibms[:, :3, :3])) < 1e-30):
+            raise doc.error(f"{where}.inverseBindMatrices", "a matrix is singular")
         return ibms
 
-
-def _joined(arrays: list[np.ndarray]) -> np.ndarray:
-    """The arrays one after another (the one array itself when alone: no copy)."""
-    return arrays[0] if len(arrays) == 1 else np.concatenate(arrays)
-
-
-def _padded(values: np.ndarray, width: int) -> np.ndarray:
-    """(N, K) values widened with zero columns to (N, width)."""
-    if values.shape[1] == width:
-        return values
-    return np.hstack([values, np.zeros((len(values), width - values.shape[1]), values.dtype)])
+    def node_name(self, node: int) -> str:
+        name = self.node_specs[node].get("name")
+        return name if isinstance(name, str) and name else f"node {node}"
 
 
 def triangulate(indices: np.ndarray, mode: int) -> np.ndarray:
@@ -510,26 +542,6 @@ def triangulate(indices: np.ndarray, mode: int) -> np.ndarray:
     if mode == TRIANGLE_STRIP:  # spec 3.7.2.1: p_i, p_{i+(1+i%2)}, p_{i+(2-i%2)}
         return np.column_stack([indices[i], indices[i + 1 + i % 2], indices[i + 2 - i % 2]])
     return np.column_stack([indices[i + 1], indices[i + 2], np.full(count, indices[0])])
-
-
-def _unique(names: list[str]) -> list[str]:
-    """Names made unique by numbering repeats ("Bone", "Bone (2)"), so poses match by name."""
-    seen: dict[str, int] = {}
-    taken = set(names)
-    out = []
-    for name in names:
-        if name not in seen:
-            seen[name] = 1
-            out.append(name)
-            continue
-        while True:
-            seen[name] += 1
-            candidate = f"{name} ({seen[name]})"
-            if candidate not in taken:
-                break
-        taken.add(candidate)
-        out.append(candidate)
-    return out
 
 
 def is_gltf(path: str | os.PathLike) -> bool:
