@@ -561,3 +561,11 @@ def test_faults_planted_in_an_exported_rig_are_found_where_planted():
         (joint, distant[joint]) for joint in sorted(distant)
     ]
     assert set(foot) <= set(distant[head])
+
+
+def test_a_rig_of_rigid_parts_only_has_no_bone_to_be_distant_from():
+    # A glTF file with no skin opens as rigid parts on nodes: no joint, so no bone.
+    skeleton = Skeleton(np.zeros((1, 3)), [-1], ["pedestal"], is_joint=[False])
+    points = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    rig = Rig(skeleton, Mesh(points, np.array([[0, 1, 2]])), np.ones((3, 1)))
+    assert diagnose(rig) == []

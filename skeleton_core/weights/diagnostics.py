@@ -494,6 +494,8 @@ def _distance_findings(rig: Rig, columns: _Columns, epsilon, distance_factor, mi
         return []
     diagonal = float(np.linalg.norm(np.ptp(vertices, axis=0)))
     floor = DISTANCE_FLOOR * diagonal
+    if not skeleton.is_joint.any():  # rigid parts only (a glTF file with no skin)
+        return []
     bones = bone_segments(skeleton, bind_positions(rig))
     # Every true joint's bones: the bone a vertex lies by, whichever joint's it is.
     every = np.concatenate([bones[j] for j in np.flatnonzero(skeleton.is_joint)])
