@@ -21,7 +21,7 @@ import numpy as np
 import pyvista as pv
 
 from app.scene import Scene, configure_plotter
-from app.state import ViewerState
+from app.state import ViewerState, clip_frame
 from skeleton_core import Clip, Mesh, Rig, write_glb, write_obj
 from skeleton_core.errors import Cancelled  # what the ``cancelled`` checks raise
 
@@ -86,9 +86,11 @@ def _keep_visible(camera: pv.Camera, shown_aspect: float, image_aspect: float) -
 def export_posed_mesh(
     state: ViewerState, path: str | os.PathLike, clip: Clip | None = None
 ) -> None:
-    """Write the state's posed skin, skinned by its method, as OBJ (original vertex order
-    and faces), PLY, STL or VTP; or, as .glb, the whole rig (skeleton, skin, weights) in
-    its pose, with ``clip`` as its animation if given (only a .glb holds one; a glTF
+    """Write the skin on screen (``state.posed_points()``: the shown pose, a clip frame's
+    translations, scales and morph weights included, skinned by the state's method) as
+    OBJ (original vertex order and faces), PLY, STL or VTP; or, as .glb, the whole rig
+    (skeleton, skin, weights) in the shown pose, the shown morph weights applied to its
+    vertices, with ``clip`` as its animation if given (only a .glb holds one; a glTF
     viewer skins it by LBS, as the format defines)."""
     path = Path(path)
     suffix = path.suffix.lower()
@@ -96,11 +98,12 @@ def export_posed_mesh(
         raise ValueError(f"cannot export {path.name}: use one of {', '.join(EXPORT_SUFFIXES)}")
     rig = state.rig
     if suffix == ".glb":
-        write_glb(path, rig, state.shown_pose(), clip=clip)
+        shown = state.shown()
+        write_glb(path, rig, shown.pose, clip=clip, morph_weights=shown.morph_weights)
         return
     if clip is not None:
         raise ValueError(f"cannot put an animation in {path.name}: only a .glb holds one")
-    _write_mesh(rig, rig.skin(state.pose, method=state.skinning_method), path)
+    _write_mesh(rig, state.posed_points(), path)
 
 
 def _write_mesh(rig: Rig, points: np.ndarray, path: Path) -> None:
@@ -111,7 +114,10 @@ def _write_mesh(rig: Rig, points: np.ndarray, path: Path) -> None:
         return
     mesh = pv.PolyData.from_regular_faces(points, rig.mesh.faces)
     mesh.point_data["Normals"] = rig.vertex_normals.compute(points)
-    mesh.save(path)
+    mesh.point_data.active_normals_name = "Normals"  # what the PLY writer writes
+    # The skin's own normals, as shaded: pyvista would recompute PLY and STL ones, and
+    # may flip faces to make them agree.
+    mesh.save(path, recompute_normals=False)
 
 
 # --- clips ------------------------------------------------------------------------
@@ -150,9 +156,9 @@ def clip_bounds(
     points = np.empty((rig.num_vertices, 3), dtype=np.float32)
     poses = clip.sample_many(times)
     for k in range(len(poses)):
-        pose = poses.pose(k)
-        rig.skin(pose, out=points, method=method, morph_weights=poses.morph(k))
-        joints = rig.skeleton.world_transforms(pose)[:, :3, 3]
+        frame = clip_frame(poses, k)
+        frame.skin(rig, method, out=points)
+        joints = frame.world_transforms(rig)[:, :3, 3]
         low = np.minimum(low, np.minimum(points.min(axis=0), joints.min(axis=0)))
         high = np.maximum(high, np.maximum(points.max(axis=0), joints.max(axis=0)))
     low, high = low - pad, high + pad
@@ -194,7 +200,7 @@ def render_clip(
         for k in range(len(poses)):
             if cancelled is not None and cancelled():
                 raise Cancelled("cancelled")
-            scene.show_pose(poses.pose(k), poses.morph(k))
+            scene.show(clip_frame(poses, k))
             plotter.reset_camera_clipping_range()
             plotter.render()  # screenshot renders only a plotter's first frame itself
             image = plotter.screenshot(transparent_background=transparent, return_img=True)
@@ -448,8 +454,8 @@ def export_frame_meshes(
     cancelled: CancelCheck | None = None,
 ) -> int:
     """Write the skin posed at each frame of ``clip`` into ``folder`` (new, or empty) as
-    ``frame_0001.obj`` ... (or .ply, .vtp): ``rig.skin(clip.sample(t))`` for each frame
-    time t, by the state's skinning method; the number of frames."""
+    ``frame_0001.obj`` ... (or .ply, .vtp): each frame's pose and morph weights skinned
+    by the state's method, as the viewport shows that frame; the number of frames."""
     if mesh_format not in FRAME_MESH_FORMATS:
         raise ValueError(f"frame meshes are one of {', '.join(FRAME_MESH_FORMATS)}")
     folder = Path(folder)
@@ -460,9 +466,7 @@ def export_frame_meshes(
         for k in range(len(poses)):
             if cancelled is not None and cancelled():
                 raise Cancelled("cancelled")
-            points = rig.skin(
-                poses.pose(k), method=state.skinning_method, morph_weights=poses.morph(k)
-            )
+            points = clip_frame(poses, k).skin(rig, state.skinning_method)
             _write_mesh(rig, points, temporary / frame_name(k, len(times), f".{mesh_format}"))
             if progress is not None:
                 progress(k + 1, len(poses))

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from app.state import METHOD_NAMES, method_label
+from app.state import METHOD_NAMES, ShownPose, clip_frame, method_label
 from skeleton_core import DEFORMERS, Pose, Rig
 from skeleton_core.deform.distortion import Closedness, SkinMeasures, region_area_change
 from skeleton_core.io.files import atomic_write_text
@@ -74,18 +74,18 @@ def available_methods(methods: Sequence[str] = REPORT_METHODS) -> tuple[str, ...
 
 def measure(
     rig: Rig,
-    poses: Sequence[Pose | np.ndarray],
+    poses: Sequence[ShownPose | Pose | np.ndarray],
     methods: Sequence[str] = REPORT_METHODS,
     times: Sequence[float] | None = None,
     progress: Progress | None = None,
     cancelled: Callable[[], bool] | None = None,
     measures: SkinMeasures | None = None,
-    morph_weights: Sequence[dict[int, np.ndarray]] | None = None,
 ) -> tuple[MethodReport, ...]:
     """The numbers of each of ``methods`` for one pose (``poses`` of one) or a clip's
-    frames (``times`` their times). ``progress(done, len(poses))`` after each frame;
-    Cancelled when ``cancelled()`` turns true. ``measures``: the rig's, if made.
-    ``morph_weights``: each frame's, when the clip drives morph targets."""
+    frames (``times`` their times), each a ShownPose (with its morph weights: the skin
+    measured is the one drawn) or a bare pose (the rig's default morph weights).
+    ``progress(done, len(poses))`` after each frame; Cancelled when ``cancelled()``
+    turns true. ``measures``: the rig's, if made."""
     from skeleton_core.errors import Cancelled
 
     methods = available_methods(methods)
@@ -100,14 +100,10 @@ def measure(
     for k, pose in enumerate(poses):
         if cancelled is not None and cancelled():
             raise Cancelled("cancelled")
-        morph = morph_weights[k] if morph_weights else None
-        rig.skin(pose, out=lbs, method="lbs", morph_weights=morph)
+        shown = pose if isinstance(pose, ShownPose) else ShownPose(pose)
+        shown.skin(rig, "lbs", out=lbs)
         for method in methods:
-            posed = (
-                lbs
-                if method == "lbs"
-                else rig.skin(pose, out=points, method=method, morph_weights=morph)
-            )
+            posed = lbs if method == "lbs" else shown.skin(rig, method, out=points)
             change = measures.area_change(posed)
             mean_abs = float(np.abs(change[on_face]).mean()) if on_face.any() else 0.0
             difference = float(measures.difference(posed, lbs).max(initial=0.0))
@@ -262,19 +258,16 @@ def run(
 
     rig = state.rig
     if clip is None:
-        poses, times, morph = [state.shown_pose()], None, None
+        poses, times = [state.shown()], None
         source = f"pose {os.path.basename(pose_path)}" if pose_path else "the bind pose"
     else:
         times = frame_times(clip, fps)
         sampled = clip.sample_many(times)
-        poses = [sampled.pose(k) for k in range(len(sampled))]
-        morph = [sampled.morph(k) for k in range(len(sampled))]
+        poses = [clip_frame(sampled, k) for k in range(len(sampled))]
         source = f"clip {clip.name!r}: {len(times)} frames at {fps:g} fps"
     measures = SkinMeasures(rig.rest_points, rig.mesh.faces)
     progress = progress if clip is not None else None  # one pose needs no progress line
-    methods = measure(
-        rig, poses, REPORT_METHODS, times, progress=progress, measures=measures, morph_weights=morph
-    )
+    methods = measure(rig, poses, REPORT_METHODS, times, progress=progress, measures=measures)
     if progress is not None and hasattr(progress, "finish"):
         progress.finish()
     frame_list = tuple(map(float, times)) if times is not None else None

@@ -21,7 +21,7 @@ import pyvista as pv
 from vtkmodules.vtkRenderingCore import vtkGlyph3DMapper
 
 from app.skin_maps import MAP_MODES, SkinMaps
-from app.state import COLORMAPS, DisplayMode, ViewerState
+from app.state import COLORMAPS, DisplayMode, ShownPose, ViewerState
 from skeleton_core import BoneBoxes, Pose, PosedMesh, Rig
 from skeleton_core.deform.distortion import Closedness, SkinMeasures
 
@@ -296,6 +296,11 @@ class Scene:
             self.bones.points[:] = centers
             self.bones.point_data["orientation"][:] = orientations
 
+    def show(self, shown: ShownPose) -> None:
+        """``show_pose`` of a shown pose and its morph weights (``ViewerState.shown()``,
+        or a clip's frame): the skin then holds ``shown.skin(rig, method)``."""
+        self.show_pose(shown.pose, shown.morph_weights)
+
     def _skin_changed(self) -> None:
         self.mesh.GetPoints().Modified()
         self.mesh.GetPointData().GetNormals().Modified()
@@ -314,7 +319,7 @@ class Scene:
             self._method = state.skinning_method
             self._posed = self._posed_mesh(self.rig, self._method)
         self._apply_display()
-        self.show_pose(state.shown_pose())
+        self.show(state.shown())
 
     def _set_morph_weights(self, weights: dict[int, np.ndarray]) -> None:
         """Skin from the rest points morphed by ``weights`` (a full pass when they change)."""

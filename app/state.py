@@ -8,12 +8,14 @@ models are observed; nothing here knows who is listening.
 from __future__ import annotations
 
 import numbers
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
 from psygnal import Signal
 
-from skeleton_core import DEFORMERS, Pose, Rig
+from skeleton_core import DEFORMERS, Pose, Poses, Rig
 
 
 class DisplayMode(Enum):
@@ -80,6 +82,36 @@ def to_radians(degrees) -> np.ndarray:
 
 def to_degrees(radians) -> np.ndarray:
     return np.degrees(np.asarray(radians, dtype=np.float64))
+
+
+@dataclass(frozen=True)
+class ShownPose:
+    """A pose as it is drawn: ``pose`` (a Pose, or (J, 3) Euler radians about the rest
+    pose) and the morph weights a clip samples with it (target-set index -> (M,); empty:
+    the rig's defaults).
+
+    What the viewport draws, Save Image renders, Export Posed Mesh and the .glb write,
+    and ``--report``, ``--movie``, ``--frames`` and ``--export-frames`` measure or write,
+    is ``skin`` of one of these: ``ViewerState.shown()`` for the pose on screen,
+    ``clip_frame`` for a clip's frames.
+    """
+
+    pose: Pose | np.ndarray
+    morph_weights: Mapping[int, np.ndarray] = field(default_factory=dict)
+
+    def skin(self, rig: Rig, method: str = "lbs", out: np.ndarray | None = None) -> np.ndarray:
+        """(N, 3) float32: ``rig``'s skin posed by ``method`` (into ``out`` if given), as
+        the viewport's mesh holds it."""
+        return rig.skin(self.pose, out=out, method=method, morph_weights=self.morph_weights)
+
+    def world_transforms(self, rig: Rig) -> np.ndarray:
+        """(J, 4, 4): the joints' world transforms at this pose."""
+        return rig.skeleton.world_transforms(self.pose)
+
+
+def clip_frame(poses: Poses, k: int) -> ShownPose:
+    """Frame ``k`` of poses sampled from a clip, with its morph weights."""
+    return ShownPose(poses.pose(k), poses.morph(k))
 
 
 class ViewerState:
@@ -231,6 +263,15 @@ class ViewerState:
         rotations = base.rotations.copy()
         rotations[edited] = self._rig.skeleton.pose_from_euler(self._pose).rotations[edited]
         return Pose(rotations, base.translations, base.scales)
+
+    def shown(self) -> ShownPose:
+        """What is drawn, morph weights included: ``shown_pose()`` and ``morph_weights``.
+        Everything that draws or writes the posed skin starts here."""
+        return ShownPose(self.shown_pose(), self._morph_weights)
+
+    def posed_points(self, out: np.ndarray | None = None) -> np.ndarray:
+        """(N, 3) float32: the skin on screen, ``shown()`` posed by ``skinning_method``."""
+        return self.shown().skin(self._rig, self._skinning_method, out)
 
     def set_rotation(self, joint: int, radians: np.ndarray) -> None:
         """Set one joint's (rx, ry, rz) in radians."""

@@ -92,7 +92,7 @@ class Viewport(QtWidgets.QWidget):
 
     def _on_pose_changed(self) -> None:
         if self.scene is not None:
-            self.scene.show_pose(self.state.shown_pose(), self.state.morph_weights)
+            self.scene.show(self.state.shown())
             self.request_render()
 
     def _on_selection_changed(self, joint: int) -> None:

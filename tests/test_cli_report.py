@@ -454,6 +454,7 @@ def test_a_clips_morph_weights_are_in_its_report(tmp_path):
     from test_gltf_animation import morph_file
 
     from app import report
+    from app.state import clip_frame
 
     path, _, _ = morph_file(tmp_path, "LINEAR")
     rig = load_rig(path)
@@ -462,7 +463,8 @@ def test_a_clips_morph_weights_are_in_its_report(tmp_path):
     sampled = clip.sample_many(times)
     poses = [sampled.pose(k) for k in range(len(sampled))]
     morphs = [sampled.morph(k) for k in range(len(sampled))]
-    (lbs,) = report.measure(rig, poses, ["lbs"], times, morph_weights=morphs)
+    frames = [clip_frame(sampled, k) for k in range(len(sampled))]
+    (lbs,) = report.measure(rig, frames, ["lbs"], times)
     size = float(np.linalg.norm(np.ptp(rig.rest_points, axis=0)))
     expected = [
         np.abs(

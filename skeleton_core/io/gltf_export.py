@@ -9,9 +9,11 @@
   its position in ``skin.joints``. ``skeleton`` is the root; the inverse bind matrices
   are the joints' own, column-major float MAT4.
 - One primitive per mesh part, triangles with uint32 indices re-based to the part's
-  vertex range: POSITION (with min and max), NORMAL (the rest mesh's, unit; +z where no
-  face gives one), and JOINTS_n / WEIGHTS_n in as many sets of four as the part's most
-  influenced vertex needs, largest weight first, padded with joint 0 and weight 0.
+  vertex range: POSITION (with min and max; the rest points, or, given ``morph_weights``,
+  the rest points morphed by them: the morph targets themselves are not written),
+  NORMAL (those points', unit; +z where no face gives one), and JOINTS_n / WEIGHTS_n in
+  as many sets of four as the part's most influenced vertex needs, largest weight
+  first, padded with joint 0 and weight 0.
   Every non-zero weight is written (as float32, what the skinning kernels use).
 - glTF requires each vertex's weights to sum to 1 (the Khronos validator's
   ACCESSOR_WEIGHTS_NON_NORMALIZED error, within 2e-7 per weight), so ``write_glb``
@@ -27,7 +29,7 @@
   clip of no tracks writes no animation (glTF wants at least one channel).
 
 Skinning the file as the spec says, ``sum_j w_j * G_joint_j * IBM_j * v``, gives
-``rig.skin(pose)``.
+``rig.skin(pose, morph_weights=morph_weights)``.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from __future__ import annotations
 import json
 import os
 import struct
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -72,11 +75,13 @@ def write_glb(
     pose: Pose | np.ndarray | None = None,
     normalize_weights: bool = True,
     clip: Clip | None = None,
+    morph_weights: Mapping[int, np.ndarray] | None = None,
 ) -> None:
     """Write ``rig`` as a skinned .glb, its nodes at ``pose`` (a Pose, (J, 3) Euler
     radians, or None for the rest pose), its weight rows normalised to sum to 1 as glTF
     requires (unless ``normalize_weights`` is False), and ``clip``, if given, as its one
-    animation.
+    animation. ``morph_weights`` (as ``Rig.skin`` takes them) are applied to the
+    vertices written.
 
     The write is atomic: a failure leaves an existing file at ``path`` untouched.
     ValueError if the rig cannot be expressed in glTF (weight on a non-joint node, no
@@ -86,12 +91,17 @@ def write_glb(
     """
     if normalize_weights:
         rig = rig.normalized()
-    atomic_write_bytes(path, glb_bytes(rig, pose, clip))
+    atomic_write_bytes(path, glb_bytes(rig, pose, clip, morph_weights))
 
 
-def glb_bytes(rig: Rig, pose: Pose | np.ndarray | None = None, clip: Clip | None = None) -> bytes:
+def glb_bytes(
+    rig: Rig,
+    pose: Pose | np.ndarray | None = None,
+    clip: Clip | None = None,
+    morph_weights: Mapping[int, np.ndarray] | None = None,
+) -> bytes:
     """The .glb file ``write_glb`` writes, as bytes."""
-    document, blob = gltf_document(rig, pose, clip)
+    document, blob = gltf_document(rig, pose, clip, morph_weights)
     return pack_glb(document, blob)
 
 
@@ -113,10 +123,13 @@ def pack_glb(document: dict, blob: bytes) -> bytes:
 
 
 def gltf_document(
-    rig: Rig, pose: Pose | np.ndarray | None = None, clip: Clip | None = None
+    rig: Rig,
+    pose: Pose | np.ndarray | None = None,
+    clip: Clip | None = None,
+    morph_weights: Mapping[int, np.ndarray] | None = None,
 ) -> tuple[dict, bytes]:
-    """(glTF JSON document, binary buffer) of ``rig`` at ``pose``, with ``clip`` as its
-    animation."""
+    """(glTF JSON document, binary buffer) of ``rig`` at ``pose``, its vertices morphed
+    by ``morph_weights``, with ``clip`` as its animation."""
     skeleton = rig.skeleton
     translations, rotations, scales = _pose_trs(skeleton, pose)
     joints = np.flatnonzero(skeleton.is_joint)
@@ -151,10 +164,11 @@ def gltf_document(
         ),
     }
 
-    points = np.asarray(rig.rest_points, dtype="<f4")
+    rest = rig.morphed_rest_points(morph_weights) if morph_weights else rig.rest_points
+    points = np.asarray(rest, dtype="<f4")
     # A scratch buffer of our own: the shared default may be in use on another thread.
     scratch = np.empty((len(rig.mesh.faces), 3), dtype=np.float32)
-    normals = rig.vertex_normals.compute(rig.rest_points, face_normals=scratch)
+    normals = rig.vertex_normals.compute(rest, face_normals=scratch)
     normals[~np.any(normals != 0, axis=1)] = (0.0, 0.0, 1.0)  # the spec wants unit normals
     influence_joints, influence_weights, counts = _influence_table(rig, skin_index, joint_dtype)
 
