@@ -105,7 +105,7 @@ def test_lint_of_clean_weights_says_so(tmp_path, capsys):
     "args, message",
     [
         ([], "the following arguments are required: model"),
-        (["nowhere/Model9"], "file not found"),
+        (["nowhere/Model9"], "Model9: cannot read Model9.skel (no such file"),
         (["{model}", "--max-influences", "0"], "must be at least 1, not 0"),
         (["{model}", "--max-influences", "four"], "a whole number is needed"),
         (["{model}", "--json", "no/such/folder/out.json"], "cannot write"),

@@ -59,10 +59,11 @@ def test_a_missing_sibling_is_named(models_dir, tmp_path, missing, opened):
     path = tmp_path / "Model3" if opened == "base" else tmp_path / f"Model3{opened}"
     with pytest.raises(RigFormatError) as info:
         load_rig(path)
-    expected = str(tmp_path / f"Model3{missing}")
-    assert info.value.path == expected
+    # Under the path opened; the missing file in the message, unless it is that one.
+    assert info.value.path == str(path)
     assert info.value.line is None
-    assert str(info.value).startswith(f"{expected}: ")
+    missing_file = "file" if opened == missing else f"Model3{missing}"
+    assert str(info.value).startswith(f"{path}: cannot read {missing_file} (no such file")
 
 
 def test_a_file_error_propagates_with_its_line(models_dir, tmp_path):

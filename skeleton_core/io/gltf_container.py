@@ -23,7 +23,7 @@ import numpy as np
 
 from .. import native
 from ..errors import RigFormatError
-from .files import read_bytes
+from .files import os_cause, read_bytes, read_referenced, referenced_error
 
 GLB_MAGIC = b"glTF"
 GLB_JSON_CHUNK = 0x4E4F534A
@@ -168,8 +168,9 @@ class GltfDocument:
             data = self._bin_chunk
         elif uri.startswith("data:"):
             data = self._data_uri(uri, where)
-        else:
-            data = read_bytes(self._inside_folder(uri, where))
+        else:  # a file the user did not name: errors name the glTF file and buffer
+            name = urllib.parse.unquote(urllib.parse.urlsplit(uri).path)
+            data = read_referenced(self._inside_folder(uri, where), self.path, where, name, length)
         if length < 0 or length > len(data):
             raise self.error(where, f"byteLength is {length}, but it holds {len(data)} bytes")
         self._buffers[index] = memoryview(data)[:length]
@@ -191,7 +192,11 @@ class GltfDocument:
         if parsed.scheme or parsed.netloc or Path(relative).is_absolute() or not relative:
             raise self.error(f"{where}.uri", f"{uri!r:.80} is not a path relative to the file")
         folder = self.path.parent.resolve()
-        target = (folder / relative).resolve()
+        try:
+            target = (folder / relative).resolve()
+        except (OSError, RuntimeError) as error:  # RuntimeError: a symbolic link loop
+            cause = os_cause(error) if isinstance(error, OSError) else "a loop of symbolic links"
+            raise referenced_error(self.path, where, relative, cause) from None
         if not target.is_relative_to(folder):
             raise self.error(f"{where}.uri", f"{uri!r:.80} leads outside the file's folder")
         return target

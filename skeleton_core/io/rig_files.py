@@ -8,11 +8,13 @@ from pathlib import Path
 from ..errors import RigFormatError
 from ..model.rig import Rig
 from .attach_format import read_attach
+from .files import UnreadableFile, referenced_error
 from .gltf_format import is_gltf, read_gltf
 from .obj_format import read_obj
 from .skel_format import read_skel
 
 RIG_SUFFIXES = (".skel", ".obj", ".attach")
+NEEDS = "a 6.837 rig is a .skel, an .obj and an .attach side by side"
 
 
 def rig_paths(path: str | os.PathLike) -> tuple[Path, Path, Path]:
@@ -46,22 +48,32 @@ def load_rig(path: str | os.PathLike, skin: int | None = None) -> Rig:
     one with the most skinned vertices), or a 6.837 rig by its base path
     (``path/Model1``), any one of its three files, or a folder with one rig.
 
-    Raises RigFormatError naming the file and the line or JSON location at fault.
+    Raises RigFormatError naming the file and the line or JSON location at fault. A
+    file that cannot be read at all is named after the one ``path`` names, when it is
+    not that one (a glTF buffer, a 6.837 rig's sibling): ``Model1.obj: cannot read
+    Model1.attach (no such file)``.
     """
     if is_gltf(path):
         return read_gltf(path, skin)
     if skin not in (None, 0):
         raise RigFormatError(path, None, f"a 6.837 rig has one skin, not skin {skin}")
     paths = rig_paths(path)
-    for sibling in paths:
+    named = Path(path)
+    for sibling in sorted(paths, key=lambda p: p != named):  # the file named first
         if not sibling.is_file():
-            raise RigFormatError(
-                sibling, None, "file not found (a rig needs .skel, .obj and .attach)"
-            )
+            cause = "a folder, not a file" if sibling.is_dir() else "no such file"
+            if sibling == named:
+                raise UnreadableFile(path, cause)
+            raise referenced_error(path, None, sibling.name, f"{cause}; {NEEDS}")
     skel_path, obj_path, attach_path = paths
-    skeleton = read_skel(skel_path)
-    mesh = read_obj(obj_path)
-    weights = read_attach(attach_path, skeleton.num_joints, mesh.num_vertices)
+    try:
+        skeleton = read_skel(skel_path)
+        mesh = read_obj(obj_path)
+        weights = read_attach(attach_path, skeleton.num_joints, mesh.num_vertices)
+    except UnreadableFile as error:  # there, but not readable (permissions)
+        if Path(error.path) == named:
+            raise
+        raise referenced_error(path, None, Path(error.path).name, error.cause) from None
     try:
         return Rig(skeleton, mesh, weights, name=skel_path.stem)
     except ValueError as error:  # values the float32 kernels cannot hold
