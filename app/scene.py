@@ -295,6 +295,8 @@ class Scene:
         if len(centers):
             self.bones.points[:] = centers
             self.bones.point_data["orientation"][:] = orientations
+            # A clip's translations and scales stretch bones: each box spans its bone.
+            self.bones.point_data["scale"][:, 0] = self._bones.lengths_at(world)
 
     def show(self, shown: ShownPose) -> None:
         """``show_pose`` of a shown pose and its morph weights (``ViewerState.shown()``,

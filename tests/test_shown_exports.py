@@ -245,3 +245,21 @@ def test_a_bare_pose_is_measured_with_the_rigs_default_morph_weights(clip_window
     (bare,) = report.measure(rig, [pose], ["lbs"])
     (wrapped,) = report.measure(rig, [ShownPose(pose)], ["lbs"])
     assert bare.area_percentiles == wrapped.area_percentiles
+
+
+def test_the_bones_on_a_clip_frame_run_between_the_joints_shown(clip_window):
+    import reference as ref
+
+    window = clip_window()
+    joints = np.asarray(window.viewport.joints.points)
+    bones = window.viewport.bones
+    pairs = window.viewport.scene._bones
+    lengths = np.asarray(bones.point_data["scale"])[:, 0]
+    for k, (parent, child) in enumerate(zip(pairs.parents, pairs.children, strict=True)):
+        start, end = joints[parent], joints[child]
+        np.testing.assert_allclose(bones.points[k], (start + end) / 2, atol=1e-6)
+        np.testing.assert_allclose(lengths[k], np.linalg.norm(end - start), atol=1e-6)
+        w, x, y, z = bones.point_data["orientation"][k]
+        along = ref.quaternion_rotation([x, y, z, w]) @ [1.0, 0.0, 0.0]
+        np.testing.assert_allclose(along, (end - start) / lengths[k], atol=1e-6)
+    assert not np.allclose(lengths, pairs.lengths, atol=1e-3), "the clip stretches a bone"

@@ -1,8 +1,10 @@
 """Bone boxes for drawing: a box from each parent joint to each child.
 
-A bone from parent p to child c is rigid in the parent's frame, so its world
-rotation is R_p(world) times a fixed rotation taking +x onto the offset t_c.
-(Joints with non-unit scale would need the scale taken out of R_p first.)
+A bone from parent p to child c runs from the parent's world position to the child's.
+Its box turns with the parent: its world rotation is R_p (the rotation of the parent's
+world transform, any scale taken out) times the minimal rotation taking +x onto the
+bone's direction in that frame, which is the rest offset t_c until a pose moves the
+child (a clip's translations) or stretches the parent (its scales).
 """
 
 from __future__ import annotations
@@ -14,6 +16,8 @@ from .transforms import matrix_to_quaternion
 
 # Offsets shorter than this (relative to the skeleton's size) are zero-length bones.
 _ZERO_LENGTH = 1e-9
+# Unit directions this close are one: a pose of rotations alone keeps the rest direction.
+_SAME_DIRECTION = 1e-12
 
 
 def _align_x_to(directions: np.ndarray) -> np.ndarray:
@@ -48,24 +52,58 @@ class BoneBoxes:
         offsets = skeleton.offsets[pairs[:, 1]]
         lengths = np.linalg.norm(offsets, axis=1)
         size = max(float(np.ptp(skeleton.rest_world_transforms[:, :3, 3], axis=0).max()), 1.0)
-        keep = (lengths > _ZERO_LENGTH * size) & skeleton.is_joint[pairs[:, 0]]
+        self._shortest = _ZERO_LENGTH * size
+        keep = (lengths > self._shortest) & skeleton.is_joint[pairs[:, 0]]
         self.parents = pairs[keep, 0]
         self.children = pairs[keep, 1]
         self.lengths = lengths[keep]
-        self._align = _align_x_to(offsets[keep] / self.lengths[:, None])
+        self._directions = offsets[keep] / self.lengths[:, None]
+        self._align = _align_x_to(self._directions)
 
     def __len__(self) -> int:
         return len(self.lengths)
 
     def frames(self, world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Bone centres (B, 3) and orientations (B, 4) as unit quaternions (w, x, y, z),
-        each taking +x along its bone.
+        each taking +x from the parent's world position towards the child's (see
+        ``lengths_at`` for how far).
 
         world: (J, 4, 4) world transforms of the current pose.
         """
         start = world[self.parents, :3, 3]
         end = world[self.children, :3, 3]
-        rotations = world[self.parents, :3, :3] @ self._align
-        if len(rotations) == 0:
+        if len(start) == 0:
             return (start + end) / 2, np.zeros((0, 4))
-        return (start + end) / 2, matrix_to_quaternion(rotations)[:, [3, 0, 1, 2]]
+        turn = _rotation_part(world[self.parents, :3, :3])
+        local = np.einsum("bji,bj->bi", turn, end - start)  # R_p^T (end - start)
+        length = np.linalg.norm(local, axis=1)
+        direction = local / np.maximum(length, self._shortest)[:, None]
+        # Turned only where the child moved in its parent's frame (a clip's translations
+        # and scales); a bone shrunk to nothing keeps its rest direction.
+        moved = (length > self._shortest) & (
+            np.abs(direction - self._directions).max(axis=1) > _SAME_DIRECTION
+        )
+        align = self._align
+        if moved.any():
+            align = align.copy()
+            align[moved] = _align_x_to(direction[moved])
+        return (start + end) / 2, matrix_to_quaternion(turn @ align)[:, [3, 0, 1, 2]]
+
+    def lengths_at(self, world: np.ndarray) -> np.ndarray:
+        """(B,) each bone's length at the pose of (J, 4, 4) ``world``."""
+        return np.linalg.norm(world[self.children, :3, 3] - world[self.parents, :3, 3], axis=1)
+
+
+def _rotation_part(linear: np.ndarray) -> np.ndarray:
+    """(B, 3, 3) the rotations of (B, 3, 3) linear maps (their polar factors): the maps
+    themselves when they hold no scale, as most poses' joints do."""
+    gram = np.swapaxes(linear, 1, 2) @ linear
+    scaled = np.flatnonzero(np.abs(gram - np.eye(3)).max(axis=(1, 2)) > 1e-9)
+    if len(scaled) == 0:
+        return linear
+    out = linear.copy()
+    u, _, vt = np.linalg.svd(linear[scaled])
+    flip = np.linalg.det(u @ vt) < 0  # a mirroring scale: keep a proper rotation
+    u[flip, :, -1] *= -1
+    out[scaled] = u @ vt
+    return out
