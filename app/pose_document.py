@@ -219,12 +219,15 @@ class PoseDocument(QtCore.QObject):
                 self.recovery.discard(self.rig_path, self.rig_skin)
             return
         names = _listed([part.name for part, _, _ in restored])
-        newest = max(path.stat().st_mtime for _, path, _ in restored)
-        stamp = QtCore.QDateTime.fromSecsSinceEpoch(int(newest)).toString()
+        try:
+            newest = max(path.stat().st_mtime for _, path, _ in restored)
+            when = f" from {QtCore.QDateTime.fromSecsSinceEpoch(int(newest)).toString()}"
+        except OSError:  # removed since it was read: its content is in hand
+            when = ""
         answer = QtWidgets.QMessageBox.question(
             self.window,
             f"Restore {names}?",
-            f"Rigscope found an unsaved {names} for {self.state.rig.name} from {stamp}, "
+            f"Rigscope found an unsaved {names} for {self.state.rig.name}{when}, "
             "probably left by a crash. Restore it?",
             Button.Yes | Button.No,
             Button.Yes,

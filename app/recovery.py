@@ -62,13 +62,14 @@ class Recovery:
     def find(self, model: str | os.PathLike, skin: int | None = None) -> dict[str, Path]:
         """The rig's recovery files, by suffix."""
         prefix = self._prefix(model, skin) + "."
-        if not self.directory.is_dir():
+        try:
+            return {
+                path.name[len(prefix) :]: path
+                for path in self.directory.iterdir()
+                if path.name.startswith(prefix) and path.is_file()
+            }
+        except OSError:  # no folder, or one we may not list: nothing to offer
             return {}
-        return {
-            path.name[len(prefix) :]: path
-            for path in self.directory.iterdir()
-            if path.name.startswith(prefix) and path.is_file()
-        }
 
     def schedule(
         self,

@@ -315,3 +315,43 @@ def test_a_missing_pose_or_clip_file_is_named(tmp_path, read):
     with pytest.raises(RigFormatError) as raised:
         read(path, strip_rig().skeleton)
     assert str(raised.value) == exact(path, "cannot read file (no such file)")
+
+
+# --- recovery files: never named by the user, never a message ---------------------------
+
+
+def test_an_unreadable_recovery_file_is_passed_over_in_silence(
+    make_window, strip_base, monkeypatch, dialogs
+):
+    from skeleton_core import write_pose
+
+    window = make_window()
+    rig_path = strip_base.with_suffix(".obj")
+    path = window.recovery.path_for(rig_path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_pose(path, strip_rig().skeleton, np.full((strip_rig().num_joints, 3), 20.0))
+    refuse_reading(monkeypatch, path.name)
+    assert window.open_rig(rig_path)
+    assert dialogs == [] and window.undo_stack.count() == 0
+    assert not window.state.pose.any()
+
+
+def test_a_recovery_folder_that_cannot_be_listed_offers_nothing(
+    make_window, strip_base, monkeypatch, dialogs
+):
+    from pathlib import Path
+
+    window = make_window()
+    folder = window.recovery.directory
+    folder.mkdir(parents=True, exist_ok=True)
+    real_iterdir = Path.iterdir
+
+    def guarded(self):
+        if self == folder:
+            raise PermissionError(errno.EACCES, "Permission denied", str(self))
+        return real_iterdir(self)
+
+    monkeypatch.setattr(Path, "iterdir", guarded)
+    assert window.open_rig(strip_base.with_suffix(".obj"))
+    assert dialogs == []
+    assert window.state.rig.name == "Strip"
