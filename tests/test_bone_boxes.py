@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import reference as ref
 
-from skeleton_core import BoneBoxes, Skeleton
+from skeleton_core import BoneBoxes, Pose, Skeleton
 
 
 def carrier_skeleton() -> Skeleton:
@@ -24,7 +25,7 @@ def test_bone_frames_point_from_parent_to_child():
     skeleton = carrier_skeleton()
     angles = np.random.default_rng(2).uniform(-1, 1, size=(4, 3))
     world = skeleton.world_transforms(angles)
-    centres, quaternions = BoneBoxes(skeleton).frames(world)
+    centres, quaternions, _ = BoneBoxes(skeleton).frames(world)
     for (parent, child), centre, (w, x, y, z) in zip(
         [(1, 2), (2, 3)], centres, quaternions, strict=True
     ):
@@ -32,3 +33,122 @@ def test_bone_frames_point_from_parent_to_child():
         np.testing.assert_allclose(centre, (start + end) / 2, atol=1e-12)
         along = ref.quaternion_rotation([x, y, z, w]) @ [1.0, 0.0, 0.0]
         np.testing.assert_allclose(along, (end - start) / np.linalg.norm(end - start), atol=1e-9)
+
+
+# --- bones from the pose, whatever the scales above them ---------------------------
+
+# Scales on the two ancestors (a glTF "Armature" node and the hip) of a branching chain.
+ANCESTOR_SCALES = {
+    "uniform": ([0.01, 0.01, 0.01], [1.0, 1.0, 1.0]),
+    "non-uniform": ([1.0, 3.0, 0.5], [2.0, 0.4, 1.0]),
+    "mirrored": ([-1.0, 1.0, 1.0], [1.0, 1.0, 1.0]),
+    "mirrored and stretched": ([0.02, -0.05, 0.02], [1.0, -1.5, 0.7]),
+}
+
+
+def scaled_skeleton(armature_scale, hip_scale) -> Skeleton:
+    """Armature (not a joint, scaled, turned +90 degrees about x) > hip (scaled) > spine
+    > neck, with a leg from the hip and an arm from the spine; offsets in centimetres."""
+    offsets = [[0, 0, 0], [0, 95, 3], [0, 12, -1], [0, 40, 2], [-9, -8, 0], [18, 5, -3]]
+    parents = [-1, 0, 1, 2, 1, 3]
+    half = np.sqrt(0.5)
+    rotations = np.tile([0.0, 0.0, 0.0, 1.0], (6, 1))
+    rotations[0] = (half, 0.0, 0.0, half)
+    rotations[4] = (0.0, 0.0, np.sin(0.3), np.cos(0.3))
+    scales = np.ones((6, 3))
+    scales[0], scales[1] = armature_scale, hip_scale
+    return Skeleton(
+        offsets,
+        parents,
+        ["Armature", "hip", "spine", "neck", "leg", "arm"],
+        rest_rotations=rotations,
+        rest_scales=scales,
+        is_joint=[False, True, True, True, True, True],
+    )
+
+
+def random_pose(skeleton: Skeleton, seed: int) -> Pose:
+    """Random rotations, translations near the rest ones, and scales (negative too)."""
+    rng = np.random.default_rng(seed)
+    count = skeleton.num_joints
+    rotations = rng.normal(size=(count, 4))
+    rotations /= np.linalg.norm(rotations, axis=1, keepdims=True)
+    translations = skeleton.offsets * rng.uniform(0.5, 1.5, size=(count, 1))
+    scales = skeleton.rest_scales * rng.uniform(0.5, 2.0, size=(count, 3))
+    scales[2] *= (1.0, -1.0, 1.0)  # the spine mirrored too
+    return Pose(rotations, translations, scales)
+
+
+def reference_world(skeleton: Skeleton, pose: Pose | None) -> np.ndarray:
+    """W_j = W_parent T R S from the pose's (or the rest) values, by the plain formula."""
+    rotations = skeleton.rest_rotations if pose is None else pose.rotations
+    translations = skeleton.offsets if pose is None else pose.translations
+    scales = skeleton.rest_scales if pose is None else pose.scales
+    matrices = [ref.quaternion_rotation(q) for q in rotations]
+    return ref.trs_world_transforms(translations, matrices, scales, skeleton.parents)
+
+
+def box_ends(centres, quaternions, lengths) -> tuple[np.ndarray, np.ndarray]:
+    """Each box's two ends: its centre -/+ half its length along its +x."""
+    along = np.array([ref.quaternion_rotation([x, y, z, w])[:, 0] for w, x, y, z in quaternions])
+    return centres - 0.5 * lengths[:, None] * along, centres + 0.5 * lengths[:, None] * along
+
+
+@pytest.mark.parametrize("scales", ANCESTOR_SCALES.values(), ids=ANCESTOR_SCALES.keys())
+@pytest.mark.parametrize("seed", [None, 1, 2, 3])
+def test_box_ends_are_the_joints_world_positions(scales, seed):
+    skeleton = scaled_skeleton(*scales)
+    pose = None if seed is None else random_pose(skeleton, seed)
+    expected = reference_world(skeleton, pose)[:, :3, 3]
+    size = np.ptp(expected, axis=0).max()
+    bones = BoneBoxes(skeleton)
+    assert list(zip(bones.parents, bones.children, strict=True)) == [
+        (1, 2),
+        (2, 3),
+        (1, 4),
+        (3, 5),
+    ]
+    world = skeleton.world_transforms(skeleton.rest_pose() if pose is None else pose)
+    centres, quaternions, lengths = bones.frames(world)
+    np.testing.assert_allclose(np.linalg.norm(quaternions, axis=1), 1.0, atol=1e-12)
+    start, end = box_ends(centres, quaternions, lengths)
+    np.testing.assert_allclose(start, expected[bones.parents], atol=1e-6 * size, rtol=0)
+    np.testing.assert_allclose(end, expected[bones.children], atol=1e-6 * size, rtol=0)
+
+
+@pytest.mark.parametrize("scales", ANCESTOR_SCALES.values(), ids=ANCESTOR_SCALES.keys())
+def test_a_box_keeps_its_parents_rotation_without_the_scale(scales):
+    """The box frame B is R_p A, R_p the rotation of W_p's polar decomposition and A the
+    least rotation taking +x onto the bone (its axis is perpendicular to x, so A has no
+    twist about x: no x component in its quaternion)."""
+    skeleton = scaled_skeleton(*scales)
+    pose = random_pose(skeleton, 7)
+    world = reference_world(skeleton, pose)
+    bones = BoneBoxes(skeleton)
+    _, quaternions, _ = bones.frames(skeleton.world_transforms(pose))
+    for parent, (w, x, y, z) in zip(bones.parents, quaternions, strict=True):
+        rotation, _ = ref.rotation_and_stretch(world[parent, :3, :3])
+        twist = ref.rotation_to_quaternion(rotation.T @ ref.quaternion_rotation([x, y, z, w]))
+        assert abs(twist[0]) < 1e-9
+
+
+def test_a_uniform_scale_above_changes_lengths_not_orientations():
+    pose_seed = np.random.default_rng(5).uniform(-1, 1, size=(6, 3))
+    plain = scaled_skeleton([1.0, 1.0, 1.0], [1.0, 1.0, 1.0])
+    shrunk = scaled_skeleton([0.01, 0.01, 0.01], [1.0, 1.0, 1.0])
+    _, plain_quaternions, plain_lengths = BoneBoxes(plain).frames(plain.world_transforms(pose_seed))
+    _, quaternions, lengths = BoneBoxes(shrunk).frames(shrunk.world_transforms(pose_seed))
+    np.testing.assert_allclose(quaternions, plain_quaternions, atol=1e-12)
+    np.testing.assert_allclose(lengths, 0.01 * plain_lengths, rtol=1e-12)
+    np.testing.assert_allclose(BoneBoxes(shrunk).lengths, 0.01 * BoneBoxes(plain).lengths)
+
+
+def test_a_bone_squashed_to_nothing_stays_finite():
+    skeleton = scaled_skeleton([1.0, 1.0, 1.0], [1.0, 1.0, 1.0])
+    scales = np.ones((6, 3))
+    scales[2] = 0.0  # the spine's children collapse onto it
+    pose = Pose(skeleton.rest_rotations, skeleton.offsets, scales)
+    centres, quaternions, lengths = BoneBoxes(skeleton).frames(skeleton.world_transforms(pose))
+    assert np.all(np.isfinite(quaternions)) and np.all(np.isfinite(centres))
+    np.testing.assert_allclose(np.linalg.norm(quaternions, axis=1), 1.0)
+    assert np.all(lengths[[1, 3]] == 0.0) and np.all(lengths[[0, 2]] > 0)
