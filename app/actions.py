@@ -43,10 +43,12 @@ class Action:
 
 @dataclass(frozen=True)
 class Submenu:
-    """A submenu the window fills each time it opens: ``window.<fill>(menu)``."""
+    """A submenu: the window fills it each time it opens (``window.<fill>(menu)``), or
+    it holds fixed ``entries``."""
 
     text: str
-    fill: str
+    fill: str = ""
+    entries: tuple[Action, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -157,6 +159,13 @@ MENUS: tuple[tuple[str, tuple[Entry, ...]], ...] = (
             Action("&Front", "viewport.view", ("1",), "front", ("front",)),
             Action("S&ide", "viewport.view", ("3",), "side", ("side",), same_row=True),
             Action("&Top", "viewport.view", ("7",), "top view", ("top",), same_row=True),
+            Submenu(
+                "&Up Axis",
+                entries=(
+                    Action("&Y (glTF)", "choose_up_axis", args=("y",), group="up_axis"),
+                    Action("&Z", "choose_up_axis", args=("z",), group="up_axis"),
+                ),
+            ),
             SEPARATOR,
             DockToggle("history_dock"),
         ),
@@ -240,7 +249,11 @@ HELP_FOOTER = "Click a joint sphere to select it; click the skin to see a vertex
 def all_actions(menus=MENUS) -> Iterator[Action]:
     """Every Action of the table, in menu order."""
     for _title, entries in menus:
-        yield from (entry for entry in entries if isinstance(entry, Action))
+        for entry in entries:
+            if isinstance(entry, Action):
+                yield entry
+            elif isinstance(entry, Submenu):
+                yield from entry.entries
 
 
 def key_sequences(action: Action) -> list[QtGui.QKeySequence]:
@@ -258,25 +271,30 @@ def build_menus(window: QtWidgets.QMainWindow, menus=MENUS) -> dict[Action, QtGu
     made: dict[Action, QtGui.QAction] = {}
     groups: dict[str, QtGui.QActionGroup] = {}
     for title, entries in menus:
-        menu = window.menuBar().addMenu(title)
-        for entry in entries:
-            if entry == SEPARATOR:
-                menu.addSeparator()
-            elif isinstance(entry, Submenu):
-                submenu = menu.addMenu(entry.text)
+        _fill_menu(window, window.menuBar().addMenu(title), entries, made, groups)
+    return made
+
+
+def _fill_menu(window, menu: QtWidgets.QMenu, entries, made: dict, groups: dict) -> None:
+    for entry in entries:
+        if entry == SEPARATOR:
+            menu.addSeparator()
+        elif isinstance(entry, Submenu):
+            submenu = menu.addMenu(entry.text)
+            if entry.fill:
                 fill = resolve(window, entry.fill)
                 submenu.aboutToShow.connect(lambda fill=fill, submenu=submenu: fill(submenu))
-            elif isinstance(entry, DockToggle):
-                menu.addAction(resolve(window, entry.dock).toggleViewAction())
-            else:
-                made[entry] = _make_action(window, entry)
-                menu.addAction(made[entry])
-                if entry.group:
-                    if entry.group not in groups:
-                        groups[entry.group] = QtGui.QActionGroup(window)
-                    made[entry].setCheckable(True)
-                    groups[entry.group].addAction(made[entry])
-    return made
+            _fill_menu(window, submenu, entry.entries, made, groups)
+        elif isinstance(entry, DockToggle):
+            menu.addAction(resolve(window, entry.dock).toggleViewAction())
+        else:
+            made[entry] = _make_action(window, entry)
+            menu.addAction(made[entry])
+            if entry.group:
+                if entry.group not in groups:
+                    groups[entry.group] = QtGui.QActionGroup(window)
+                made[entry].setCheckable(True)
+                groups[entry.group].addAction(made[entry])
 
 
 def group_actions(made: dict[Action, QtGui.QAction], group: str) -> dict:

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from app import lint
-from app.state import DisplayMode
+from app.state import UP_AXES, DisplayMode
 
 USAGE_ERROR = 2
 CANCELLED = 130  # as a shell reports a command stopped by Ctrl+C
@@ -103,6 +103,12 @@ def build_parser() -> argparse.ArgumentParser:
         choices=("front", "side", "top", "iso"),
         default="front",
         help="screenshot camera direction (default front; iso is a three-quarter view)",
+    )
+    parser.add_argument(
+        "--up",
+        choices=UP_AXES,
+        help="the world axis the views take as up (default y, as glTF defines; z turns a "
+        "file that breaks the rule; the window remembers it for the file)",
     )
     parser.add_argument(
         "--transparent",
@@ -239,6 +245,8 @@ def load_state(args: argparse.Namespace):
             raise UsageError(f"--joint: {error.args[0]}") from None
     if args.mode:
         state.set_display_mode(DisplayMode(args.mode))
+    if getattr(args, "up", None):
+        state.set_up_axis(args.up)
     return state
 
 

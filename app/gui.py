@@ -77,6 +77,8 @@ def run_window(args: argparse.Namespace) -> int:
         window.open_rig(SAMPLE_RIG)
     if args.mode:
         window.state.set_display_mode(DisplayMode(args.mode))
+    if getattr(args, "up", None):
+        window.choose_up_axis(args.up)  # remembered for the file, as the menu's choice
     if getattr(args, "skinning", None):
         window.skinning.choose_method(args.skinning)  # CoR: behind its progress dialog
     if args.joint is not None and window.state.rig is not None:

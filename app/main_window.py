@@ -145,6 +145,9 @@ class MainWindow(QtWidgets.QMainWindow):
         self.skinning.attach_menu(
             {group: group_actions(self.menu_actions, group) for group in ("skinning", "reference")}
         )
+        self._up_axis_actions = group_actions(self.menu_actions, "up_axis")
+        self.state.up_axis_changed.connect(self._show_up_axis)
+        self._show_up_axis(self.state.up_axis)
         self.volume_label = VolumeReadout(self.viewport)
         self.statusBar().addPermanentWidget(self.volume_label)
         self.skinning.status_message.connect(self._show_status)
@@ -279,11 +282,13 @@ class MainWindow(QtWidgets.QMainWindow):
             return False
         self.skinning.prepare_rig(rig)  # e.g. CoR's precompute, under a progress dialog
         state = self.state
-        previous = (state.rig, state.pose.copy(), state.selected_joint)
+        previous = (state.rig, state.pose.copy(), state.selected_joint, state.up_axis)
         try:
+            state.set_up_axis(self.preferences.up_axis(path))
             state.set_rig(rig)
         except Exception as error:  # e.g. the scene could not be built: put back what was
             if previous[0] is not None:
+                state.set_up_axis(previous[3])
                 state.set_rig(previous[0])
                 state.set_pose(previous[1])
                 state.select_joint(previous[2])
@@ -352,6 +357,16 @@ class MainWindow(QtWidgets.QMainWindow):
     def _show_colormap(self, name: str) -> None:
         # A bound method, not a lambda: psygnal holds methods weakly, so the window can go.
         self.colormap.setCurrentText(name)
+
+    def choose_up_axis(self, axis: str) -> None:
+        """View → Up Axis: the views of this rig take ``axis`` as up, remembered for its
+        file (glTF is y-up by definition; z is for files that break the rule)."""
+        self.state.set_up_axis(axis)
+        if self.rig_path is not None:
+            self.preferences.set_up_axis(self.rig_path, axis)
+
+    def _show_up_axis(self, axis: str) -> None:
+        self._up_axis_actions[axis].setChecked(True)
 
     def toggle_skeleton(self) -> None:
         """S, as in the 6.837 program: skeleton alone, or the skinned mesh."""

@@ -21,7 +21,7 @@ import pyvista as pv
 from vtkmodules.vtkRenderingCore import vtkGlyph3DMapper
 
 from app.skin_maps import MAP_MODES, SkinMaps
-from app.state import COLORMAPS, DisplayMode, ViewerState
+from app.state import COLORMAPS, UP_AXES, DisplayMode, ViewerState
 from skeleton_core import BoneBoxes, Pose, PosedMesh, Rig
 from skeleton_core.deform.distortion import Closedness, SkinMeasures
 
@@ -51,11 +51,9 @@ VIEWS = {
     "top": ((0, 1, 0), (0, 0, -1)),
     "iso": ((1, 0.6, 1.4), (0, 1, 0)),
 }
-# A rig whose bind pose is this many times taller in z than in y is taken as z-up
-# (Blender's convention, front facing -y: a z-up file without a correcting node), and
-# its views are the same turned by +90 degrees about x: +y up becomes +z up, and the
-# front camera sits on -y.
-Z_UP_RATIO = 1.5
+# The views of a z-up model (a file that breaks glTF's y-up rule, turned by the user:
+# View -> Up axis, --up z): the y-up ones turned by +90 degrees about x, so +y up
+# becomes +z up and the front camera sits on -y (Blender's front).
 Y_UP_TO_Z_UP = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]])
 # Weights mode: the first of this many colour-table entries is the zero-weight
 # colour, so only weights below 1/WEIGHT_TABLE_SIZE (1.5e-5) show as "none".
@@ -81,11 +79,11 @@ def configure_plotter(
         plotter.enable_anti_aliasing(anti_aliasing)
 
 
-def up_axis(bounds: tuple[float, ...]) -> str:
-    """ "z" if the box (x0, x1, y0, y1, z0, z1) is Z_UP_RATIO times taller in z than in
-    y, else "y"."""
-    height_y, height_z = bounds[3] - bounds[2], bounds[5] - bounds[4]
-    return "z" if height_z > Z_UP_RATIO * height_y else "y"
+def check_up_axis(axis: str) -> str:
+    """``axis`` if it is one of UP_AXES, else ValueError naming them."""
+    if axis not in UP_AXES:
+        raise ValueError(f"up axis must be one of {', '.join(UP_AXES)}, not {axis!r}")
+    return axis
 
 
 def view_frame(direction: str, up: str = "y") -> tuple[tuple[float, ...], tuple[float, ...]]:
@@ -171,8 +169,11 @@ class Scene:
     of the skin on screen (a pose that moved it, another method).
     """
 
-    def __init__(self, plotter: pv.BasePlotter, rig: Rig, method: str = "lbs") -> None:
+    def __init__(
+        self, plotter: pv.BasePlotter, rig: Rig, method: str = "lbs", up_axis: str = "y"
+    ) -> None:
         self.plotter = plotter
+        self.up_axis = check_up_axis(up_axis)
         self.rig = rig
         self.radius = joint_radius(rig)
         self._bones = BoneBoxes(rig.skeleton)
@@ -264,7 +265,6 @@ class Scene:
         )
         self.show_pose(np.zeros((rig.num_joints, 3)))
         self._apply_display()
-        self.up_axis = up_axis(self.bounds())
         # The maps are brought up to date at the start of every frame, whoever draws it.
         # The observer holds the scene weakly: VTK's hold on it is invisible to Python's
         # collector, and a strong one would keep scene and plotter alive in a cycle.
@@ -291,10 +291,11 @@ class Scene:
             self._skin_changed()
 
         self.joints.points[:] = world[:, :3, 3]
-        centers, orientations = self._bones.frames(world)
+        centers, orientations, lengths = self._bones.frames(world)
         if len(centers):
             self.bones.points[:] = centers
             self.bones.point_data["orientation"][:] = orientations
+            self.bones.point_data["scale"][:, 0] = lengths  # world lengths: scales may pose
 
     def _skin_changed(self) -> None:
         self.mesh.GetPoints().Modified()
@@ -303,8 +304,8 @@ class Scene:
         self.maps.current = False
 
     def show_state(self, state: ViewerState) -> None:
-        """Everything the state says: colour map, mode, selection, skinning methods and
-        pose."""
+        """Everything the state says: colour map, mode, selection, skinning methods, up
+        axis (for the next ``view``) and pose."""
         self.set_colormap(state.colormap)
         self._mode = state.display_mode
         self._selected = state.selected_joint
@@ -314,6 +315,7 @@ class Scene:
             self._method = state.skinning_method
             self._posed = self._posed_mesh(self.rig, self._method)
         self._apply_display()
+        self.up_axis = state.up_axis
         self.show_pose(state.shown_pose())
 
     def _set_morph_weights(self, weights: dict[int, np.ndarray]) -> None:
@@ -517,6 +519,11 @@ class Scene:
             reach = max(reach, *np.abs(renderer.GetViewPoint()[:2]))
         if reach > 0:
             renderer.camera.zoom(FIT_MARGIN / reach)
+
+    def set_up_axis(self, axis: str) -> None:
+        """Which world axis the views take as up ("y", glTF's and 6.837's, or "z"); the
+        camera moves at the next ``view``."""
+        self.up_axis = check_up_axis(axis)
 
     def bounds(self) -> tuple[float, ...]:
         """Bounds of the mesh and skeleton together, padded by a joint radius."""

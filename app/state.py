@@ -49,6 +49,9 @@ _LABELS = {
 }
 
 COLORMAPS = ("viridis", "magma", "cividis", "plasma", "turbo")
+# The world axis the views take as up: glTF's and 6.837's "y", or "z" for a file that
+# breaks the rule (the user's choice; never guessed from the shape).
+UP_AXES = ("y", "z")
 
 # The skinning methods the window offers, in menu order, with their short names.
 METHOD_LABELS = {"lbs": "LBS", "dqs": "DQS", "cor": "CoR"}
@@ -103,6 +106,7 @@ class ViewerState:
     selection_changed = Signal(int)
     display_mode_changed = Signal(object)
     colormap_changed = Signal(str)
+    up_axis_changed = Signal(str)
     skinning_method_changed = Signal(str)
     reference_method_changed = Signal(str)
     weights_changed = Signal()
@@ -116,6 +120,7 @@ class ViewerState:
         self._selected_joint = 0
         self._display_mode = DisplayMode.BOTH
         self._colormap = COLORMAPS[0]
+        self._up_axis = "y"
         self._skinning_method = "lbs"
         self._reference_method = "lbs"
 
@@ -305,6 +310,18 @@ class ViewerState:
         if name != self._colormap:
             self._colormap = name
             self.colormap_changed.emit(name)
+
+    @property
+    def up_axis(self) -> str:
+        """The world axis the views take as up, one of UP_AXES ("y" by default)."""
+        return self._up_axis
+
+    def set_up_axis(self, axis: str) -> None:
+        if axis not in UP_AXES:
+            raise ValueError(f"unknown up axis {axis!r}; choose from {', '.join(UP_AXES)}")
+        if axis != self._up_axis:
+            self._up_axis = axis
+            self.up_axis_changed.emit(axis)
 
     # --- skinning methods ------------------------------------------------------
 

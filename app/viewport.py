@@ -65,6 +65,7 @@ class Viewport(QtWidgets.QWidget):
         state.skinning_method_changed.connect(self._on_skinning_method_changed)
         state.reference_method_changed.connect(self._on_reference_method_changed)
         state.weights_changed.connect(self._on_weights_changed)
+        state.up_axis_changed.connect(self._on_up_axis_changed)
 
     # --- what tests and the window read --------------------------------------
 
@@ -118,6 +119,12 @@ class Viewport(QtWidgets.QWidget):
     def _on_weights_changed(self) -> None:
         if self.scene is not None:
             self.scene.set_weights(self.state.rig)
+            self.request_render()
+
+    def _on_up_axis_changed(self, axis: str) -> None:
+        if self.scene is not None:
+            self.scene.set_up_axis(axis)
+            self.scene.view("front")  # the old angle means nothing under the new up
             self.request_render()
 
     def _on_reference_method_changed(self, method: str) -> None:

@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import exporter_fixtures
 import matplotlib
 import numpy as np
 import pytest
@@ -357,3 +358,23 @@ def test_rigged_figure_is_head_up_in_front_view(capsys, gltf_dir, tmp_path):
     runs = np.flatnonzero(np.diff(feet_row.astype(int)) == 1)
     assert len(runs) == 2, "the two feet are at the bottom"
     assert head_row.sum() > 0.15 * span, "the head is at the top"
+
+
+@pytest.mark.parametrize(("up", "wide"), [(None, True), ("y", True), ("z", False)])
+def test_up_turns_the_views(capsys, tmp_path, up, wide):
+    """A y-up quadruped long in z: its side view is its profile, wider than tall; with
+    --up z (for a file that breaks glTF's rule) the same view stands it on its tail."""
+    model = exporter_fixtures.z_long_quadruped(tmp_path)
+    out = tmp_path / "side.png"
+    args = ["--mode", "mesh", "--view", "side", "--size", "240x240", "--transparent"]
+    args += [] if up is None else ["--up", up]
+    assert shoot(capsys, model, "--screenshot", out, *args)[0] == 0
+    mask = model_mask(out)
+    height = np.ptp(np.flatnonzero(mask.any(axis=1)))
+    width = np.ptp(np.flatnonzero(mask.any(axis=0)))
+    assert (width > 1.8 * height) if wide else (height > 1.8 * width)
+
+
+def test_a_bad_up_axis_is_a_usage_error(capsys, model, tmp_path):
+    code, _, err = shoot(capsys, model, "--up", "x", "--screenshot", tmp_path / "a.png")
+    assert code == 2 and "--up" in err and not (tmp_path / "a.png").exists()

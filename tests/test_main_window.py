@@ -684,3 +684,56 @@ def test_a_file_with_one_skin_does_not_ask(make_window, gltf_dir, choose):
     window = make_window(gltf_dir / "RiggedFigure.gltf")
     assert choose.asked == []
     assert window.rig_skin is None
+
+
+def up_axis_menu(window) -> dict:
+    """View → Up Axis's two checkable entries, by axis, found through the menu bar."""
+    view = next(a.menu() for a in window.menuBar().actions() if a.text() == "&View")
+    submenu = next(a.menu() for a in view.actions() if a.text() == "&Up Axis")
+    return {a.text().replace("&", "")[0].lower(): a for a in submenu.actions()}
+
+
+def test_the_up_axis_is_chosen_in_the_view_menu_and_remembered_per_file(
+    make_window, tmp_path, models_dir
+):
+    import exporter_fixtures
+
+    quadruped = exporter_fixtures.z_long_quadruped(tmp_path)
+    window = make_window(quadruped)
+    state, viewport = window.state, window.viewport
+    menu = up_axis_menu(window)
+    assert set(menu) == {"y", "z"} and menu["y"].isChecked(), "glTF opens y-up"
+    np.testing.assert_allclose(viewport.plotter.camera.up, (0, 1, 0), atol=1e-9)
+
+    menu["z"].trigger()
+    assert state.up_axis == "z" and menu["z"].isChecked() and not menu["y"].isChecked()
+    np.testing.assert_allclose(viewport.plotter.camera.up, (0, 0, 1), atol=1e-9)
+    look = np.subtract(viewport.plotter.camera.focal_point, viewport.plotter.camera.position)
+    np.testing.assert_allclose(look / np.linalg.norm(look), (0, 1, 0), atol=1e-9)
+
+    assert window.open_rig(models_dir / "Model1")
+    assert state.up_axis == "y" and menu["y"].isChecked(), "another file keeps its own"
+    np.testing.assert_allclose(viewport.plotter.camera.up, (0, 1, 0), atol=1e-9)
+    assert window.open_rig(quadruped)
+    assert state.up_axis == "z" and menu["z"].isChecked(), "the choice came back"
+    np.testing.assert_allclose(viewport.plotter.camera.up, (0, 0, 1), atol=1e-9)
+    menu["y"].trigger()
+    assert window.open_rig(models_dir / "Model1") and window.open_rig(quadruped)
+    assert state.up_axis == "y"
+
+
+def test_up_axis_preferences_survive_a_restart(tmp_path):
+    from app.preferences import Preferences
+
+    store = str(tmp_path / "preferences.ini")
+    first = Preferences(QtCore.QSettings(store, QtCore.QSettings.Format.IniFormat))
+    (tmp_path / "a.glb").touch()
+    first.set_up_axis(tmp_path / "a.glb", "z")
+    first.set_up_axis(tmp_path / "Model1.skel", "z")
+    del first
+    second = Preferences(QtCore.QSettings(store, QtCore.QSettings.Format.IniFormat))
+    assert second.up_axis(tmp_path / "a.glb") == "z"
+    assert second.up_axis(tmp_path / "sub" / ".." / "a.glb") == "z", "one file, one choice"
+    assert second.up_axis(tmp_path / "Model1.obj") == "z", "a 6.837 rig by its base path"
+    assert second.up_axis(tmp_path / "b.glb") == "y"
+    assert second.up_axis(tmp_path / "b.glb", default="z") == "z"

@@ -6,6 +6,8 @@ from __future__ import annotations
 import functools
 from pathlib import Path
 
+import exporter_fixtures
+import gltf_reference
 import matplotlib
 import numpy as np
 import pytest
@@ -14,7 +16,7 @@ from handmade_rigs import carrier_rig
 from vtkmodules.util.numpy_support import vtk_to_numpy
 from vtkmodules.vtkRenderingCore import vtkGlyph3DMapper
 
-from app.scene import VIEWS, Scene, configure_plotter, joint_radius, up_axis, view_frame
+from app.scene import VIEWS, Scene, configure_plotter, joint_radius, view_frame
 from app.state import COLORMAPS, DisplayMode
 from skeleton_core import Mesh, Rig, Skeleton, load_rig
 
@@ -567,12 +569,8 @@ def test_reset_view_keeps_the_angle_and_refits(plotter, model1):
     assert pixels[:, 1].min() >= 0 and pixels[:, 1].max() < SIZE[0]
 
 
-def test_up_is_y_unless_the_model_is_much_taller_in_z():
-    assert up_axis((0, 1, 0, 2, 0, 0.5)) == "y"
-    assert up_axis((0, 1, 0, 1, 0, 1.4)) == "y"  # z must be Z_UP_RATIO times taller
-    assert up_axis((0, 1, 0, 1, 0, 1.6)) == "z"
-    assert up_axis((0, 1, 0, 0, 0, 0)) == "y"  # a point
-    for direction in VIEWS:  # z-up views: the y-up ones turned +90 degrees about x
+def test_z_up_views_are_the_y_up_ones_turned_a_quarter_about_x():
+    for direction in VIEWS:
         (to_y, up_y), (to_z, up_z) = view_frame(direction, "y"), view_frame(direction, "z")
         assert (to_y, up_y) == VIEWS[direction]
         np.testing.assert_allclose(to_z, [to_y[0], -to_y[2], to_y[1]])
@@ -580,13 +578,23 @@ def test_up_is_y_unless_the_model_is_much_taller_in_z():
     assert view_frame("front", "z") == ((0, -1, 0), (0, 0, 1))
 
 
+def test_a_rig_taller_in_z_is_still_seen_y_up(plotter):
+    """No guess from the shape: glTF is y-up by definition, so is a 6.837 rig."""
+    rig = carrier_rig(False)  # the skin left standing along +z
+    scene = Scene(plotter, rig)
+    assert np.ptp(scene.mesh.points[:, 2]) > 3 * np.ptp(scene.mesh.points[:, 1])
+    assert scene.up_axis == "y"
+    scene.view("front")
+    np.testing.assert_allclose(plotter.camera.up, (0, 1, 0), atol=1e-9)
+
+
 @pytest.mark.parametrize(("corrected", "up"), [(True, (0, 1, 0)), (False, (0, 0, 1))])
 def test_the_front_view_stands_the_model_up(plotter, corrected, up):
     """A glTF-like rig turned y-up by its Z_UP node is seen along -z with +y up; the
-    same skin left z-up in the world (no correcting node) is seen along +y with +z up."""
+    same skin left z-up in the world, with the up axis turned to z by the user, is seen
+    along +y with +z up."""
     rig = carrier_rig(corrected)
-    scene = Scene(plotter, rig)
-    assert scene.up_axis == ("y" if corrected else "z")
+    scene = Scene(plotter, rig, up_axis="y" if corrected else "z")
     scene.view("front")
     camera = plotter.camera
     np.testing.assert_allclose(camera.up, up, atol=1e-9)
@@ -598,6 +606,75 @@ def test_the_front_view_stands_the_model_up(plotter, corrected, up):
     assert rows > 0.7 * SIZE[1] and rows > 3 * columns, "the strip stands tall and fitted"
     top = np.argmax(scene.mesh.points[:, 1 if corrected else 2])
     assert pixels[top, 0] == pixels[:, 0].min(), "its top is at the top of the view"
+
+
+def test_a_bad_up_axis_is_refused(plotter, model1):
+    with pytest.raises(ValueError, match="up axis"):
+        Scene(plotter, model1, up_axis="x")
+
+
+def silhouette(plotter, scene: Scene) -> tuple[int, int]:
+    """(height, width) in pixels of what differs from the empty background."""
+    for actor in (scene.mesh_actor, scene.joints_actor, scene.bones_actor):
+        actor.visibility = False
+    background = snap(plotter)
+    scene.set_display_mode(DisplayMode.MESH)
+    drawn = np.abs(snap(plotter) - background).sum(axis=2) > 30
+    rows, columns = np.flatnonzero(drawn.any(axis=1)), np.flatnonzero(drawn.any(axis=0))
+    return int(np.ptp(rows)) + 1, int(np.ptp(columns)) + 1
+
+
+def test_a_z_long_quadruped_shows_its_profile_from_the_side(tmp_path):
+    """y-up, 1.6 long in z and 0.7 tall: the side view is wider than tall, the front
+    view taller than wide, and the paws are at the bottom of the picture."""
+    rig = load_rig(exporter_fixtures.z_long_quadruped(tmp_path))
+    plotter = pv.Plotter(off_screen=True, window_size=(240, 240))
+    try:
+        configure_plotter(plotter)
+        scene = Scene(plotter, rig)
+        scene.view("side")
+        height, width = silhouette(plotter, scene)
+        assert width > 1.8 * height, f"side view {width}x{height} px"
+        paws = [rig.skeleton.names.index(n) for n in ("f_paw_left", "b_paw_right")]
+        head = rig.skeleton.names.index("head")
+        rows = [to_pixel(plotter, scene.joints.points[j])[0] for j in (*paws, head)]
+        assert rows[0] > rows[2] and rows[1] > rows[2], "it stands on its paws, head up"
+        scene.view("front")
+        height, width = silhouette(plotter, scene)
+        assert height > 1.5 * width, f"front view {width}x{height} px"
+    finally:
+        plotter.close()
+
+
+def test_scaled_armature_bones_end_at_the_joints(plotter, tmp_path):
+    """A Mixamo-via-Blender rig (armature scaled 0.01, turned +90 degrees about x, joints
+    in centimetres): each drawn bone box runs between two joints' world positions from
+    the plain glTF reading, to 1e-6 of the skeleton's size."""
+    path = exporter_fixtures.mixamo_character(tmp_path)
+    rig = load_rig(path)
+    document, _ = gltf_reference.load(path)
+    globals_ = gltf_reference.global_matrices(document)
+    index = {node["name"]: k for k, node in enumerate(document["nodes"])}
+    expected = np.array([globals_[index[name]][:3, 3] for name in rig.skeleton.names])
+    size = np.ptp(expected, axis=0).max()
+    scene = Scene(plotter, rig)
+    centres = np.asarray(scene.bones.points, dtype=np.float64)
+    quaternions = np.asarray(scene.bones.point_data["orientation"], dtype=np.float64)
+    scales = np.asarray(scene.bones.point_data["scale"], dtype=np.float64)
+    joints = [
+        (p, c) for c, p in enumerate(rig.skeleton.parents) if p >= 0 and rig.skeleton.is_joint[p]
+    ]
+    assert len(centres) == len(joints) == 40
+    for centre, q, (length, width, _) in zip(centres, quaternions, scales, strict=True):
+        axis = rotate(q, np.array([1.0, 0.0, 0.0]))
+        ends = centre - 0.5 * length * axis, centre + 0.5 * length * axis
+        gaps = [
+            max(np.linalg.norm(ends[0] - expected[p]), np.linalg.norm(ends[1] - expected[c]))
+            for p, c in joints
+        ]
+        assert min(gaps) < 1e-6 * size, f"a bone at {centre} joins no two joints"
+        assert width < 0.05 * size, "as thick as the rig's size makes it"
+    plotter.render()
 
 
 def test_remove_takes_every_actor_off(plotter, model1):
