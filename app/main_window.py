@@ -209,6 +209,7 @@ class MainWindow(QtWidgets.QMainWindow):
         layout = QtWidgets.QVBoxLayout(panel)
         layout.setContentsMargins(4, 4, 4, 4)
         layout.addLayout(form)
+        layout.addWidget(self.joint_tree.filter_box)
         layout.addWidget(self.joint_tree, stretch=1)
         layout.addWidget(self.rotation_editor)
         dock = QtWidgets.QDockWidget("Rig", self)

@@ -51,6 +51,7 @@ class Playback:
         self._keys_clip: Clip | None = None  # the keys' Clip, made when first needed
         self._active = USER_CLIP
         self._time = 0.0
+        self._unsampled = False  # the active clip was chosen on opening, not yet shown
         self._playing = False
         self._loop = True
         self._speed = 1.0
@@ -63,23 +64,32 @@ class Playback:
         self._file_clips = []
         self._keys = KeyedClip.empty(USER_CLIP_NAME, self.state.num_joints)
         self._keys_clip = None
-        self._active, self._time = USER_CLIP, 0.0
+        self._active, self._time, self._unsampled = USER_CLIP, 0.0, False
         self.clips_changed.emit()
         self.keys_changed.emit()
         self.active_changed.emit(self._active)
         self.time_changed.emit(self._time)
 
     def set_file_clips(self, clips: list[Clip]) -> None:
-        """The rig's own animations (from its glTF file), after the user's clip."""
+        """The rig's own animations (from its glTF file), after the user's clip. The
+        first becomes the active clip, at its start, so Play plays the file's motion;
+        it is not sampled yet (the rig stays in the pose it has, its bind pose when it
+        opens) until the time moves. With none, the user's keys are active."""
         for clip in clips:
             if clip.num_joints != self.state.num_joints:
                 raise ValueError(f"clip {clip.name!r} has {clip.num_joints} joints")
         self.set_playing(False)
         self._file_clips = list(clips)
         self.clips_changed.emit()
-        if self._active != USER_CLIP:
-            self._active = USER_CLIP
-            self.active_changed.emit(self._active)
+        active = USER_CLIP + 1 if self._file_clips else USER_CLIP
+        time = self._file_clips[0].start if self._file_clips else 0.0
+        self._unsampled = bool(self._file_clips)
+        if active != self._active:
+            self._active = active
+            self.active_changed.emit(active)
+        if time != self._time:
+            self._time = time
+            self.time_changed.emit(time)
 
     @property
     def names(self) -> list[str]:
@@ -129,7 +139,7 @@ class Playback:
         index = int(index)
         if not 0 <= index <= len(self._file_clips):
             raise IndexError(f"clip {index} outside 0..{len(self._file_clips)}")
-        if index == self._active:
+        if index == self._active and not self._unsampled:
             return
         self.set_playing(False)
         self._active = index
@@ -185,7 +195,7 @@ class Playback:
         if not math.isfinite(seconds):
             raise ValueError("the time must be finite")
         seconds = min(max(seconds, self.start), self.max_time)
-        if seconds == self._time:
+        if seconds == self._time and not self._unsampled:
             return
         self._time = seconds
         self.show_sample()
@@ -196,6 +206,7 @@ class Playback:
         nothing: the pose on screen stays)."""
         if self.state.rig is None:
             return
+        self._unsampled = False
         clip = self.clip()
         if clip.tracks:
             self.state.set_base_pose(clip.sample(self._time), clip.sample_morph_weights(self._time))

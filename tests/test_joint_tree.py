@@ -179,10 +179,10 @@ def test_non_joint_nodes_are_greyed_with_a_tooltip_but_selectable(qtbot, shot):
         for column in (0, 1):
             if rig.skeleton.is_joint[joint]:
                 assert item.data(column, Qt.ItemDataRole.ForegroundRole) is None
-                assert item.toolTip(column) == ""
+                assert NOT_A_JOINT_TIP not in item.toolTip(column)
             else:
                 assert item.foreground(column).color() == greyed, rig.skeleton.names[joint]
-                assert item.toolTip(column) == NOT_A_JOINT_TIP
+                assert item.toolTip(column).endswith(f"\n{NOT_A_JOINT_TIP}")
     assert "no weights" in NOT_A_JOINT_TIP and "children" in NOT_A_JOINT_TIP
     # Greyed, not disabled: a carrier row can be chosen like any other.
     assert state.selected_joint == 2, "the first joint of the skin is selected at first"
@@ -196,3 +196,115 @@ def test_non_joint_nodes_are_greyed_with_a_tooltip_but_selectable(qtbot, shot):
         assert state.selected_joint == joint
         assert tree.currentItem() is item
     assert tree.grab().save(str(shot("tree_carriers.png")))
+
+
+# --- deep rigs: a Mixamo character twelve levels down ---------------------------------------
+
+
+@pytest.fixture
+def mixamo_tree(qtbot, tmp_path) -> JointTree:
+    import exporter_fixtures
+
+    state = ViewerState()
+    tree = JointTree(state)
+    qtbot.addWidget(tree.filter_box)
+    qtbot.addWidget(tree)
+    tree.resize(280, 900)
+    state.set_rig(load_rig(exporter_fixtures.mixamo_character(tmp_path)))
+    tree.show()
+    qtbot.waitExposed(tree)
+    return tree
+
+
+def path_from_root(skeleton, joint: int) -> list[str]:
+    names = []
+    while joint >= 0:
+        names.append(skeleton.names[joint])
+        joint = skeleton.parents[joint]
+    return names[::-1]
+
+
+def test_the_deepest_names_keep_the_part_that_differs(mixamo_tree, shot):
+    """At 280 px, twelve levels down, the name column still holds "LeftHandIndex4"
+    (Qt's default indent left "..." from the fifth level down)."""
+    tree = mixamo_tree
+    skeleton = tree.state.rig.skeleton
+    assert skeleton.depth.max() == 12
+    metrics = tree.fontMetrics()
+    for joint in np.flatnonzero(skeleton.depth >= 9):
+        item = tree.item_for_joint(joint)
+        tree.scrollToItem(item)
+        rect = tree.visualRect(tree.indexFromItem(item, 0))
+        tail = skeleton.names[joint].split(":")[-1]
+        assert metrics.horizontalAdvance(tail) + 8 <= rect.width(), tail
+    assert tree.grab().save(str(shot("tree_mixamo.png")))
+
+
+def test_the_tooltip_is_the_path_from_the_root(mixamo_tree):
+    skeleton = mixamo_tree.state.rig.skeleton
+    tip = mixamo_tree.item_for_joint(skeleton.names.index("mixamorig:LeftHandIndex3")).toolTip(0)
+    assert tip.split(" › ") == [
+        "Armature",
+        "mixamorig:Hips",
+        "mixamorig:Spine",
+        "mixamorig:Spine1",
+        "mixamorig:Spine2",
+        "mixamorig:LeftShoulder",
+        "mixamorig:LeftArm",
+        "mixamorig:LeftForeArm",
+        "mixamorig:LeftHand",
+        "mixamorig:LeftHandIndex1",
+        "mixamorig:LeftHandIndex2",
+        "mixamorig:LeftHandIndex3",
+    ]
+    for joint in range(skeleton.num_joints):
+        path = mixamo_tree.item_for_joint(joint).toolTip(1).split("\n")[0]
+        assert path.split(" › ") == path_from_root(skeleton, joint)
+
+
+@pytest.mark.parametrize("text", ["index", "LEFTHANDTHUMB", "Foot", "mixamorig:Spine1", "zzz"])
+def test_the_filter_keeps_the_matches_and_their_ancestors(qtbot, mixamo_tree, text):
+    tree = mixamo_tree
+    skeleton = tree.state.rig.skeleton
+    qtbot.keyClicks(tree.filter_box, text)
+    matches = {j for j, n in enumerate(skeleton.names) if text.lower() in n.lower()}
+    expected = {a for j in matches for a in _ancestors_and_self(skeleton, j)}
+    shown = tree.matching_joints()
+    assert set(shown) == expected and len(shown) == len(expected)
+    for joint in range(skeleton.num_joints):
+        item = tree.item_for_joint(joint)
+        assert item.isHidden() == (joint not in expected)
+        assert item.font(0).bold() == (joint in matches)
+        if joint in expected and joint not in matches:
+            assert item.isExpanded(), "an ancestor is open on its matches"
+    tree.filter_box.clear()
+    assert sorted(tree.matching_joints()) == list(range(skeleton.num_joints))
+    assert not any(tree.item_for_joint(j).font(0).bold() for j in range(skeleton.num_joints))
+
+
+def _ancestors_and_self(skeleton, joint: int) -> list[int]:
+    chain = []
+    while joint >= 0:
+        chain.append(joint)
+        joint = int(skeleton.parents[joint])
+    return chain
+
+
+def test_the_filter_holds_when_another_rig_opens_and_arrows_walk_the_shown_rows(
+    qtbot, mixamo_tree, models_dir
+):
+    tree = mixamo_tree
+    tree.filter_box.setText("index")
+    tree.setFocus()
+    tree.state.select_joint(tree.state.rig.skeleton.names.index("mixamorig:LeftHandIndex1"))
+    qtbot.keyClick(tree, Qt.Key.Key_Down)
+    assert tree.state.rig.skeleton.names[tree.state.selected_joint].endswith("LeftHandIndex2")
+    model1 = _load(str(models_dir / "Model1"))
+    tree.state.set_rig(model1)
+    assert tree.matching_joints() == [], "no joint of Model1 is named like an index finger"
+    tree.filter_box.setText("joint 1")
+    names = model1.skeleton.names
+    matches = [j for j, n in enumerate(names) if "joint 1" in n]
+    assert len(matches) == 9  # joint 1 and joints 10..17
+    expected = {a for j in matches for a in _ancestors_and_self(model1.skeleton, j)}
+    assert set(tree.matching_joints()) == expected

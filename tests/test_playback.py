@@ -28,10 +28,23 @@ def playback(figure):
     return playback
 
 
-def test_a_new_rig_starts_on_the_users_empty_clip(playback, figure):
-    assert playback.active == USER_CLIP
+def test_a_file_opens_on_its_own_clip_in_its_bind_pose(playback, figure):
+    """The file's first clip is active at its start, so Play plays it; nothing is
+    sampled until the time moves: the rig stays in its bind pose."""
+    _, (clip,) = figure
+    assert playback.active == 1 and playback.time == clip.start
     assert playback.names[0].startswith("My keys (0 keys)")
     assert playback.names[1:] == [clip.name for clip in figure[1]]
+    assert (playback.start, playback.end) == (clip.start, clip.end)
+    assert playback.state.base_pose is None and not np.any(playback.state.pose)
+    playback.step(1)
+    assert playback.state.base_pose == clip.sample(clip.start + 1 / FPS)
+
+
+def test_a_rig_without_clips_starts_on_the_users_empty_clip(playback, figure):
+    playback.set_file_clips([])
+    assert playback.active == USER_CLIP
+    assert playback.names == ["My keys (0 keys)"]
     assert (playback.start, playback.end) == (0.0, USER_CLIP_MIN_LENGTH)
     playback.set_time(1.0)  # no keys: the pose on screen stays
     assert playback.state.base_pose is None
@@ -132,12 +145,14 @@ def test_keys_play_as_their_linear_clip(playback, figure):
     )
     playback.set_keys(keys)
     assert playback.names[0] == "My keys (2 keys)"
+    playback.set_active(USER_CLIP)
     playback.set_time(0.5)
     np.testing.assert_allclose(state.pose[7], [0.0, 0.0, 0.5], atol=1e-9)
 
 
 def test_keys_carry_translations_all_or_none(playback, figure):
     rig = figure[0]
+    playback.set_active(USER_CLIP)
     euler_key = playback.key_pose()  # the bind pose: Euler angles, no translations
     assert euler_key.translations is None
     keys = playback.keys_with(0.0, euler_key)

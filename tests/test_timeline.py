@@ -51,7 +51,7 @@ def test_opening_a_gltf_rig_lists_its_animations(make_window, gltf_dir):
         "My keys (0 keys)",
         "animation 0",
     ]
-    assert selector.currentIndex() == USER_CLIP
+    assert selector.currentIndex() == 1, "the file's own clip, not My keys"
     assert window.state.base_pose is None, "a rig opens in its bind pose"
     assert window.timeline_dock.isVisible()
     assert window.dockWidgetArea(window.timeline_dock) == Qt.DockWidgetArea.BottomDockWidgetArea
