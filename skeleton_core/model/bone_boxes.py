@@ -19,30 +19,42 @@ import numpy as np
 
 from ..deform.rigid_parts import polar_parts
 from .skeleton import Skeleton
-from .transforms import matrix_to_quaternion
+from .transforms import matrix_to_quaternion, quaternion_multiply
 
 # Bones shorter than this (relative to the skeleton's size) are zero-length bones.
 _ZERO_LENGTH = 1e-9
 
 
 def _align_x_to(directions: np.ndarray) -> np.ndarray:
-    """Rotations taking +x onto each unit direction, (B, 3) -> (B, 3, 3).
+    """Quaternions (x, y, z, w) of the least rotations taking +x onto each unit
+    direction, (B, 3) -> (B, 4): q = (x cross d, 1 + x . d) normalised; for d = -x, a
+    half turn about z."""
+    quaternions = np.zeros((len(directions), 4))
+    quaternions[:, 1] = -directions[:, 2]
+    quaternions[:, 2] = directions[:, 1]
+    quaternions[:, 3] = 1.0 + directions[:, 0]
+    norms = np.linalg.norm(quaternions, axis=1)
+    opposite = norms < 1e-12  # d = -x (to rounding): the axis is not defined
+    quaternions[opposite] = (0.0, 0.0, 1.0, 0.0)
+    norms[opposite] = 1.0
+    return quaternions / norms[:, None]
 
-    The minimal rotation (about x cross d); for d = -x, a half turn about z.
+
+def _rotations(linear: np.ndarray) -> np.ndarray:
+    """The rotations R of linear = R S (polar decomposition, S symmetric, R a rotation
+    even where det < 0), (B, 3, 3); NaN where the matrix is not finite.
+
+    A rotation times a uniform scale s (negative for a mirror) is R = A / s, read from
+    A^T A = s^2 I without an SVD: glTF rigs are nearly always so.
     """
-    x = np.array([1.0, 0.0, 0.0])
-    axis = np.cross(x, directions)  # (B, 3), |axis| = sin(angle)
-    cos = directions @ x  # (B,)
-    skew = np.zeros((len(directions), 3, 3))
-    skew[:, 0, 1], skew[:, 0, 2] = -axis[:, 2], axis[:, 1]
-    skew[:, 1, 0], skew[:, 1, 2] = axis[:, 2], -axis[:, 0]
-    skew[:, 2, 0], skew[:, 2, 1] = -axis[:, 1], axis[:, 0]
-    # Rodrigues with (1 - cos) / sin^2 = 1 / (1 + cos), valid away from d = -x.
-    opposite = cos < -1 + 1e-12
-    factor = np.where(opposite, 0.0, 1.0 / np.where(opposite, 1.0, 1.0 + cos))
-    rot = np.eye(3) + skew + factor[:, None, None] * (skew @ skew)
-    rot[opposite] = np.diag([-1.0, -1.0, 1.0])
-    return rot
+    gram = np.swapaxes(linear, 1, 2) @ linear
+    squared = np.einsum("bii->b", gram) / 3
+    spread = np.abs(gram - squared[:, None, None] * np.eye(3)).max(axis=(1, 2))
+    if np.all(spread <= 1e-10 * squared) and np.all(squared > 0):
+        scale = np.sign(np.linalg.det(linear)) * np.sqrt(squared)
+        return linear / scale[:, None, None]
+    rotations, _ = polar_parts(linear)
+    return rotations
 
 
 def _unit(vectors: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -90,12 +102,13 @@ class BoneBoxes:
         directions, lengths = _unit(end - start)
         if len(lengths) == 0:
             return (start + end) / 2, np.zeros((0, 4)), lengths
-        rotations, _ = polar_parts(world[self.parents, :3, :3])
+        rotations = _rotations(world[self.parents, :3, :3])
         no_rotation = ~np.all(np.isfinite(rotations), axis=(1, 2))
         rotations[no_rotation] = np.eye(3)
         # The bone's direction seen in its parent's rotated frame (rest offset if none).
         local = np.einsum("bji,bj->bi", rotations, directions)
         flat = lengths <= _ZERO_LENGTH * self.size
         local[flat] = self._rest_local[flat]
-        boxes = rotations @ _align_x_to(local)
-        return (start + end) / 2, matrix_to_quaternion(boxes)[:, [3, 0, 1, 2]], lengths
+        boxes = quaternion_multiply(matrix_to_quaternion(rotations), _align_x_to(local))
+        boxes *= np.where(boxes[:, 3:] < 0, -1.0, 1.0)  # w >= 0, as the matrices' are
+        return (start + end) / 2, boxes[:, [3, 0, 1, 2]], lengths
