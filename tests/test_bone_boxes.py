@@ -117,15 +117,18 @@ def test_box_ends_are_the_joints_world_positions(scales, seed):
 
 
 @pytest.mark.parametrize("scales", ANCESTOR_SCALES.values(), ids=ANCESTOR_SCALES.keys())
-def test_a_box_keeps_its_parents_rotation_without_the_scale(scales):
+@pytest.mark.parametrize("seed", [None, 7])
+def test_a_box_keeps_its_parents_rotation_without_the_scale(scales, seed):
     """The box frame B is R_p A, R_p the rotation of W_p's polar decomposition and A the
     least rotation taking +x onto the bone (its axis is perpendicular to x, so A has no
     twist about x: no x component in its quaternion)."""
     skeleton = scaled_skeleton(*scales)
-    pose = random_pose(skeleton, 7)
+    pose = None if seed is None else random_pose(skeleton, seed)
     world = reference_world(skeleton, pose)
     bones = BoneBoxes(skeleton)
-    _, quaternions, _ = bones.frames(skeleton.world_transforms(pose))
+    _, quaternions, _ = bones.frames(
+        skeleton.world_transforms(skeleton.rest_pose() if pose is None else pose)
+    )
     for parent, (w, x, y, z) in zip(bones.parents, quaternions, strict=True):
         rotation, _ = ref.rotation_and_stretch(world[parent, :3, :3])
         twist = ref.rotation_to_quaternion(rotation.T @ ref.quaternion_rotation([x, y, z, w]))
