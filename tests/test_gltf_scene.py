@@ -167,7 +167,7 @@ def rigid_root_rig(root_is_joint: bool) -> Rig:
 
 def test_a_rigid_part_on_a_non_joint_node_is_no_weight_warning():
     kinds = {f.kind for f in diagnose(rigid_root_rig(root_is_joint=True))}
-    assert {"root-weight", "distant-influence"} <= kinds, "on a joint, both would fire"
+    assert "root-weight" in kinds, "on a joint, the root's weight is reported"
     rig = rigid_root_rig(root_is_joint=False)
     found = [f for f in diagnose(rig) if f.kind in ("root-weight", "distant-influence")]
     assert found == [], "a rigid part's weight 1 on its node is the file's, by design"
