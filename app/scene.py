@@ -176,7 +176,7 @@ class Scene:
         self.up_axis = check_up_axis(up_axis)
         self.rig = rig
         self.radius = joint_radius(rig)
-        self._bones = BoneBoxes(rig.skeleton)
+        self._bones = BoneBoxes(rig.skeleton, rig.weighted_joints)
         self._mode = DisplayMode.BOTH
         self._selected = 0
         self._method = method

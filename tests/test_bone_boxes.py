@@ -155,3 +155,53 @@ def test_a_bone_squashed_to_nothing_stays_finite():
     assert np.all(np.isfinite(quaternions)) and np.all(np.isfinite(centres))
     np.testing.assert_allclose(np.linalg.norm(quaternions, axis=1), 1.0)
     assert np.all(lengths[[1, 3]] == 0.0) and np.all(lengths[[0, 2]] > 0)
+
+
+# --- which bones are drawn: the ones that deform -------------------------------------
+
+
+def control_rig_skeleton() -> Skeleton:
+    """Blender's layout: a root joint (0) holding a pole target (1, a leaf weighting
+    nothing) and a hip (2) -> knee (3) -> foot (4) chain; a rigid shin mesh node (5,
+    not a joint) under the knee; a carrier node (6) between the foot and a toe (7)."""
+    offsets = [[0, 0, 0], [0.5, 1, 2], [0, 1, 0], [0, -0.5, 0], [0, -0.5, 0], [0.1, -0.2, 0]]
+    offsets += [[0, 0, 0.1], [0, 0, 0.1]]
+    parents = [-1, 0, 0, 2, 3, 3, 4, 6]
+    return Skeleton(offsets, parents, is_joint=[True] * 5 + [False, False, True])
+
+
+def drawn(bones: BoneBoxes) -> set[tuple[int, int]]:
+    return set(zip(bones.parents.tolist(), bones.children.tolist(), strict=True))
+
+
+def test_a_leaf_node_holding_a_rigid_mesh_is_no_bone_but_a_carrier_above_a_joint_is():
+    # Bones start at joints only, so the carrier 6 draws no box of its own (6 -> 7).
+    assert drawn(BoneBoxes(control_rig_skeleton())) == {(0, 1), (0, 2), (2, 3), (3, 4), (4, 6)}
+
+
+def test_with_weights_a_control_bone_is_not_drawn_and_an_end_bone_is():
+    skeleton = control_rig_skeleton()
+    # The knee (3) and the shin mesh (5) carry weight; the foot (4) and toe (7) do not.
+    weighted = np.array([False, False, False, True, False, True, False, False])
+    # 0 -> 1 weights nothing below it: a pole target, gone. 3 -> 4 leads to no weight
+    # either, and 4 is no leaf: gone. 0 -> 2 and 2 -> 3 lead to the knee's weight.
+    assert drawn(BoneBoxes(skeleton, weighted)) == {(0, 2), (2, 3)}
+    weighted[4] = True  # a weighted foot: its bone deforms, and 4 -> 6 leads to the toe
+    weighted[7] = True
+    assert drawn(BoneBoxes(skeleton, weighted)) == {(0, 2), (2, 3), (3, 4), (4, 6)}
+    # An end bone: a leaf weighting nothing under a weighted parent is drawn.
+    end = Skeleton([[0, 0, 0], [0, 1, 0], [0, 1, 0]], [-1, 0, 1])
+    assert drawn(BoneBoxes(end, np.array([True, True, False]))) == {(0, 1), (1, 2)}
+    assert drawn(BoneBoxes(end, np.zeros(3, bool))) == {(0, 1), (1, 2)}, "no weights: all"
+
+
+def test_robot_expressive_draws_no_pole_target_and_no_mesh_pivot(gltf_dir):
+    from skeleton_core.io.gltf_format import read_gltf
+
+    rig = read_gltf(gltf_dir / "RobotExpressive.glb")
+    names = rig.skeleton.names
+    bones = BoneBoxes(rig.skeleton, rig.weighted_joints)
+    children = {names[c] for c in bones.children}
+    assert not children & {"PoleTargetL", "PoleTargetR"}
+    assert all(rig.skeleton.is_joint[bones.children]), "every box ends at a joint here"
+    assert {"UpperArmL", "LowerArmL", "Palm2L", "Head", "LowerLegR"} <= children

@@ -64,6 +64,30 @@ def _unit(vectors: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return vectors / safe[:, None], lengths
 
 
+def _subtree_any(skeleton: Skeleton, flags: np.ndarray) -> np.ndarray:
+    """(J,) bool: whether each node or any node below it has the flag."""
+    out = np.array(flags, dtype=bool)
+    parents = np.asarray(skeleton.parents)
+    for joint in reversed(skeleton.order):  # children before their parents
+        if parents[joint] >= 0 and out[joint]:
+            out[parents[joint]] = True
+    return out
+
+
+def _drawn_bones(skeleton: Skeleton, weighted: np.ndarray | None, pairs: np.ndarray):
+    """(B,) bool for the (B, 2) parent-child ``pairs``: the child leads to a joint (a
+    node holding only a rigid mesh is no bone), and, with ``weighted``, the bone deforms:
+    the child's subtree carries weight, or the child is a leaf of a weighted parent."""
+    parent, child = pairs[:, 0], pairs[:, 1]
+    keep = _subtree_any(skeleton, skeleton.is_joint)[child]
+    if weighted is not None and np.any(weighted):
+        weighted = np.asarray(weighted, bool)
+        parents = np.asarray(skeleton.parents)
+        leaf = np.bincount(parents[parents >= 0], minlength=len(parents)) == 0
+        keep &= _subtree_any(skeleton, weighted)[child] | (leaf[child] & weighted[parent])
+    return keep
+
+
 class BoneBoxes:
     """The drawable bones of a skeleton: parent-child pairs of non-zero rest length
     whose parent is a joint (a non-joint node, ``is_joint`` False, only carries its
@@ -73,7 +97,14 @@ class BoneBoxes:
     rest; ``size``: the rest skeleton's largest extent in world units (1 for a point).
     """
 
-    def __init__(self, skeleton: Skeleton) -> None:
+    def __init__(self, skeleton: Skeleton, weighted: np.ndarray | None = None) -> None:
+        """``weighted``: (J,) bool, the nodes that carry weight (``Rig.weighted_joints``).
+        Given, a bone is drawn only where it deforms: its child's subtree carries
+        weight, or the child is a leaf of a weighted parent (an end bone). Control
+        bones (Blender's IK and pole targets under the root) weight nothing and sit
+        outside the body: they keep their joint sphere but get no box. A node that
+        only holds a rigid mesh (no joint below it) is no bone either: its origin is
+        the mesh's pivot, wherever the modeller put it."""
         pairs = skeleton.bone_pairs
         rest = skeleton.rest_world_transforms
         positions = rest[:, :3, 3]
@@ -81,6 +112,7 @@ class BoneBoxes:
         extent = float(np.ptp(positions, axis=0).max()) if len(positions) else 0.0
         self.size = extent if extent > 0 else 1.0
         keep = (lengths > _ZERO_LENGTH * self.size) & skeleton.is_joint[pairs[:, 0]]
+        keep &= _drawn_bones(skeleton, weighted, pairs)
         self.parents = pairs[keep, 0]
         self.children = pairs[keep, 1]
         self.lengths = lengths[keep]
