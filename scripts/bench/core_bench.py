@@ -12,7 +12,8 @@ baselines.
 (c) loading Model1 against ``trimesh.load`` of its .obj alone; RiggedFigure.gltf against
     ``trimesh.load`` of the same file (which skips the skin); a 1,000,000-vertex,
     64-joint .glb from our exporter against the floor: reading its bytes plus one
-    ``np.frombuffer`` copy of each accessor it uses;
+    ``np.frombuffer`` copy of each accessor it uses; and the rows of gltf_bench.py (a Blender-like
+    .glb with three influence sets, a knight of 700 primitives, linearity);
 (d) start-up in a fresh process: what importing skeleton_core adds;
 (f) animation: sampling clips, and whole frames (run.py prints it after the app's (e)).
 
@@ -32,6 +33,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+import gltf_bench
 import numpy as np
 import scipy.sparse
 from common import (
@@ -662,5 +664,6 @@ def rows(base: Path, config: BenchConfig) -> list[Row]:
     found += method_rows(section, synthetic, config.rounds_large, 1, cor_note=note)
     found += load_rows(base, config)
     found += gltf_load_rows(base, config)
+    found += gltf_bench.rows(base, config)  # many parts, several sets, linearity
     found += startup_rows(base, config)
     return found

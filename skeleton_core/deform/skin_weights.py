@@ -73,6 +73,8 @@ class SkinWeights:
         if isinstance(weights, Influences) and weights.joints.shape[1] <= FIXED_WIDTH:
             self._fixed_from_influences(weights)
             return
+        if isinstance(weights, Influences) and self._compact_from_influences(weights):
+            return
         if isinstance(weights, Influences):
             indptr, indices, data, shape = _influence_parts(weights)
         else:
@@ -130,6 +132,44 @@ class SkinWeights:
             raise ValueError(_PROBLEMS[problem].format(last=influences.num_joints - 1))
         for array in (self.table_offsets, self.weights):
             array.flags.writeable = False
+
+    def _compact_from_influences(self, influences: Influences) -> bool:
+        """Several sets (more than 4 columns) of sound integer joints and float weights:
+        one pass checks and counts them, a second lays them out, bit for bit as the
+        general path would. False, having set nothing, for the general path to report
+        what is wrong (in its order) or to take other types."""
+        joints = np.asarray(influences.joints)
+        weights = np.asarray(influences.weights)
+        if joints.shape != weights.shape or joints.ndim != 2:
+            raise ValueError(f"influence joints {joints.shape} and weights {weights.shape} differ")
+        if joints.dtype.kind not in "iu" or weights.dtype.kind != "f":
+            return False
+        count, num_joints = len(joints), influences.num_joints
+        indptr = np.empty(count + 1, dtype=np.int64)
+        problem, nnz, most = native.bind_counts(num_joints, joints, weights, indptr)
+        if problem is not None:
+            return False
+        fixed = most <= FIXED_WIDTH
+        shape = (count, FIXED_WIDTH) if fixed else (nnz,)
+        self.shape, self.nnz, self.max_influences = influences.shape, nnz, most
+        self.layout, self.indptr = ("fixed4", None) if fixed else ("csr", indptr)
+        self.table_offsets = np.empty(shape, dtype=np.uint32)
+        self.weights = np.empty(shape, dtype=np.float32)
+        self.row_sums = np.empty(count)
+        native.bind_compact(
+            num_joints,
+            fixed,
+            joints,
+            weights,
+            indptr,
+            self.table_offsets,
+            self.weights,
+            self.row_sums,
+        )
+        for array in (self.table_offsets, self.weights, self.indptr):
+            if array is not None:
+                array.flags.writeable = False
+        return True
 
     def to_csr(self):
         """The (N, J) weights as a scipy.sparse.csr_array (float64 of the float32 weights

@@ -83,6 +83,7 @@ class GltfDocument:
         if not (isinstance(version, str) and version.split(".")[0] == "2"):
             raise self.error("asset.version", f"{version!r} is not glTF 2.x")
         self._buffers: dict[int, memoryview] = {}
+        self._arrays: dict[str, list] = {}  # the top-level arrays, checked
 
     # --- errors and checked lookups ------------------------------------------------
 
@@ -118,7 +119,19 @@ class GltfDocument:
         return value
 
     def items(self, array: str) -> list:
-        """The top-level array ``array`` (empty when absent), each entry an object."""
+        """The top-level array ``array`` (empty when absent), each entry an object.
+
+        Checked on the first lookup only: readers look arrays up once per index, so
+        checking every time made loading quadratic in the file's size.
+        """
+        values = self._arrays.get(array)
+        if values is None:
+            values = self._arrays[array] = self._checked_array(array)
+        return values
+
+    def _checked_array(self, array: str) -> list:
+        """The top-level array ``array`` checked entry by entry (the JSON is never changed
+        after parsing, so once is enough)."""
         values = self.get(self.json, array, list, "", [])
         for k, value in enumerate(values):
             if not isinstance(value, dict):

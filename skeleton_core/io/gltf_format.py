@@ -445,20 +445,25 @@ class _Reader:
             weights.append(weight_set)
         if not joints:
             raise doc.error(f"{where}.attributes", "a skinned primitive needs JOINTS_0/WEIGHTS_0")
-        joints = joints[0] if len(joints) == 1 else np.hstack(joints)
-        weights = weights[0] if len(weights) == 1 else np.hstack(weights)
-        # Checked here to name the primitive; a zero weight is padding, whatever joint
-        # it names (Influences and SkinWeights ignore it).
-        problem, at, _, _ = native.bind_fixed4(num_joints, joints, weights)
-        if problem == "joint":
-            joint = int(joints[at // joints.shape[1], at % joints.shape[1]])
+        # Checked here to name the primitive, set by set (four columns take the kernel's
+        # fast loop); a zero weight is padding, whatever joint it names (Influences and
+        # SkinWeights ignore it). A bad weight is reported before a bad joint.
+        found = [
+            native.bind_fixed4(num_joints, j, w)[:2] for j, w in zip(joints, weights, strict=True)
+        ]
+        if any(problem not in (None, "joint") for problem, _ in found):
+            raise doc.error(f"{where}.attributes", "weights must be finite and non-negative")
+        bad = [(at // 4, n, at % 4) for n, (problem, at) in enumerate(found) if problem]
+        if bad:
+            row, n, column = min(bad)  # the first in the sets side by side
             raise doc.error(
                 f"{where}.attributes",
-                f"joint index {joint} is beyond the skin's {num_joints} joints",
+                f"joint index {int(joints[n][row, column])} is beyond the skin's "
+                f"{num_joints} joints",
             )
-        if problem is not None:
-            raise doc.error(f"{where}.attributes", "weights must be finite and non-negative")
-        return joints, weights
+        if len(joints) == 1:
+            return joints[0], weights[0]
+        return _side_by_side(joints), _side_by_side(weights)
 
     def _inverse_bind_matrices(self, skin: int, joints: list[int], skeleton: Skeleton):
         doc, where = self.doc, f"skins[{skin}]"
@@ -490,6 +495,21 @@ class _Reader:
 def _joined(arrays: list[np.ndarray]) -> np.ndarray:
     """The arrays one after another (the one array itself when alone: no copy)."""
     return arrays[0] if len(arrays) == 1 else np.concatenate(arrays)
+
+
+def _side_by_side(sets: list[np.ndarray]) -> np.ndarray:
+    """(N, 4) influence sets as one (N, 4 S) array, as ``np.hstack`` makes it; each set's
+    row copied as one item when they share a dtype (numpy copies four narrow columns
+    several times slower)."""
+    first = sets[0]
+    if any(s.dtype != first.dtype or s.strides[1] != s.itemsize for s in sets):
+        return np.hstack(sets)
+    out = np.empty((len(first), 4 * len(sets)), dtype=first.dtype)
+    row = np.dtype((np.void, 4 * first.itemsize))
+    rows = out.view(row)  # (N, S)
+    for k, values in enumerate(sets):
+        rows[:, k] = values.view(row)[:, 0]
+    return out
 
 
 def _padded(values: np.ndarray, width: int) -> np.ndarray:

@@ -398,6 +398,59 @@ def bind_fixed4(
     )
 
 
+def bind_counts(
+    num_joints: int, joints, weights, indptr: np.ndarray
+) -> tuple[str | None, int, int]:
+    """``bind_fixed4``'s checks and counts, any number of columns, and in the same pass
+    the CSR row pointers: indptr (N + 1,) int64, written, indptr[i + 1] the non-zero
+    weights of rows 0..i.
+
+    Returns (problem, nnz, max_influences), ``problem`` as for bind_fixed4.
+    """
+    return _ckernels.bind_counts(
+        int(num_joints),
+        _rows(joints, INTEGER_TYPES),
+        _rows(weights, FLOAT_TYPES),
+        _output("indptr", indptr, np.int64),
+    )
+
+
+def bind_compact(
+    num_joints: int,
+    fixed: bool,
+    joints,
+    weights,
+    indptr: np.ndarray,
+    table_offsets: np.ndarray,
+    weights_out: np.ndarray,
+    row_sums: np.ndarray,
+) -> None:
+    """Influences that ``bind_counts`` found sound and counted into ``indptr``, laid out
+    with their zero weights dropped; one pass.
+
+    joints, weights: as for bind_fixed4, (N, K), any K. Each row's non-zero weights in
+    column order become (16 * joint, the float32 weight), and row_sums (N,) float64
+    their sums as stored (before the float32 rounding), in column order. CSR rows by
+    ``indptr``: table_offsets (nnz,) uint32 and weights_out (nnz,) float32; or, if
+    ``fixed`` (at most 4 non-zero weights a row), the fixed layout: (N, 4) of each,
+    every row padded with (0, 0), ``indptr`` unused.
+
+    ValueError if a non-zero weight names a joint outside 0..num_joints-1 or the rows
+    do not fit ``indptr`` or the outputs (they are then not all written): the skinning
+    kernels trust these offsets.
+    """
+    _ckernels.bind_compact(
+        int(num_joints),
+        bool(fixed),
+        _rows(joints, INTEGER_TYPES),
+        _rows(weights, FLOAT_TYPES),
+        _input(indptr, np.int64),
+        _output("table_offsets", table_offsets, np.uint32),
+        _output("weights_out", weights_out, np.float32),
+        _output("row_sums", row_sums, np.float64),
+    )
+
+
 # --- animation clips ----------------------------------------------------------
 # Clip packs its tracks once; one call then samples them all at one or more times.
 

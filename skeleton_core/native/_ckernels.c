@@ -1158,13 +1158,15 @@ typedef struct {
     uint32_t *offsets; /* the outputs, all or none */
     float *weights_out;
     double *row_sums;
+    int64_t *counts; /* optional: each row's non-zero weights */
 } Binding;
 
 /* Rows [begin, end) of b, whose layout is passed again as constants where it is
  * known: with `outputs` (columns <= 4), the fixed layout (16 * joint and the float32
  * weight, padded with (0, 0); the padding's joint outside the skin becomes 0) and
  * the rows' sums of those weights, in float64. Adds the non-zero weights to *nnz,
- * keeps the most in one row in *most and returns a bit per problem found. */
+ * keeps the most in one row in *most (and each row's count in b->counts, if set) and
+ * returns a bit per problem found. */
 static ALWAYS_INLINE int bind_rows(const Binding *b, Py_ssize_t joint_stride, int joint_size,
                                    Py_ssize_t weight_stride, int weight_size,
                                    Py_ssize_t columns, int outputs, Py_ssize_t begin,
@@ -1174,6 +1176,7 @@ static ALWAYS_INLINE int bind_rows(const Binding *b, Py_ssize_t joint_stride, in
     uint32_t *offsets = b->offsets;
     float *weights_out = b->weights_out;
     double *row_sums = b->row_sums;
+    int64_t *counts = b->counts;
     int bad_weight = 0, beyond = 0, bad_joint = 0;
     Py_ssize_t total = 0, fullest = 0;
     for (Py_ssize_t i = begin; i < end; i++) {
@@ -1212,6 +1215,7 @@ static ALWAYS_INLINE int bind_rows(const Binding *b, Py_ssize_t joint_stride, in
                 offsets[4 * i + k] = 0, weights_out[4 * i + k] = 0.0f;
             row_sums[i] = sum;
         }
+        if (counts) counts[i] = used;
         total += used;
         fullest = used > fullest ? used : fullest;
     }
@@ -1225,7 +1229,8 @@ static int bind_share(const Binding *b, Py_ssize_t begin, Py_ssize_t end, Py_ssi
                       Py_ssize_t *most) {
     int outputs = b->offsets != NULL, js = b->joint_size;
     /* glTF's layout (float32 weights, four a row, beside uint8 or uint16 joints), and
-     * numpy's int64 joints, get loops of their own. */
+     * numpy's int64 joints, get loops of their own; so do two and three such sets side
+     * by side (checks only: they do not fit the fixed layout). */
     if (b->columns == 4 && b->weight_size == 4 && b->weight_stride == 16 &&
         b->joint_stride == 4 * js && js != 4) {
         if (js == 1 && outputs) return bind_rows(b, 4, 1, 16, 4, 4, 1, begin, end, nnz, most);
@@ -1234,6 +1239,15 @@ static int bind_share(const Binding *b, Py_ssize_t begin, Py_ssize_t end, Py_ssi
         if (js == 2) return bind_rows(b, 8, 2, 16, 4, 4, 0, begin, end, nnz, most);
         if (outputs) return bind_rows(b, 32, 8, 16, 4, 4, 1, begin, end, nnz, most);
         return bind_rows(b, 32, 8, 16, 4, 4, 0, begin, end, nnz, most);
+    }
+    if ((b->columns == 8 || b->columns == 12) && !outputs && b->weight_size == 4 &&
+        b->weight_stride == 4 * b->columns && b->joint_stride == js * b->columns &&
+        (js == 1 || js == 2)) {
+        if (b->columns == 8 && js == 1)
+            return bind_rows(b, 8, 1, 32, 4, 8, 0, begin, end, nnz, most);
+        if (b->columns == 8) return bind_rows(b, 16, 2, 32, 4, 8, 0, begin, end, nnz, most);
+        if (js == 1) return bind_rows(b, 12, 1, 48, 4, 12, 0, begin, end, nnz, most);
+        return bind_rows(b, 24, 2, 48, 4, 12, 0, begin, end, nnz, most);
     }
     return bind_rows(b, b->joint_stride, js, b->weight_stride, b->weight_size, b->columns,
                      outputs, begin, end, nnz, most);
@@ -1324,6 +1338,182 @@ static PyObject *bind_fixed4(PyObject *self, PyObject *tuple) {
         }
     RELEASE(a);
     return Py_BuildValue("Onnn", Py_None, (Py_ssize_t)-1, nnz, most);
+fail:
+    RELEASE(a);
+    return NULL;
+}
+
+/* Rows [begin, end) of b laid out compactly, as the CSR and the fixed layouts need
+ * them: each row's non-zero influences in column order, as 16 * joint and the float32
+ * weight, row i's from starts[i] to starts[i + 1] (CSR) or from 4 * i, padded with
+ * (0, 0) to 4 * i + 4 (fixed: starts NULL); row_sums[i] the float64 sum of those
+ * weights as stored (before the float32 rounding), in column order. Returns 1 if a
+ * non-zero weight names a joint outside the skin or a row does not fit its place,
+ * else 0. */
+static ALWAYS_INLINE int compact_rows(const Binding *b, Py_ssize_t joint_stride,
+                                      int joint_size, Py_ssize_t weight_stride,
+                                      int weight_size, Py_ssize_t columns,
+                                      const int64_t *starts, Py_ssize_t begin,
+                                      Py_ssize_t end) {
+    const char *joints = b->joints, *weights = b->weights;
+    const uint64_t num_joints = b->num_joints;
+    uint32_t *offsets = b->offsets;
+    float *weights_out = b->weights_out;
+    double *row_sums = b->row_sums;
+    for (Py_ssize_t i = begin; i < end; i++) {
+        const char *joint_row = joints + i * joint_stride;
+        const char *weight_row = weights + i * weight_stride;
+        int64_t at = starts ? starts[i] : 4 * i, stop = starts ? starts[i + 1] : 4 * i + 4;
+        double sum = 0.0;
+        for (Py_ssize_t k = 0; k < columns; k++) {
+            double w = load_float(weight_row + k * weight_size, weight_size);
+            if (w == 0.0) continue;
+            uint64_t j = (uint64_t)load_integer(joint_row + k * joint_size, joint_size);
+            if (j >= num_joints || at >= stop) return 1;
+            offsets[at] = 16 * (uint32_t)j;
+            weights_out[at++] = (float)w;
+            sum += w;
+        }
+        if (starts && at != stop) return 1;
+        for (; at < stop; at++) offsets[at] = 0, weights_out[at] = 0.0f;
+        row_sums[i] = sum;
+    }
+    return 0;
+}
+
+VECTOR_CLONES
+static int compact_share(const Binding *b, const int64_t *starts, Py_ssize_t begin,
+                         Py_ssize_t end) {
+    /* glTF's several sets side by side (float32 weights, uint8 or uint16 joints) get
+     * loops of their own. */
+    int js = b->joint_size;
+    if (b->weight_size == 4 && b->weight_stride == 4 * b->columns &&
+        b->joint_stride == js * b->columns && (js == 1 || js == 2) &&
+        (b->columns == 8 || b->columns == 12)) {
+        if (b->columns == 8 && js == 1) return compact_rows(b, 8, 1, 32, 4, 8, starts, begin, end);
+        if (b->columns == 8) return compact_rows(b, 16, 2, 32, 4, 8, starts, begin, end);
+        if (js == 1) return compact_rows(b, 12, 1, 48, 4, 12, starts, begin, end);
+        return compact_rows(b, 24, 2, 48, 4, 12, starts, begin, end);
+    }
+    return compact_rows(b, b->joint_stride, js, b->weight_stride, b->weight_size, b->columns,
+                        starts, begin, end);
+}
+
+/* The influence arguments of bind_counts and bind_compact, after num_joints (and
+ * `fixed`): b's joints, weights and sizes from a[0] and a[1]. 0, or -1 with an error. */
+static int influence_rows(const Arg *a, Binding *b, Py_ssize_t *N) {
+    Py_ssize_t N2, K2;
+    b->joints = a[0].view.buf, b->weights = a[1].view.buf;
+    b->joint_size = (int)a[0].view.itemsize, b->weight_size = (int)a[1].view.itemsize;
+    if (item_rows(&a[0], N, &b->columns, &b->joint_stride) ||
+        item_rows(&a[1], &N2, &K2, &b->weight_stride))
+        return -1;
+    if (*N != N2 || b->columns != K2) {
+        PyErr_SetString(PyExc_ValueError, "joints and weights differ in shape");
+        return -1;
+    }
+    if ((b->joint_size != 1 && b->joint_size != 2 && b->joint_size != 4 &&
+         b->joint_size != 8) ||
+        (b->weight_size != 4 && b->weight_size != 8)) {
+        PyErr_SetString(PyExc_ValueError, "joints must be uint8, uint16, uint32 or int64; "
+                                          "weights float32 or float64");
+        return -1;
+    }
+    return 0;
+}
+
+static int leading_joints(PyObject *tuple, Py_ssize_t *num_joints) {
+    *num_joints = PyTuple_GET_SIZE(tuple) ? PyLong_AsSsize_t(PyTuple_GET_ITEM(tuple, 0)) : -1;
+    if (*num_joints == -1 && PyErr_Occurred()) return -1;
+    if (*num_joints < 0 || *num_joints > UINT32_MAX / 16) {
+        PyErr_SetString(PyExc_ValueError, "num_joints must lie in 0..2**28-1");
+        return -1;
+    }
+    return 0;
+}
+
+/* bind_counts(num_joints, joints, weights, indptr) -> (problem, nnz, max_influences):
+ * bind_fixed4's checks and counts (problem None or a PROBLEM_NAMES entry, the first by
+ * their order), for any number of columns, in the same pass indptr[i + 1] = the
+ * non-zero weights of rows 0..i (indptr[0] = 0): the CSR row pointers. */
+static PyObject *bind_counts(PyObject *self, PyObject *tuple) {
+    static const char *names[] = {"joints", "weights", "indptr"};
+    Arg a[3] = {0};
+    Py_ssize_t num_joints, N;
+    if (leading_joints(tuple, &num_joints) || buffers_after_first(tuple, "ssw", a, names) < 0)
+        return NULL;
+    Binding b = {.num_joints = (uint64_t)num_joints};
+    if (influence_rows(a, &b, &N) || expect(&a[2], 8, N + 1)) goto fail;
+    int64_t *indptr = a[2].view.buf;
+    b.counts = indptr + 1;
+    int problems = 0;
+    Py_ssize_t nnz = 0, most = 0;
+    Py_BEGIN_ALLOW_THREADS
+#pragma omp parallel if (N * b.columns > LOAD_PARALLEL_MIN) reduction(| : problems) \
+    reduction(+ : nnz) reduction(max : most)
+    {
+        Py_ssize_t begin, end;
+        thread_share(N, &begin, &end);
+        problems = bind_share(&b, begin, end, &nnz, &most);
+    }
+    indptr[0] = 0;
+    for (Py_ssize_t i = 0; i < N; i++) indptr[i + 1] += indptr[i];
+    Py_END_ALLOW_THREADS
+    RELEASE(a);
+    for (int p = 0; p < PROBLEMS; p++)
+        if (problems & 1 << p) return Py_BuildValue("snn", PROBLEM_NAMES[p], nnz, most);
+    return Py_BuildValue("Onn", Py_None, nnz, most);
+fail:
+    RELEASE(a);
+    return NULL;
+}
+
+/* bind_compact(num_joints, fixed, joints, weights, indptr, table_offsets, weights_out,
+ * row_sums) lays out influences that bind_counts found sound and counted in indptr,
+ * zeros dropped: in CSR rows of nnz = len(table_offsets) influences, or (`fixed`) in
+ * the fixed layout, (N, 4) padded, indptr unused. A ValueError if a non-zero weight
+ * names a joint outside the skin, or the rows do not fit indptr or the outputs. */
+static PyObject *bind_compact(PyObject *self, PyObject *tuple) {
+    static const char *names[] = {"joints",        "weights",     "indptr",
+                                  "table_offsets", "weights_out", "row_sums"};
+    Arg a[6] = {0};
+    Py_ssize_t num_joints, N, nnz;
+    if (leading_joints(tuple, &num_joints)) return NULL;
+    int fixed = PyTuple_GET_SIZE(tuple) > 1 ? PyObject_IsTrue(PyTuple_GET_ITEM(tuple, 1)) : -1;
+    if (fixed < 0) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "expected `fixed` second");
+        return NULL;
+    }
+    PyObject *rest = PyTuple_GetSlice(tuple, 1, PyTuple_GET_SIZE(tuple));
+    int got = rest ? buffers_after_first(rest, "ssrwww", a, names) : -1;
+    Py_XDECREF(rest);
+    if (got < 0) return NULL;
+    Binding b = {.num_joints = (uint64_t)num_joints, .offsets = a[3].view.buf,
+                 .weights_out = a[4].view.buf, .row_sums = a[5].view.buf};
+    const int64_t *indptr = fixed ? NULL : a[2].view.buf;
+    if (influence_rows(a, &b, &N) || (nnz = items(&a[3], 4)) < 0 ||
+        expect(&a[4], 4, nnz) || expect(&a[5], 8, N) || (fixed && expect(&a[3], 4, 4 * N)) ||
+        (!fixed && expect(&a[2], 8, N + 1)))
+        goto fail;
+    /* The kernels trust the offsets: rows outside the outputs are refused first. */
+    int bad = indptr && (indptr[0] != 0 || indptr[N] != nnz);
+    for (Py_ssize_t i = 0; indptr && !bad && i < N; i++) bad = indptr[i + 1] < indptr[i];
+    if (!bad) {
+        Py_BEGIN_ALLOW_THREADS
+#pragma omp parallel if (N * b.columns > LOAD_PARALLEL_MIN) reduction(| : bad)
+        {
+            Py_ssize_t begin, end;
+            thread_share(N, &begin, &end);
+            bad = compact_share(&b, indptr, begin, end);
+        }
+        Py_END_ALLOW_THREADS
+    }
+    RELEASE(a);
+    if (bad) {
+        PyErr_SetString(PyExc_ValueError, "the influences are not those bind_counts counted");
+        return NULL;
+    }
+    Py_RETURN_NONE;
 fail:
     RELEASE(a);
     return NULL;
@@ -1835,6 +2025,8 @@ static PyMethodDef methods[] = {
     {"floats_within", floats_within, METH_VARARGS, NULL},
     {"integer_range", integer_range, METH_VARARGS, NULL},
     {"bind_fixed4", bind_fixed4, METH_VARARGS, NULL},
+    {"bind_counts", bind_counts, METH_VARARGS, NULL},
+    {"bind_compact", bind_compact, METH_VARARGS, NULL},
     {"parse_obj", parse_obj, METH_VARARGS, NULL},
     {"parse_table", parse_table, METH_VARARGS, NULL},
     {"sample_tracks", sample_tracks, METH_VARARGS, NULL},
