@@ -488,6 +488,40 @@ def test_bind_fixed4_refuses_wrong_arguments():
         native.bind_fixed4(40, joints.astype(np.float32), weights)
 
 
+@pytest.mark.parametrize("count", [9, BIG])
+@pytest.mark.parametrize("width", [8, 12, 6])
+@pytest.mark.parametrize("types", [(np.uint8, np.float32), (np.uint16, np.float64)])
+def test_bind_counts_checks_and_counts_like_bind_fixed4(count, width, types):
+    joints, weights = random_influences(count, width, *types)
+    for name, j, w in layout_pairs(joints, weights):
+        indptr = np.full(count + 1, -7, dtype=np.int64)
+        problem, _, nnz, most = native.bind_fixed4(40, j, w)
+        assert native.bind_counts(40, j, w, indptr) == (problem, nnz, most), name
+        counts = [sum(1 for x in row if x != 0) for row in weights.tolist()]
+        np.testing.assert_array_equal(indptr, np.cumsum([0, *counts]), err_msg=name)
+    joints.flat[count // 2] = 99
+    weights.flat[count // 2] = 0.5
+    assert native.bind_counts(40, joints, weights, indptr)[0] == "joint"
+
+
+def test_bind_compact_refuses_rows_that_do_not_fit_what_was_counted():
+    joints, weights = random_influences(20, 8, np.uint8, np.float32)
+    indptr = np.empty(21, dtype=np.int64)
+    _, nnz, most = native.bind_counts(40, joints, weights, indptr)
+    assert most > 4
+    outputs = (np.empty(nnz, np.uint32), np.empty(nnz, np.float32), np.empty(20))
+    native.bind_compact(40, False, joints, weights, indptr, *outputs)
+    with pytest.raises(ValueError, match="not those bind_counts counted"):  # > 4 a row
+        native.bind_compact(40, True, joints, weights, indptr, *bind_outputs(20))
+    with pytest.raises(ValueError, match="not those bind_counts counted"):  # joint outside
+        native.bind_compact(4, False, joints, weights, indptr, *outputs)
+    for bad in (indptr - 1, indptr[::-1].copy(), np.where(indptr > nnz // 2, 0, indptr)):
+        with pytest.raises(ValueError, match="not those bind_counts counted"):
+            native.bind_compact(40, False, joints, weights, bad, *outputs)
+    with pytest.raises(ValueError, match="expected"):  # outputs of another size
+        native.bind_compact(40, False, joints, weights, indptr, outputs[0][:-1], *outputs[1:])
+
+
 # --- clip sampling, against plain Python ------------------------------------------
 # One track at a time, written from glTF's definitions (specification 3.11, Appendix A)
 # without searchsorted or vectorising, so a wrong kernel cannot share its mistakes.

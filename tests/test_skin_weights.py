@@ -117,3 +117,133 @@ def test_a_rig_keeps_no_view_of_the_influence_arrays_it_was_given():
     gc.collect()
     assert alive() is None
     np.testing.assert_array_equal(rig.weights.toarray(), [[1.0, 0.0], [1.0, 0.0]])
+
+
+def plain_layout(joints: np.ndarray, weights: np.ndarray) -> dict:
+    """The layout read off the lists one influence at a time: each row's non-zero
+    weights in column order as (16 * joint, float32 weight), their float64 sum in that
+    order; the fixed layout (padded to 4) when no row has more than 4, else CSR rows."""
+    rows = [
+        [(16 * int(j), float(w)) for j, w in zip(js, ws, strict=True) if w != 0]
+        for js, ws in zip(joints, weights, strict=True)
+    ]
+    sums = []
+    for row in rows:
+        total = 0.0
+        for _, w in row:
+            total += w
+        sums.append(total)
+    most = max((len(row) for row in rows), default=0)
+    if most <= 4:
+        padded = [row + [(0, 0.0)] * (4 - len(row)) for row in rows]
+        offsets = [[o for o, _ in row] for row in padded]
+        values = [[w for _, w in row] for row in padded]
+        indptr = None
+    else:
+        offsets = [o for row in rows for o, _ in row]
+        values = [w for row in rows for _, w in row]
+        indptr = np.cumsum([0] + [len(row) for row in rows])
+    return {
+        "layout": "fixed4" if most <= 4 else "csr",
+        "nnz": sum(len(row) for row in rows),
+        "max_influences": most,
+        "table_offsets": np.array(offsets, dtype=np.uint32).reshape(-1, 4 if most <= 4 else 1),
+        "weights": np.array(values, dtype=np.float32),
+        "row_sums": np.array(sums),
+        "indptr": indptr,
+    }
+
+
+def general_path(influences: Influences, monkeypatch: pytest.MonkeyPatch) -> SkinWeights:
+    """SkinWeights bound without the fast path for several sets (the CSR detour)."""
+    with monkeypatch.context() as patch:
+        patch.setattr(SkinWeights, "_compact_from_influences", lambda self, given: False)
+        return SkinWeights(influences)
+
+
+def assert_same_binding(ours: SkinWeights, theirs: SkinWeights) -> None:
+    """Bit for bit: layout, counts and every array, dtype and shape included."""
+    for name in ("layout", "shape", "nnz", "max_influences"):
+        assert getattr(ours, name) == getattr(theirs, name), name
+    for name in ("table_offsets", "weights", "row_sums", "indptr"):
+        a, b = getattr(ours, name), getattr(theirs, name)
+        if a is None or b is None:
+            assert a is None and b is None, name
+            continue
+        assert a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes(), name
+
+
+SET_JOINT_TYPES = [np.uint8, np.uint16, np.uint32, np.int64, np.int16]
+
+
+@given(
+    st.integers(0, 2**32 - 1),
+    st.integers(2, 4),
+    st.integers(0, 40),
+    st.sampled_from(SET_JOINT_TYPES),
+    st.sampled_from([np.float32, np.float64]),
+    st.floats(0.0, 1.0),
+)
+def test_several_sets_bind_as_a_plain_reading_of_the_lists(
+    seed, sets, count, joint_type, weight_type, kept
+):
+    rng = np.random.default_rng(seed)
+    num_joints = 20
+    joints = rng.integers(0, num_joints, size=(count, 4 * sets)).astype(joint_type)
+    weights = rng.uniform(0.0, 1.0, size=(count, 4 * sets)) * (rng.random((count, 4 * sets)) < kept)
+    weights = weights.astype(weight_type)
+    padding = weights == 0
+    joints[padding] = rng.integers(0, 127, size=int(padding.sum()))  # padding: any joint
+    bound = SkinWeights(Influences(joints, weights, num_joints))
+    expected = plain_layout(joints, weights)
+    assert bound.shape == (count, num_joints)
+    for name in ("layout", "nnz", "max_influences"):
+        assert getattr(bound, name) == expected[name], name
+    shape = (count, 4) if expected["layout"] == "fixed4" else (expected["nnz"],)
+    assert bound.table_offsets.shape == bound.weights.shape == shape
+    np.testing.assert_array_equal(
+        bound.table_offsets.reshape(-1), expected["table_offsets"].reshape(-1)
+    )
+    np.testing.assert_array_equal(bound.weights.reshape(-1), expected["weights"].reshape(-1))
+    assert bound.row_sums.tobytes() == expected["row_sums"].tobytes()
+    if expected["indptr"] is None:
+        assert bound.indptr is None
+    else:
+        np.testing.assert_array_equal(bound.indptr, expected["indptr"])
+
+
+@pytest.mark.parametrize("sets", [2, 3])
+@pytest.mark.parametrize("count", [50, 20_000])  # 20,000 rows: the kernels' threads share them
+@pytest.mark.parametrize("layout", ["fixed4", "csr"])
+def test_several_sets_bind_bit_for_bit_as_the_general_path(sets, count, layout, monkeypatch):
+    rng = np.random.default_rng(count + sets)
+    joints = rng.integers(0, 64, size=(count, 4 * sets)).astype(np.uint8)
+    weights = (rng.random((count, 4 * sets)) * (rng.random((count, 4 * sets)) < 0.6)).astype(
+        np.float32
+    )
+    if layout == "fixed4":  # at most 4 non-zero weights a row, anywhere in the sets
+        keep = np.argsort(rng.random((count, 4 * sets)), axis=1)[:, :4]
+        mask = np.zeros(weights.shape, dtype=bool)
+        np.put_along_axis(mask, keep, True, axis=1)
+        weights[~mask] = 0.0
+    influences = Influences(joints, weights, 64)
+    assert SkinWeights.__new__(SkinWeights)._compact_from_influences(influences)  # fast path
+    ours = SkinWeights(influences)
+    assert ours.layout == layout
+    assert_same_binding(ours, general_path(influences, monkeypatch))
+    strided = Influences(joints[::2], weights[::2].astype(np.float64), 64)  # other types
+    assert_same_binding(SkinWeights(strided), general_path(strided, monkeypatch))
+
+
+@pytest.mark.parametrize(
+    ("joints", "weights", "match"),
+    [
+        ([[0, 7, 0, 1, 0]], [[0.1, 0.1, 0.1, 0.1, -1.0]], "influence joints must lie"),
+        ([[0, 1, 0, 1, 0]], [[0.1, 0.1, 0.1, 0.1, np.inf]], "finite and non-negative"),
+        ([[0, 1, 0, 1, 0]], [[0.1, 0.1, 0.1, 0.1, 1e39]], "within float32 range"),
+    ],
+)
+def test_bad_sets_are_refused_as_the_general_path_refuses_them(joints, weights, match):
+    # The general path's order: joints first, then finite and non-negative, then range.
+    with pytest.raises(ValueError, match=match):
+        SkinWeights(Influences(np.array(joints), np.array(weights), 2))
