@@ -4,6 +4,7 @@ Rig.skin computes."""
 from __future__ import annotations
 
 import importlib
+import json
 import os
 import re
 import subprocess
@@ -11,6 +12,7 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
+import gltf_reference as gref
 import numpy as np
 import pytest
 import scipy.sparse
@@ -35,6 +37,7 @@ def bench_module(name: str) -> ModuleType:
 common = bench_module("common")
 core_bench = bench_module("core_bench")
 app_bench = bench_module("app_bench")
+gltf_bench = bench_module("gltf_bench")
 
 
 @pytest.fixture(scope="module")
@@ -89,6 +92,11 @@ def test_quick_run_prints_one_table_with_every_section(models_dir: Path) -> None
     assert fk["FK only, 1,000 joints"][5] == "≤ 150 µs"
     assert any(row[1].startswith("FK + skin + normals") and row[5] == "< 1 ms" for row in body)
     assert any(row[0] == "(e) app" and "RIGSCOPE_BENCH_EXTRA=0" in row[7] for row in body)
+    sections = {row[0]: row for row in body}
+    for section in ("(c) load Blender-like .glb", "(c) load knight with props .glb"):
+        assert "trimesh" in sections[section][1] and sections[section][2].endswith("s")
+    linearity = sections["(c) load linearity"]
+    assert "2,000 vs at 200" in linearity[1] and linearity[5] == "ours ≤ 1.5× baseline"
 
 
 def test_missing_data_is_reported_and_exits_nonzero(tmp_path: Path) -> None:
@@ -241,3 +249,86 @@ def test_app_rows_never_crash(
     monkeypatch.setattr(app_bench.subprocess, "run", fake_run)
     (row,) = app_bench.rows(common.BenchConfig.make(quick=False, torch=False))
     assert expected in (row.case if expected == "c" else row.note)
+
+
+# --- the glTF rows' files (gltf_bench) ------------------------------------------------
+
+
+def glb_document(path: Path) -> dict:
+    data = path.read_bytes()
+    length = int.from_bytes(data[12:16], "little")
+    return json.loads(data[20 : 20 + length])
+
+
+def test_the_knight_has_thousands_of_accessors_skinned_and_rigid_parts(tmp_path: Path) -> None:
+    path = gltf_bench.knight_glb(tmp_path / "knight.glb")
+    document = glb_document(path)
+    assert len(document["accessors"]) >= 3_000
+    assert sum(len(m["primitives"]) for m in document["meshes"]) >= 700
+    nodes = document["nodes"]
+    parent = {c: i for i, n in enumerate(nodes) for c in n.get("children", [])}
+    (skin,) = document["skins"]
+    joints = set(skin["joints"])
+    mesh_nodes = [i for i, n in enumerate(nodes) if "mesh" in n]
+    skinned = [i for i in mesh_nodes if nodes[i].get("skin") == 0]
+    rigid_under_joints = [
+        i for i in mesh_nodes if "skin" not in nodes[i] and parent.get(i) in joints
+    ]
+    static = [i for i in mesh_nodes if "skin" not in nodes[i] and i not in parent]
+    assert len(skinned) == 250 and len(rigid_under_joints) == 100 and len(static) == 1
+    assert set(mesh_nodes) == set(skinned) | set(rigid_under_joints) | set(static)
+    # Every node is reachable from the one scene: a whole-scene file.
+    roots = set(document["scenes"][0]["nodes"])
+    assert all(i in roots or i in parent for i in range(len(nodes)))
+    rig = load_rig(path)
+    reference, buffers = gref.load(path)
+    np.testing.assert_allclose(
+        rig.skin(rig.skeleton.rest_pose()),
+        gref.skinned_positions(reference, buffers, 0),
+        atol=1e-5,
+    )
+
+
+def test_tiny_primitives_are_each_their_own_skinned_node_mesh_and_accessors(
+    tmp_path: Path,
+) -> None:
+    path = gltf_bench.tiny_primitives_glb(tmp_path / "tiny.glb", 300)
+    document = glb_document(path)
+    meshes = [n["mesh"] for n in document["nodes"] if "mesh" in n]
+    assert sorted(meshes) == list(range(300))
+    assert all(n["skin"] == 0 for n in document["nodes"] if "mesh" in n)
+    assert all(len(m["primitives"]) == 1 for m in document["meshes"])
+    assert len(document["accessors"]) == 1 + 4 * 300  # the bind matrices, then 4 a primitive
+    rig = load_rig(path)
+    assert rig.num_vertices == 900 and len(rig.mesh.faces) == 300 and len(rig.mesh.parts) == 300
+
+
+def test_the_blender_like_file_has_model1s_twelve_largest_weights_in_three_sets(
+    tmp_path: Path, model1, models_dir: Path
+) -> None:
+    path = gltf_bench.blender_like_glb(tmp_path / "blender.glb", models_dir / "Model1")
+    document = glb_document(path)
+    ((primitive,),) = [m["primitives"] for m in document["meshes"]]
+    sets = sorted(k for k in primitive["attributes"] if k.startswith("JOINTS_"))
+    assert sets == ["JOINTS_0", "JOINTS_1", "JOINTS_2"]
+    rig = load_rig(path)
+    assert rig.num_vertices == model1.num_vertices == 13_336
+    assert rig.skin_weights.layout == "csr" and rig.skin_weights.max_influences == 12
+    dense = scipy.sparse.csr_array(model1.weights).toarray()
+    for row in (0, int(np.argmax((dense > 0).sum(axis=1)))):  # the most influenced vertex too
+        largest = np.sort(dense[row])[::-1][:12]
+        kept = np.sort(rig.weights.toarray()[row])[::-1][:12]
+        np.testing.assert_allclose(kept, largest / largest.sum(), rtol=1e-6)
+
+
+def test_the_linearity_row_compares_time_per_primitive(tmp_path: Path, monkeypatch) -> None:
+    # A fake timer: 1 ms a primitive, plus 20 % more a primitive in the larger file.
+    def fake_times(fns, rounds, block=1, warmup=3):
+        (fn,) = fns.values()
+        count = len(glb_document(fn.__defaults__[0])["meshes"])
+        return {"ours": count * 1e-3 * (1.2 if count > 500 else 1.0)}
+
+    monkeypatch.setattr(gltf_bench, "median_times", fake_times)
+    row = gltf_bench.linearity_row(tmp_path, common.BenchConfig.make(quick=True, torch=False))
+    assert row.ours == pytest.approx(1.2e-3) and row.baseline == pytest.approx(1e-3)
+    assert row.passed and "1.20×" in row.note and "2,000 vs at 200" in row.case

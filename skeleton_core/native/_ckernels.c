@@ -1365,16 +1365,20 @@ static ALWAYS_INLINE int compact_rows(const Binding *b, Py_ssize_t joint_stride,
         const char *weight_row = weights + i * weight_stride;
         int64_t at = starts ? starts[i] : 4 * i, stop = starts ? starts[i + 1] : 4 * i + 4;
         double sum = 0.0;
+        int outside = 0;
+        /* Without a branch on each weight (half of them zeros, unpredictably): every
+         * influence is stored at `at` while there is room, and only a non-zero one
+         * moves `at` on; a zero one's store is overwritten or padded over. */
         for (Py_ssize_t k = 0; k < columns; k++) {
             double w = load_float(weight_row + k * weight_size, weight_size);
-            if (w == 0.0) continue;
             uint64_t j = (uint64_t)load_integer(joint_row + k * joint_size, joint_size);
-            if (j >= num_joints || at >= stop) return 1;
-            offsets[at] = 16 * (uint32_t)j;
-            weights_out[at++] = (float)w;
-            sum += w;
+            int nonzero = w != 0.0;
+            outside |= nonzero & (j >= num_joints);
+            if (at < stop) offsets[at] = 16 * (uint32_t)j, weights_out[at] = (float)w;
+            sum += w; /* + 0.0 changes no sum that starts at +0.0 */
+            at += nonzero;
         }
-        if (starts && at != stop) return 1;
+        if (outside || (starts ? at != stop : at > stop)) return 1;
         for (; at < stop; at++) offsets[at] = 0, weights_out[at] = 0.0f;
         row_sums[i] = sum;
     }
@@ -1444,21 +1448,45 @@ static PyObject *bind_counts(PyObject *self, PyObject *tuple) {
         return NULL;
     Binding b = {.num_joints = (uint64_t)num_joints};
     if (influence_rows(a, &b, &N) || expect(&a[2], 8, N + 1)) goto fail;
-    int64_t *indptr = a[2].view.buf;
+    int64_t *indptr = a[2].view.buf, *quarters = NULL;
     b.counts = indptr + 1;
+    /* Sets of four side by side in contiguous rows are checked as rows of four, which
+     * the fast loops take (several times faster than rows of 8 or 12); their counts
+     * add up to the rows' after. */
+    Py_ssize_t rows = N, group = 1;
+    if (b.columns > 4 && b.columns % 4 == 0 && b.joint_stride == b.joint_size * b.columns &&
+        b.weight_stride == b.weight_size * b.columns) {
+        group = b.columns / 4, rows = N * group;
+        if (!(quarters = PyMem_RawMalloc((size_t)(rows ? rows : 1) * sizeof(int64_t)))) {
+            PyErr_NoMemory();
+            goto fail;
+        }
+        b.counts = quarters, b.columns = 4;
+        b.joint_stride = 4 * b.joint_size, b.weight_stride = 4 * b.weight_size;
+    }
     int problems = 0;
     Py_ssize_t nnz = 0, most = 0;
     Py_BEGIN_ALLOW_THREADS
-#pragma omp parallel if (N * b.columns > LOAD_PARALLEL_MIN) reduction(| : problems) \
+#pragma omp parallel if (rows * b.columns > LOAD_PARALLEL_MIN) reduction(| : problems) \
     reduction(+ : nnz) reduction(max : most)
     {
         Py_ssize_t begin, end;
-        thread_share(N, &begin, &end);
+        thread_share(rows, &begin, &end);
         problems = bind_share(&b, begin, end, &nnz, &most);
+    }
+    if (quarters) {
+        most = 0;
+        for (Py_ssize_t i = 0; i < N; i++) {
+            int64_t used = 0;
+            for (Py_ssize_t g = 0; g < group; g++) used += quarters[i * group + g];
+            indptr[i + 1] = used;
+            most = used > most ? used : most;
+        }
     }
     indptr[0] = 0;
     for (Py_ssize_t i = 0; i < N; i++) indptr[i + 1] += indptr[i];
     Py_END_ALLOW_THREADS
+    PyMem_RawFree(quarters);
     RELEASE(a);
     for (int p = 0; p < PROBLEMS; p++)
         if (problems & 1 << p) return Py_BuildValue("snn", PROBLEM_NAMES[p], nnz, most);
