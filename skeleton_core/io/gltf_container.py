@@ -97,6 +97,8 @@ class GltfDocument:
                 raise self.error(where or None, f"'{key}' is required")
             return default
         value = obj[key]
+        if type(value) is kind:  # the usual case, at a few calls a node, accessor and view
+            return value
         kinds = kind if isinstance(kind, tuple) else (kind,)
         # JSON booleans are not integers here, however Python sees them.
         if isinstance(value, bool) and bool not in kinds:

@@ -16,6 +16,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 
@@ -38,6 +39,7 @@ POINTS_AND_LINES = (0, 1, 2, 3)  # their vertices are skinned, but they make no 
 # off, the file is wrong.
 QUATERNION_TOLERANCE = 1e-3
 FLOAT32_MAX = float(np.finfo(np.float32).max)
+JSON_NUMBERS = {int, float}
 
 
 @dataclass(frozen=True)
@@ -125,20 +127,25 @@ class _Reader:
             translation = self._numbers(spec, "translation", 3, where, [0.0, 0.0, 0.0])
             rotation = self._numbers(spec, "rotation", 4, where, [0.0, 0.0, 0.0, 1.0])
             scale = self._numbers(spec, "scale", 3, where, [1.0, 1.0, 1.0])
-            norm = np.linalg.norm(rotation)
+            norm = math.sqrt(rotation @ rotation)  # np.linalg.norm's sum, without its overhead
             if abs(norm - 1.0) > QUATERNION_TOLERANCE:
                 raise doc.error(f"{where}.rotation", f"{rotation} is not a unit quaternion")
             rotation = rotation / norm
-        if not np.all(scale != 0):
+        if not scale.all():
             raise doc.error(where, f"scale {scale} has a zero: it collapses its subtree")
         return _Node(translation, rotation, scale, parent)
 
     def _numbers(self, spec, key, count, where, default=None) -> np.ndarray:
+        if default is not None and key not in spec:  # ours: no need to check it
+            return np.array(default, dtype=np.float64)
         values = self.doc.get(spec, key, list, where, default)
         # glTF numbers are float32 (spec 3.3): larger ones are a broken file. Checked in
-        # Python (JSON gives exact ints and floats; not bools), before numpy sees them.
-        if len(values) != count or not all(
-            type(v) in (int, float) and abs(v) <= FLOAT32_MAX for v in values
+        # Python (JSON gives exact ints and floats; not bools), before numpy sees them;
+        # by type, then size (NaN is never within), each in one C-level pass.
+        if (
+            len(values) != count
+            or not set(map(type, values)) <= JSON_NUMBERS
+            or not all(map(FLOAT32_MAX.__ge__, map(abs, values)))
         ):
             raise self.doc.error(f"{where}.{key}", f"expected {count} finite float32 numbers")
         return np.array(values, dtype=np.float64)
