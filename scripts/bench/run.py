@@ -8,7 +8,10 @@ Xvfb). It prints one GitHub markdown table, measured in one run on the same data
     memory floor (``np.copyto`` of as many bytes as skinning reads and writes);
 (b) FK alone on a 1,000-joint skeleton with rest rotations and scales, and the
     comparisons of (a) on a synthetic rig of 1,000,000 vertices and 64 joints;
-(c) loading Model1 against ``trimesh.load`` of its .obj alone;
+(c) loading Model1 against ``trimesh.load`` of its .obj alone; glTF files against
+    ``trimesh.load(path, process=False)``: a Blender-like .glb with three influence sets
+    and a knight of 701 primitives; and linearity in the number of primitives
+    (``gltf_bench.py``);
 (d) start-up in a fresh process: what importing skeleton_core adds;
 (e) the app in a real window (needs a display), from ``app_bench.py --json`` in a
     subprocess; ``RIGSCOPE_BENCH_EXTRA=0`` leaves it out;
