@@ -114,10 +114,9 @@ class GltfDocument:
         if key not in obj and default is not ...:
             return default
         value = self.get(obj, key, int, where)
-        if not 0 <= value < len(self.items(array)):
-            raise self.error(
-                f"{where}.{key}", f"{value} is not an index of {array} ({len(self.items(array))})"
-            )
+        size = len(self.items(array))
+        if not 0 <= value < size:
+            raise self.error(f"{where}.{key}", f"{value} is not an index of {array} ({size})")
         return value
 
     def items(self, array: str) -> list:
@@ -126,10 +125,11 @@ class GltfDocument:
         Checked on the first lookup only: readers look arrays up once per index, so
         checking every time made loading quadratic in the file's size.
         """
-        values = self._arrays.get(array)
-        if values is None:
+        try:
+            return self._arrays[array]
+        except KeyError:
             values = self._arrays[array] = self._checked_array(array)
-        return values
+            return values
 
     def _checked_array(self, array: str) -> list:
         """The top-level array ``array`` checked entry by entry (the JSON is never changed
