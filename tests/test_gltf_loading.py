@@ -173,3 +173,41 @@ def test_the_first_bad_joint_of_the_sets_side_by_side_is_named(tmp_path):
     set_values(path, "WEIGHTS_1", 5, 2, -1.0)  # a bad weight is named before any joint
     with pytest.raises(RigFormatError, match="weights must be finite and non-negative"):
         load_rig(path)
+
+
+def deep_chain(tmp_path: Path, depth: int, cycle: bool = False) -> Path:
+    """The mesh and its 3-joint chain under ``depth`` nested plain nodes (optionally with
+    the last one's child the first: a cycle off the scene)."""
+    builder = gref.Builder()
+    doc = gref.chain_document(builder)
+    doc["meshes"] = many_parts_mesh(builder)
+    first = len(doc["nodes"])
+    for k in range(depth):
+        doc["nodes"].append({"name": f"level {k}", "children": [first + k + 1]})
+    doc["nodes"][-1]["children"] = [first] if cycle else [1]  # 1: the chain's root
+    doc["scenes"][0]["nodes"] = [0] + ([] if cycle else [first])
+    if cycle:
+        doc["scenes"][0]["nodes"].append(1)
+    return builder.write(tmp_path / "deep.glb", glb=True)
+
+
+def many_parts_mesh(builder: gref.Builder) -> list:
+    rng = np.random.default_rng(1)
+    attributes = {
+        "POSITION": builder.accessor(rng.uniform(-1, 1, (3, 3)), FLOAT, "VEC3"),
+        "JOINTS_0": builder.accessor(np.tile([0, 1, 2, 0], (3, 1)), UBYTE, "VEC4"),
+        "WEIGHTS_0": builder.accessor(np.tile([0.5, 0.25, 0.25, 0], (3, 1)), FLOAT, "VEC4"),
+    }
+    return [{"primitives": [{"attributes": attributes}]}]
+
+
+def test_a_deep_node_chain_reads_and_a_cycle_in_one_is_named(tmp_path):
+    # 500 deep: the plain reference walks the tree recursively.
+    rig = load_rig(deep_chain(tmp_path, 500))
+    assert rig.num_joints == 3 + 500  # the joints, then every ancestor up to the root
+    document, buffers = gref.load(deep_chain(tmp_path, 500))
+    np.testing.assert_allclose(
+        rig.skin(rig.skeleton.rest_pose()), gref.skinned_positions(document, buffers, 0), atol=1e-5
+    )
+    with pytest.raises(RigFormatError, match=r"nodes\[4\]: the node hierarchy has a cycle"):
+        load_rig(deep_chain(tmp_path, 50, cycle=True))

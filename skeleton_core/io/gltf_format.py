@@ -109,13 +109,18 @@ class _Reader:
                         f"node {child} already has parent {parents[child]}",
                     )
                 parents[child] = index
-        for index in range(len(specs)):  # a cycle has no root above it
+        # A cycle has no root above it. Each walk up stops at a node already known to
+        # reach a root, so a deep chain costs its length once, not once per node.
+        rooted = [False] * len(specs)
+        for index in range(len(specs)):
             seen, current = set(), index
-            while current != -1:
+            while current != -1 and not rooted[current]:
                 if current in seen:
                     raise doc.error(f"nodes[{index}]", "the node hierarchy has a cycle")
                 seen.add(current)
                 current = parents[current]
+            for node in seen:
+                rooted[node] = True
         return [self._node(index, spec, parents[index]) for index, spec in enumerate(specs)]
 
     def _node(self, index: int, spec: dict, parent: int) -> _Node:
