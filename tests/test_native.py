@@ -488,8 +488,9 @@ def test_bind_fixed4_refuses_wrong_arguments():
         native.bind_fixed4(40, joints.astype(np.float32), weights)
 
 
-@pytest.mark.parametrize("count", [9, BIG])
-@pytest.mark.parametrize("width", [8, 12, 6])
+@pytest.mark.parametrize(
+    ("count", "width"), [(9, 8), (9, 12), (9, 6), (BIG, 8), (BIG, 6), (100_000, 12)]
+)  # 100,000 x 12 influences: the kernel's threads share them
 @pytest.mark.parametrize("types", [(np.uint8, np.float32), (np.uint16, np.float64)])
 def test_bind_counts_checks_and_counts_like_bind_fixed4(count, width, types):
     joints, weights = random_influences(count, width, *types)

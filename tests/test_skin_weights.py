@@ -213,7 +213,7 @@ def test_several_sets_bind_as_a_plain_reading_of_the_lists(
 
 
 @pytest.mark.parametrize("sets", [2, 3])
-@pytest.mark.parametrize("count", [50, 20_000])  # 20,000 rows: the kernels' threads share them
+@pytest.mark.parametrize("count", [50, 100_000])  # 100,000 rows: the kernels' threads share them
 @pytest.mark.parametrize("layout", ["fixed4", "csr"])
 def test_several_sets_bind_bit_for_bit_as_the_general_path(sets, count, layout, monkeypatch):
     rng = np.random.default_rng(count + sets)

@@ -33,6 +33,7 @@ KNIGHT_PROPS = 100  # two primitives each, rigid under a joint
 KNIGHT_JOINTS = 65  # a Mixamo-sized skeleton
 LINEAR_COUNTS = (2_000, 20_000)  # tiny primitives; --quick makes them 10 times fewer
 LINEAR_FACTOR = 1.5  # per-primitive time at the larger count, at most this x the smaller
+WARMUP = 3  # loads of each before timing: the first ones run slower (allocations settle)
 
 FLOAT, UNSIGNED_BYTE, UNSIGNED_SHORT = 5126, 5121, 5123
 COMPONENT_TYPES = {np.dtype("<f4"): FLOAT, np.dtype("u1"): UNSIGNED_BYTE}
@@ -228,10 +229,10 @@ def _against_trimesh(
     fns: dict[str, Callable[[], object]] = {"ours": lambda: load_rig(path)}
     theirs, version = _trimesh()
     if theirs is None:
-        ours = median_times(fns, rounds, warmup=1)["ours"]
+        ours = median_times(fns, rounds, warmup=WARMUP)["ours"]
         return Row(section, case, ours, version)
     fns["trimesh"] = lambda: theirs(path)
-    times = median_times(fns, rounds, warmup=1)
+    times = median_times(fns, rounds, warmup=WARMUP)
     ours, baseline = times["ours"], times["trimesh"]
     target, passed = ("> 1×", baseline > ours) if faster else ("≥ 1×", baseline >= ours)
     note = f"{version}; {what}, {format_size(path.stat().st_size)}; the file in the OS cache"

@@ -27,6 +27,10 @@
 /* The same for the loading kernels' copies, which do little per item: a second
  * thread breaks even near 2^17 items and pays on big, freshly allocated outputs. */
 #define LOAD_PARALLEL_MIN (1 << 17)
+/* The binding passes over several influence sets (bind_counts, bind_compact): a
+ * glTF character's 13,336 x 12 took 0.2 to 0.5 ms on one thread, and waking a second on a
+ * busy machine cost more than it saved (1.5 to 4 ms more over the whole load). */
+#define BIND_PARALLEL_MIN (1 << 20)
 
 /* --- argument handling ---------------------------------------------------- */
 
@@ -1467,7 +1471,7 @@ static PyObject *bind_counts(PyObject *self, PyObject *tuple) {
     int problems = 0;
     Py_ssize_t nnz = 0, most = 0;
     Py_BEGIN_ALLOW_THREADS
-#pragma omp parallel if (rows * b.columns > LOAD_PARALLEL_MIN) reduction(| : problems) \
+#pragma omp parallel if (rows * b.columns > BIND_PARALLEL_MIN) reduction(| : problems) \
     reduction(+ : nnz) reduction(max : most)
     {
         Py_ssize_t begin, end;
@@ -1528,7 +1532,7 @@ static PyObject *bind_compact(PyObject *self, PyObject *tuple) {
     for (Py_ssize_t i = 0; indptr && !bad && i < N; i++) bad = indptr[i + 1] < indptr[i];
     if (!bad) {
         Py_BEGIN_ALLOW_THREADS
-#pragma omp parallel if (N * b.columns > LOAD_PARALLEL_MIN) reduction(| : bad)
+#pragma omp parallel if (N * b.columns > BIND_PARALLEL_MIN) reduction(| : bad)
         {
             Py_ssize_t begin, end;
             thread_share(N, &begin, &end);
