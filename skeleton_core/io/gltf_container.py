@@ -98,6 +98,7 @@ class GltfDocument:
         if not (isinstance(version, str) and version.split(".")[0] == "2"):
             raise self.error("asset.version", f"{version!r} is not glTF 2.x")
         self._buffers: dict[int, memoryview] = {}
+        self._arrays: dict[str, list] = {}  # the top-level arrays, checked
 
     # --- errors and checked lookups ------------------------------------------------
 
@@ -122,6 +123,8 @@ class GltfDocument:
                 raise self.error(where or None, f"'{key}' is required")
             return default
         value = obj[key]
+        if type(value) is kind:  # the usual case, at a few calls a node, accessor and view
+            return value
         kinds = kind if isinstance(kind, tuple) else (kind,)
         # JSON booleans are not integers here, however Python sees them.
         if isinstance(value, bool) and bool not in kinds:
@@ -137,14 +140,26 @@ class GltfDocument:
         if key not in obj and default is not ...:
             return default
         value = self.get(obj, key, int, where)
-        if not 0 <= value < len(self.items(array)):
-            raise self.error(
-                f"{where}.{key}", f"{value} is not an index of {array} ({len(self.items(array))})"
-            )
+        size = len(self.items(array))
+        if not 0 <= value < size:
+            raise self.error(f"{where}.{key}", f"{value} is not an index of {array} ({size})")
         return value
 
     def items(self, array: str) -> list:
-        """The top-level array ``array`` (empty when absent), each entry an object."""
+        """The top-level array ``array`` (empty when absent), each entry an object.
+
+        Checked on the first lookup only: readers look arrays up once per index, so
+        checking every time made loading quadratic in the file's size.
+        """
+        try:
+            return self._arrays[array]
+        except KeyError:
+            values = self._arrays[array] = self._checked_array(array)
+            return values
+
+    def _checked_array(self, array: str) -> list:
+        """The top-level array ``array`` checked entry by entry (the JSON is never changed
+        after parsing, so once is enough)."""
         values = self.get(self.json, array, list, "", [])
         for k, value in enumerate(values):
             if not isinstance(value, dict):

@@ -25,6 +25,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 
@@ -45,6 +46,7 @@ POINTS_AND_LINES = (0, 1, 2, 3)  # their vertices are skinned, but they make no 
 # off, the file is wrong.
 QUATERNION_TOLERANCE = 1e-3
 FLOAT32_MAX = float(np.finfo(np.float32).max)
+JSON_NUMBERS = {int, float}
 
 
 @dataclass(frozen=True)
@@ -123,13 +125,18 @@ class _Reader:
                         f"node {child} already has parent {parents[child]}",
                     )
                 parents[child] = index
-        for index in range(len(specs)):  # a cycle has no root above it
+        # A cycle has no root above it. Each walk up stops at a node already known to
+        # reach a root, so a deep chain costs its length once, not once per node.
+        rooted = [False] * len(specs)
+        for index in range(len(specs)):
             seen, current = set(), index
-            while current != -1:
+            while current != -1 and not rooted[current]:
                 if current in seen:
                     raise doc.error(f"nodes[{index}]", "the node hierarchy has a cycle")
                 seen.add(current)
                 current = parents[current]
+            for node in seen:
+                rooted[node] = True
         return [self._node(index, spec, parents[index]) for index, spec in enumerate(specs)]
 
     def _node(self, index: int, spec: dict, parent: int) -> _Node:
@@ -141,20 +148,25 @@ class _Reader:
             translation = self._numbers(spec, "translation", 3, where, [0.0, 0.0, 0.0])
             rotation = self._numbers(spec, "rotation", 4, where, [0.0, 0.0, 0.0, 1.0])
             scale = self._numbers(spec, "scale", 3, where, [1.0, 1.0, 1.0])
-            norm = np.linalg.norm(rotation)
+            norm = math.sqrt(rotation @ rotation)  # np.linalg.norm's sum, without its overhead
             if abs(norm - 1.0) > QUATERNION_TOLERANCE:
                 raise doc.error(f"{where}.rotation", f"{rotation} is not a unit quaternion")
             rotation = rotation / norm
-        if not np.all(scale != 0):
+        if not scale.all():
             raise doc.error(where, f"scale {scale} has a zero: it collapses its subtree")
         return _Node(translation, rotation, scale, parent)
 
     def _numbers(self, spec, key, count, where, default=None) -> np.ndarray:
+        if default is not None and key not in spec:  # ours: no need to check it
+            return np.array(default, dtype=np.float64)
         values = self.doc.get(spec, key, list, where, default)
         # glTF numbers are float32 (spec 3.3): larger ones are a broken file. Checked in
-        # Python (JSON gives exact ints and floats; not bools), before numpy sees them.
-        if len(values) != count or not all(
-            type(v) in (int, float) and abs(v) <= FLOAT32_MAX for v in values
+        # Python (JSON gives exact ints and floats; not bools), before numpy sees them;
+        # by type, then size (NaN is never within), each in one C-level pass.
+        if (
+            len(values) != count
+            or not set(map(type, values)) <= JSON_NUMBERS
+            or not all(map(FLOAT32_MAX.__ge__, map(abs, values)))
         ):
             raise self.doc.error(f"{where}.{key}", f"expected {count} finite float32 numbers")
         return np.array(values, dtype=np.float64)
@@ -488,20 +500,25 @@ class _Reader:
             weights.append(weight_set)
         if not joints:
             raise doc.error(f"{where}.attributes", "a skinned primitive needs JOINTS_0/WEIGHTS_0")
-        joints = joints[0] if len(joints) == 1 else np.hstack(joints)
-        weights = weights[0] if len(weights) == 1 else np.hstack(weights)
-        # Checked here to name the primitive; a zero weight is padding, whatever joint
-        # it names (Influences and SkinWeights ignore it).
-        problem, at, _, _ = native.bind_fixed4(num_joints, joints, weights)
-        if problem == "joint":
-            joint = int(joints[at // joints.shape[1], at % joints.shape[1]])
+        # Checked here to name the primitive, set by set (four columns take the kernel's
+        # fast loop); a zero weight is padding, whatever joint it names (Influences and
+        # SkinWeights ignore it). A bad weight is reported before a bad joint.
+        found = [
+            native.bind_fixed4(num_joints, j, w)[:2] for j, w in zip(joints, weights, strict=True)
+        ]
+        if any(problem not in (None, "joint") for problem, _ in found):
+            raise doc.error(f"{where}.attributes", "weights must be finite and non-negative")
+        bad = [(at // 4, n, at % 4) for n, (problem, at) in enumerate(found) if problem]
+        if bad:
+            row, n, column = min(bad)  # the first in the sets side by side
             raise doc.error(
                 f"{where}.attributes",
-                f"joint index {joint} is beyond the skin's {num_joints} joints",
+                f"joint index {int(joints[n][row, column])} is beyond the skin's "
+                f"{num_joints} joints",
             )
-        if problem is not None:
-            raise doc.error(f"{where}.attributes", "weights must be finite and non-negative")
-        return joints, weights
+        if len(joints) == 1:
+            return joints[0], weights[0]
+        return _side_by_side(joints), _side_by_side(weights)
 
     def skin_ibms(self, skin: int) -> np.ndarray:
         """Skin ``skin``'s (K, 4, 4) inverse bind matrices (identity when absent)."""
@@ -530,6 +547,21 @@ class _Reader:
     def node_name(self, node: int) -> str:
         name = self.node_specs[node].get("name")
         return name if isinstance(name, str) and name else f"node {node}"
+
+
+def _side_by_side(sets: list[np.ndarray]) -> np.ndarray:
+    """(N, 4) influence sets as one (N, 4 S) array, as ``np.hstack`` makes it; each set's
+    row copied as one item when they share a dtype (numpy copies four narrow columns
+    several times slower)."""
+    first = sets[0]
+    if any(s.dtype != first.dtype or s.strides[1] != s.itemsize for s in sets):
+        return np.hstack(sets)
+    out = np.empty((len(first), 4 * len(sets)), dtype=first.dtype)
+    row = np.dtype((np.void, 4 * first.itemsize))
+    rows = out.view(row)  # (N, S)
+    for k, values in enumerate(sets):
+        rows[:, k] = values.view(row)[:, 0]
+    return out
 
 
 def triangulate(indices: np.ndarray, mode: int) -> np.ndarray:
