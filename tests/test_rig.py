@@ -279,3 +279,17 @@ def test_a_tiny_negative_weight_is_refused(tmp_path):
     skeleton = read_skel(tmp_path / "r.skel")
     with pytest.raises(ValueError, match="non-negative"):
         Rig(skeleton, read_obj(tmp_path / "r.obj"), weights)
+
+
+@pytest.mark.parametrize("influences", [2, 4, 7])  # fixed4 and csr layouts
+def test_weighted_joints_are_the_columns_holding_a_non_zero_weight(influences):
+    rng = np.random.default_rng(influences)
+    joints, vertices = 9, 40
+    skeleton = Skeleton(rng.normal(size=(joints, 3)), [-1] + list(range(joints - 1)))
+    weights = np.zeros((vertices, joints))
+    for row in weights:
+        row[rng.choice([0, 2, 3, 5, 8], size=min(influences, 5), replace=False)] = rng.random()
+    mesh = Mesh(rng.normal(size=(vertices, 3)), np.zeros((0, 3), dtype=np.int64))
+    rig = Rig(skeleton, mesh, weights)
+    assert rig.skin_weights.layout == ("fixed4" if influences <= 4 else "csr")
+    np.testing.assert_array_equal(rig.weighted_joints, (weights != 0).any(axis=0))

@@ -153,8 +153,12 @@ class SceneRig:
             self._append(names, parents, trs, is_joint, source, "scene", -1)
         rest = self._skeleton(names, parents, trs, is_joint).rest_world_transforms
         first_binding = len(source)
+        # One part binds alone: every joint it lists is as good as a weighted one.
+        alone = len(parts) == 1
         bound = bind(
-            [self._binding(part, rest, position) for part in parts], position, first_binding
+            [self._binding(part, rest, position, alone) for part in parts],
+            position,
+            first_binding,
         )
         for column, _ibm, s in bound.binding_nodes:
             skin = parts[s].skin
@@ -226,15 +230,20 @@ class SceneRig:
             is_joint=is_joint,
         )
 
-    def _binding(self, part: ReadPart, rest: np.ndarray, position: dict) -> Part:
+    def _binding(self, part: ReadPart, rest: np.ndarray, position: dict, alone: bool) -> Part:
         """What ``gltf_scene.bind`` needs of a part: a rigid one is a one-joint skin with
-        the identity IBM, whose points move first to their node's rest world place."""
+        the identity IBM, whose points move first to their node's rest world place.
+        ``alone``: the only part, whose joints need not be sorted into weighted ones
+        (``bind`` gives every listed joint its matrix either way)."""
         if part.skin is None:
             joints, ibms, default = [part.node], np.eye(4)[None], rest[position[part.node]]
         else:
             joints, default = self.reader.joints(part.skin), np.eye(4)
             ibms = self.reader.skin_ibms(part.skin)
-        weighted = np.unique(part.joints[part.weights != 0])
+        if alone:
+            weighted = np.arange(len(joints))
+        else:
+            weighted = np.unique(part.joints[part.weights != 0])
         extent = float(np.sqrt(np.max(np.einsum("ij,ij->i", part.points, part.points), initial=0)))
         return Part(part.node, part.skin, joints, ibms, weighted, extent, default)
 
@@ -248,8 +257,11 @@ class SceneRig:
                 moved = part.points @ move[:3, :3].T + move[:3, 3]
             points.append(moved)
             faces.append(part.faces + vertex_count if vertex_count else part.faces)
-            # A zero weight may name any joint (padding): clipped, it names a real one.
-            joint_lists.append(columns[np.minimum(part.joints, len(columns) - 1)])
+            if np.array_equal(columns, np.arange(len(columns))):
+                joint_lists.append(part.joints)  # a padding joint beyond is ignored as is
+            else:
+                # A zero weight may name any joint (padding): clipped, it names a real one.
+                joint_lists.append(columns[np.minimum(part.joints, len(columns) - 1)])
             weight_lists.append(part.weights)
             if part.morph is not None:
                 deltas = part.morph.deltas

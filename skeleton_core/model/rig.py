@@ -12,7 +12,7 @@ import numpy as np
 
 from .. import native
 from ..deform import Deformer, SkinWeights, VertexNormals, deformer_class
-from ..deform.skin_weights import Influences
+from ..deform.skin_weights import TABLE_STRIDE, Influences
 from ..sparse import issparse
 from .mesh import Mesh
 from .morph import MorphTargets, morphed_points
@@ -201,16 +201,11 @@ class Rig:
     @cached_property
     def weighted_joints(self) -> np.ndarray:
         """(J,) bool, read-only: whether any vertex has weight on each joint (a glTF
-        rigid part's node does, though ``is_joint`` is False there)."""
-        weights = self.weights
-        if issparse(weights):
-            import scipy.sparse
-
-            matrix = scipy.sparse.csr_array(weights)
-            used = np.zeros(self.num_joints, bool)
-            used[matrix.indices[matrix.data != 0]] = True
-        else:
-            used = np.any(np.asarray(weights) != 0, axis=0)
+        rigid part's node does, though ``is_joint`` is False there). Read from the
+        kernels' layout: no (N, J) matrix is built for it."""
+        layout = self.skin_weights
+        used = np.zeros(self.num_joints, bool)
+        used[layout.table_offsets[layout.weights != 0] // TABLE_STRIDE] = True
         used.flags.writeable = False
         return used
 
