@@ -285,7 +285,7 @@ def test_a_tiny_negative_weight_is_refused(tmp_path):
 def test_weighted_joints_are_the_columns_holding_a_non_zero_weight(influences):
     rng = np.random.default_rng(influences)
     joints, vertices = 9, 40
-    skeleton = Skeleton(rng.normal(size=(joints, 3)), [-1] + list(range(joints - 1)))
+    skeleton = Skeleton(rng.normal(size=(joints, 3)), [-1, *range(joints - 1)])
     weights = np.zeros((vertices, joints))
     for row in weights:
         row[rng.choice([0, 2, 3, 5, 8], size=min(influences, 5), replace=False)] = rng.random()
