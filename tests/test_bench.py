@@ -280,12 +280,9 @@ def test_the_knight_has_thousands_of_accessors_skinned_and_rigid_parts(tmp_path:
     # Every node is reachable from the one scene: a whole-scene file.
     roots = set(document["scenes"][0]["nodes"])
     assert all(i in roots or i in parent for i in range(len(nodes)))
-    rig = load_rig(path)
-    reference, buffers = gref.load(path)
+    rig = load_rig(path)  # the whole scene: skinned pieces, rigid props, the pedestal
     np.testing.assert_allclose(
-        rig.skin(rig.skeleton.rest_pose()),
-        gref.skinned_positions(reference, buffers, 0),
-        atol=1e-5,
+        rig.skin(rig.skeleton.rest_pose()), gref.SceneReference(path).positions(), atol=1e-5
     )
 
 

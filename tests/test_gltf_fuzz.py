@@ -149,7 +149,10 @@ def test_a_file_pointing_at_its_bytes_again_and_again_is_refused_within_budget(
         mesh["primitives"] = [primitive] * 2000
     else:
         node = next(n for n in document["nodes"] if "skin" in n and "mesh" in n)
+        first = len(document["nodes"])
         document["nodes"] += [{"mesh": node["mesh"], "skin": node["skin"]}] * 2000
+        # Roots of the scene: the reader reads the scene's mesh nodes, as the spec says.
+        document["scenes"][document.get("scene", 0)]["nodes"] += list(range(first, first + 2000))
     path = tmp_path / f"{copies}.gltf"
     path.write_text(json.dumps(document))
     error = load_checked(path)

@@ -87,8 +87,8 @@ def test_each_top_level_array_is_checked_once_whatever_the_lookups(tmp_path, mon
 def test_the_other_readers_check_each_array_once_per_document(tmp_path, monkeypatch):
     path = many_parts(tmp_path, 50)
     checks = Checks(monkeypatch)
-    (skin,) = gltf_skins(path)
-    assert skin.num_vertices == 300
+    scene, skin = gltf_skins(path)  # the whole scene first, then the one skin
+    assert scene.index is None and scene.num_vertices == skin.num_vertices == 300
     assert max(checks.checked.values()) == 1, checks.checked
     rig = load_rig(path)
     checks.checked.clear()

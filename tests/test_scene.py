@@ -287,12 +287,12 @@ def test_bone_boxes_are_drawn_along_their_segments(plotter, model1):
 
 
 def _toy_rig(offsets, parents) -> Rig:
-    """A rig with the given skeleton and a one-triangle mesh bound to its last joint."""
+    """A rig with the given skeleton and a one-triangle mesh weighted to every joint (so
+    that every bone deforms and is drawn)."""
     skeleton = Skeleton(np.array(offsets, dtype=float), parents)
     corners = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
     mesh = Mesh(corners, np.array([[0, 1, 2]]))
-    weights = np.zeros((3, skeleton.num_joints))
-    weights[:, -1] = 1.0
+    weights = np.full((3, skeleton.num_joints), 1.0 / skeleton.num_joints)
     return Rig(skeleton, mesh, weights, name="toy")
 
 
