@@ -101,6 +101,7 @@ class _Reader:
         self.nodes = self._nodes()
         self.node_specs = doc.items("nodes")
         self._joint_lists: dict[int, list[int]] = {}
+        self._skin_ibms: dict[int, np.ndarray] = {}
         self._mesh_node_list: list[tuple[int, int, int | None]] | None = None
 
     # --- the node graph ---------------------------------------------------------------
@@ -521,7 +522,15 @@ class _Reader:
         return _side_by_side(joints), _side_by_side(weights)
 
     def skin_ibms(self, skin: int) -> np.ndarray:
-        """Skin ``skin``'s (K, 4, 4) inverse bind matrices (identity when absent)."""
+        """Skin ``skin``'s (K, 4, 4) inverse bind matrices (identity when absent), read
+        and checked once: every mesh node of the skin asks (three.js writes hundreds)."""
+        if skin not in self._skin_ibms:
+            ibms = self._read_skin_ibms(skin)
+            ibms.flags.writeable = False  # shared by the skin's parts
+            self._skin_ibms[skin] = ibms
+        return self._skin_ibms[skin]
+
+    def _read_skin_ibms(self, skin: int) -> np.ndarray:
         doc, where = self.doc, f"skins[{skin}]"
         spec = doc.items("skins")[skin]
         count = len(self.joints(skin))

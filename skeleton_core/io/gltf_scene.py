@@ -69,44 +69,68 @@ class Bindings:
 
 def bind(parts: list[Part], position: dict[int, int], count: int) -> Bindings:
     """Reconcile the parts' bind matrices over skeleton nodes ``position`` (file node ->
-    skeleton index; ``count`` of them). Linear in the parts' joints."""
+    skeleton index; ``count`` of them). Linear in the parts' joints; one batched
+    comparison per part."""
     out = Bindings()
     references = out.references
+    # Parts of one skin share its matrices: the skin's first move serves them all, and a
+    # reference that skin set needs no comparison (the same product, bit for bit).
+    skin_moves: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    set_by: dict[int, int | None] = {}
     for s, part in enumerate(parts):
         nodes = np.array([position[n] for n in part.joints], dtype=np.int64)
-        known = [k for k in part.weighted if int(nodes[k]) in references]
-        if known:
-            move = np.linalg.solve(references[int(nodes[known[0]])], part.ibms[known[0]])
+        weighted = np.asarray(part.weighted, dtype=np.int64)
+        if part.skin in skin_moves:
+            move, inverse_move = skin_moves[part.skin]
         else:
-            move = part.default
-        inverse_move = np.linalg.inv(move)
+            known = [k for k in weighted if int(nodes[k]) in references]
+            if known:
+                move = np.linalg.solve(references[int(nodes[known[0]])], part.ibms[known[0]])
+            else:
+                move = part.default
+            inverse_move = np.linalg.inv(move)
+            if part.skin is not None:
+                skin_moves[part.skin] = move, inverse_move
         columns = nodes.copy()
-        for k in part.weighted:
-            column = int(nodes[k])
-            own = part.ibms[k] @ inverse_move  # this part's IBM for the moved points
-            if column not in references:
-                references[column] = own
-            elif not _same(references[column], own, move, part.extent):
-                columns[k] = count + len(out.binding_nodes)
-                out.binding_nodes.append((column, own, s))
+        own = part.ibms[weighted] @ inverse_move  # (W, 4, 4): this part's IBMs, moved points
+        has = np.array([int(nodes[k]) in references for k in weighted], dtype=bool)
+        ours = np.array(
+            [part.skin is not None and set_by.get(int(nodes[k])) == part.skin for k in weighted],
+            dtype=bool,
+        )
+        has &= ~ours
+        if has.any():  # a skin's joints are distinct nodes: no two share a column
+            given = np.stack([references[int(nodes[k])] for k in weighted[has]])
+            same = _same(given, own[has], move, part.extent)
+            for w in np.flatnonzero(has)[~same]:
+                columns[weighted[w]] = count + len(out.binding_nodes)
+                out.binding_nodes.append((int(nodes[weighted[w]]), own[w], s))
+        for w in np.flatnonzero(~has & ~ours):
+            references[int(nodes[weighted[w]])] = own[w]
+            set_by[int(nodes[weighted[w]])] = part.skin
         out.moves.append(move)
         out.columns.append(columns)
     for s, part in enumerate(parts):  # nodes listed but weighted by none: the first list
-        inverse_move = np.linalg.inv(out.moves[s])
-        for k, node in enumerate(part.joints):
-            if part.skin is not None and position[node] not in references:
-                references[position[node]] = part.ibms[k] @ inverse_move
+        if part.skin is None:
+            continue
+        missing = [k for k, node in enumerate(part.joints) if position[node] not in references]
+        if missing:
+            listed = part.ibms[missing] @ np.linalg.inv(out.moves[s])
+            for k, ibm in zip(missing, listed, strict=True):
+                references.setdefault(position[part.joints[k]], ibm)
     return out
 
 
-def _same(reference: np.ndarray, own: np.ndarray, move: np.ndarray, extent: float) -> bool:
-    """Whether IBMs ``reference`` and ``own`` skin the part's moved points alike: the
-    file points (|v| <= extent) moved by ``move`` land apart by at most SAME_BIND of
-    the part's extent (in the space of ``reference``'s inverse)."""
-    difference = np.linalg.solve(reference, own - reference) @ move
-    bound = np.linalg.norm(difference[:3, :3], 2) * extent + np.linalg.norm(difference[:3, 3])
+def _same(references: np.ndarray, own: np.ndarray, move: np.ndarray, extent: float) -> np.ndarray:
+    """(W,) bool: whether (W, 4, 4) IBMs ``references`` and ``own`` skin the part's
+    moved points alike: the file points (|v| <= extent) moved by ``move`` land apart by
+    at most SAME_BIND of the part's extent (in the space of ``references``' inverses)."""
+    difference = np.linalg.solve(references, own - references) @ move
+    linear = difference[:, :3, :3]  # its Frobenius norm bounds the spectral one from above
+    bound = np.sqrt(np.einsum("bij,bij->b", linear, linear)) * extent
+    bound += np.linalg.norm(difference[:, :3, 3], axis=1)
     scale = np.linalg.norm(move[:3, :3], 2) * extent + np.linalg.norm(move[:3, 3])
-    return bool(bound <= SAME_BIND * max(scale, np.finfo(float).tiny))
+    return bound <= SAME_BIND * max(scale, np.finfo(float).tiny)
 
 
 @dataclass
@@ -151,7 +175,8 @@ class SceneRig:
         if parents.count(-1) > 1:  # a static mesh beside the armature: one root above
             parents = [len(nodes) if p == -1 else p for p in parents]
             self._append(names, parents, trs, is_joint, source, "scene", -1)
-        rest = self._skeleton(names, parents, trs, is_joint).rest_world_transforms
+        skeleton = self._skeleton(names, parents, trs, is_joint)  # binding nodes add to it
+        rest = skeleton.rest_world_transforms
         first_binding = len(source)
         # One part binds alone: every joint it lists is as good as a weighted one.
         alone = len(parts) == 1
@@ -165,7 +190,8 @@ class SceneRig:
             self._append(
                 names, parents, trs, is_joint, source, f"{names[column]} (skin {skin})", column
             )
-        skeleton = self._skeleton(names, parents, trs, is_joint)
+        if bound.binding_nodes:
+            skeleton = self._skeleton(names, parents, trs, is_joint)
         ibms = _inverse_rest(skeleton)
         for column, ibm in bound.references.items():
             ibms[column] = ibm
@@ -244,7 +270,10 @@ class SceneRig:
             weighted = np.arange(len(joints))
         else:
             weighted = np.unique(part.joints[part.weights != 0])
-        extent = float(np.sqrt(np.max(np.einsum("ij,ij->i", part.points, part.points), initial=0)))
+        extent = 0.0  # only compared against other parts' matrices
+        if not alone:
+            squares = np.einsum("ij,ij->i", part.points, part.points)
+            extent = float(np.sqrt(np.max(squares, initial=0)))
         return Part(part.node, part.skin, joints, ibms, weighted, extent, default)
 
     def _mesh(self, bound: Bindings, num_columns: int):
