@@ -19,25 +19,32 @@ import numpy as np
 
 from ..deform.rigid_parts import polar_parts
 from .skeleton import Skeleton
-from .transforms import matrix_to_quaternion, quaternion_multiply
+from .transforms import matrix_to_quaternion
 
 # Bones shorter than this (relative to the skeleton's size) are zero-length bones.
 _ZERO_LENGTH = 1e-9
 
 
 def _align_x_to(directions: np.ndarray) -> np.ndarray:
-    """Quaternions (x, y, z, w) of the least rotations taking +x onto each unit
-    direction, (B, 3) -> (B, 4): q = (x cross d, 1 + x . d) normalised; for d = -x, a
-    half turn about z."""
-    quaternions = np.zeros((len(directions), 4))
-    quaternions[:, 1] = -directions[:, 2]
-    quaternions[:, 2] = directions[:, 1]
-    quaternions[:, 3] = 1.0 + directions[:, 0]
-    norms = np.linalg.norm(quaternions, axis=1)
-    opposite = norms < 1e-12  # d = -x (to rounding): the axis is not defined
-    quaternions[opposite] = (0.0, 0.0, 1.0, 0.0)
-    norms[opposite] = 1.0
-    return quaternions / norms[:, None]
+    """The least rotations taking +x onto each unit direction, (B, 3) -> (B, 3, 3):
+    Rodrigues' formula about x cross d, with (1 - cos) / sin^2 = 1 / (1 + cos); for
+    d = -x (to rounding), where the axis is not defined, a half turn about z."""
+    x, y, z = directions.T
+    rotations = np.empty((len(directions), 3, 3))
+    opposite = 1.0 + x < 1e-12
+    factor = 1.0 / np.where(opposite, 1.0, 1.0 + x)
+    # K = [x cross d]_x with x cross d = (0, -z, y); R = I + K + factor K^2.
+    rotations[:, 0, 0] = x
+    rotations[:, 0, 1] = -y
+    rotations[:, 0, 2] = -z
+    rotations[:, 1, 0] = y
+    rotations[:, 1, 1] = 1.0 - factor * y * y
+    rotations[:, 1, 2] = -factor * y * z
+    rotations[:, 2, 0] = z
+    rotations[:, 2, 1] = -factor * y * z
+    rotations[:, 2, 2] = 1.0 - factor * z * z
+    rotations[opposite] = np.diag([-1.0, -1.0, 1.0])
+    return rotations
 
 
 def _rotations(linear: np.ndarray) -> np.ndarray:
@@ -141,6 +148,5 @@ class BoneBoxes:
         local = np.einsum("bji,bj->bi", rotations, directions)
         flat = lengths <= _ZERO_LENGTH * self.size
         local[flat] = self._rest_local[flat]
-        boxes = quaternion_multiply(matrix_to_quaternion(rotations), _align_x_to(local))
-        boxes *= np.where(boxes[:, 3:] < 0, -1.0, 1.0)  # w >= 0, as the matrices' are
+        boxes = matrix_to_quaternion(rotations @ _align_x_to(local))  # one conversion, w >= 0
         return (start + end) / 2, boxes[:, [3, 0, 1, 2]], lengths
