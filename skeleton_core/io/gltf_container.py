@@ -80,7 +80,7 @@ class GltfDocument:
         self.decoded = 0  # bytes charged against it (``charge``)
         self._bin_chunk: memoryview | None = None
         if data[:4] == GLB_MAGIC:
-            text = self._split_glb(data)
+            text, self._bin_chunk = split_glb(data, self.error)
         else:
             text = data
         try:
@@ -168,31 +168,6 @@ class GltfDocument:
 
     # --- GLB ----------------------------------------------------------------------
 
-    def _split_glb(self, data: bytes) -> bytes:
-        """The JSON chunk of a binary glTF; keeps the BIN chunk (a view, not a copy) for
-        buffer 0."""
-        view = memoryview(data)
-        if len(data) < 20:
-            raise self.error(None, "a GLB file needs a 12-byte header and a JSON chunk")
-        _, version, length = struct.unpack_from("<4sII", data, 0)
-        if version != 2:
-            raise self.error(None, f"GLB version {version}, not 2")
-        if length > len(data):
-            raise self.error(None, f"the GLB header says {length} bytes; the file has {len(data)}")
-        chunks: list[tuple[int, memoryview]] = []
-        offset = 12
-        while offset + 8 <= length:
-            size, kind = struct.unpack_from("<II", data, offset)
-            if offset + 8 + size > length:
-                raise self.error(None, f"GLB chunk {len(chunks)} runs past the end of the file")
-            chunks.append((kind, view[offset + 8 : offset + 8 + size]))
-            offset += 8 + size
-        if not chunks or chunks[0][0] != GLB_JSON_CHUNK:
-            raise self.error(None, "a GLB file must start with a JSON chunk")
-        if len(chunks) > 1 and chunks[1][0] == GLB_BIN_CHUNK:
-            self._bin_chunk = chunks[1][1]
-        return bytes(chunks[0][1])
-
     # --- buffers and views -------------------------------------------------------
 
     def buffer(self, index: int) -> memoryview:
@@ -208,7 +183,7 @@ class GltfDocument:
                 raise self.error(where, "has no uri and there is no GLB binary chunk for it")
             data = self._bin_chunk
         elif uri.startswith("data:"):
-            data = self._data_uri(uri, where)
+            data = data_uri_bytes(uri, f"{where}.uri", self.error)
         else:  # a file the user did not name: errors name the glTF file and buffer
             name = urllib.parse.unquote(urllib.parse.urlsplit(uri).path)
             data = read_referenced(self._inside_folder(uri, where), self.path, where, name, length)
@@ -217,15 +192,6 @@ class GltfDocument:
             raise self.error(where, f"byteLength is {length}, but it holds {len(data)} bytes")
         self._buffers[index] = memoryview(data)[:length]
         return self._buffers[index]
-
-    def _data_uri(self, uri: str, where: str) -> bytes:
-        header, comma, payload = uri.partition(",")
-        if not comma or not header.endswith(";base64"):
-            raise self.error(f"{where}.uri", "a data URI must be base64")
-        try:
-            return base64.b64decode(payload, validate=True)
-        except (binascii.Error, ValueError):
-            raise self.error(f"{where}.uri", "the data URI is not valid base64") from None
 
     def _inside_folder(self, uri: str, where: str) -> Path:
         """A relative URI as a path inside the file's folder; anything else is refused."""
@@ -393,3 +359,39 @@ class GltfDocument:
         return np.frombuffer(
             view, dtype=dtype, count=count * int(np.prod(shape)), offset=offset
         ).reshape(count, *shape)
+
+
+def split_glb(data: bytes, error) -> tuple[bytes, memoryview | None]:
+    """The JSON chunk of a binary glTF and its BIN chunk (a view, not a copy) if any.
+    ``error(where, reason)`` makes the RigFormatError to raise."""
+    view = memoryview(data)
+    if len(data) < 20:
+        raise error(None, "a GLB file needs a 12-byte header and a JSON chunk")
+    _, version, length = struct.unpack_from("<4sII", data, 0)
+    if version != 2:
+        raise error(None, f"GLB version {version}, not 2")
+    if length > len(data):
+        raise error(None, f"the GLB header says {length} bytes; the file has {len(data)}")
+    chunks: list[tuple[int, memoryview]] = []
+    offset = 12
+    while offset + 8 <= length:
+        size, kind = struct.unpack_from("<II", data, offset)
+        if offset + 8 + size > length:
+            raise error(None, f"GLB chunk {len(chunks)} runs past the end of the file")
+        chunks.append((kind, view[offset + 8 : offset + 8 + size]))
+        offset += 8 + size
+    if not chunks or chunks[0][0] != GLB_JSON_CHUNK:
+        raise error(None, "a GLB file must start with a JSON chunk")
+    binary = chunks[1][1] if len(chunks) > 1 and chunks[1][0] == GLB_BIN_CHUNK else None
+    return bytes(chunks[0][1]), binary
+
+
+def data_uri_bytes(uri: str, where: str, error) -> bytes:
+    """The bytes of a base64 ``data:`` URI; ``error(where, reason)`` if it is not one."""
+    header, comma, payload = uri.partition(",")
+    if not comma or not header.endswith(";base64"):
+        raise error(where, "a data URI must be base64")
+    try:
+        return base64.b64decode(payload, validate=True)
+    except (binascii.Error, ValueError):
+        raise error(where, "the data URI is not valid base64") from None
