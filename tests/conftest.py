@@ -39,6 +39,36 @@ settings.register_profile(
 settings.load_profile("rigscope")
 
 
+# What needs a display (Qt widgets, a render window): marked ``gui`` here, so that
+# ``pytest -m "not gui"`` runs the core and the Qt-free app in seconds. A test is
+# marked by where it lives, by the fixtures it asks for, or by its own ``gui`` mark.
+GUI_FOLDERS = ("app/document", "app/render", "app/widgets", "app/weights", "app/window")
+GUI_MODULES = ("test_cli_screenshot.py", "test_cli_movie.py")
+GUI_FIXTURES = {"qtbot", "qapp", "make_window", "shot", "check_render_leaks", "dialogs"}
+
+
+def needs_display(item: pytest.Item) -> bool:
+    path, tests = Path(item.path).resolve(), Path(__file__).resolve().parent
+    where = path.relative_to(tests).as_posix() if path.is_relative_to(tests) else path.name
+    return (
+        where.startswith(GUI_FOLDERS)
+        or Path(where).name in GUI_MODULES
+        or bool(GUI_FIXTURES.intersection(getattr(item, "fixturenames", ())))
+    )
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line(
+        "markers", "gui: needs a display (Qt widgets or VTK rendering); -m 'not gui' runs the rest"
+    )
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    for item in items:
+        if needs_display(item):
+            item.add_marker(pytest.mark.gui)
+
+
 def real_models_dir() -> Path:
     """RIGSCOPE_DATA if set, else ../shared/data/models beside the project root."""
     env = os.environ.get("RIGSCOPE_DATA")
@@ -173,9 +203,9 @@ def make_window(qtbot, check_render_leaks, tmp_path):
     """
     from PySide6 import QtCore
 
-    from app.main_window import MainWindow
-    from app.preferences import Preferences
-    from app.recovery import Recovery
+    from app.document.recovery import Recovery
+    from app.window.main_window import MainWindow
+    from app.window.preferences import Preferences
 
     windows = []
 

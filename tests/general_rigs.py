@@ -61,3 +61,23 @@ def general_skeleton(tree: dict) -> Skeleton:
         rest_rotations=tree["rest_rotations"],
         rest_scales=tree["rest_scales"],
     )
+
+
+@st.composite
+def shuffled_trees(draw, min_joints: int = 1, max_joints: int = 12):
+    """(offsets, parents, angles) of a random tree whose parents may follow their children."""
+    count = draw(st.integers(min_joints, max_joints))
+    choices = draw(st.lists(st.integers(0, 10**6), min_size=count - 1, max_size=count - 1))
+    permutation = draw(st.permutations(range(count)))
+    parents = ref.random_tree_parents(choices, permutation)
+    coordinate = st.floats(-3, 3, allow_nan=False)
+    offsets = np.array(
+        draw(
+            st.lists(st.tuples(coordinate, coordinate, coordinate), min_size=count, max_size=count)
+        )
+    )
+    angle = st.floats(-2 * math.pi, 2 * math.pi, allow_nan=False)
+    angles = np.array(
+        draw(st.lists(st.tuples(angle, angle, angle), min_size=count, max_size=count))
+    )
+    return offsets.reshape(count, 3), parents, angles.reshape(count, 3)

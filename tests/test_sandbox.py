@@ -58,14 +58,14 @@ def test_the_run_has_its_own_home(variable):
 def test_qt_settings_and_data_live_in_the_sandbox(qapp):
     from PySide6 import QtCore
 
-    from app.recovery import default_directory
+    from app.document.recovery import default_directory
 
     assert Path(QtCore.QSettings("Rigscope", "Rigscope").fileName()).is_relative_to(SANDBOX)
     assert default_directory().is_relative_to(SANDBOX)
 
 
 def test_a_remembered_display_mode_does_not_leak_into_other_windows(make_window, sample_base):
-    from app.state import DisplayMode
+    from app.model.state import DisplayMode
 
     first = make_window(sample_base)
     first.state.set_display_mode(DisplayMode.WEIGHTS)

@@ -133,8 +133,8 @@ def subtree_mask(rig: Rig, joint: int) -> np.ndarray:
 def measure_window() -> list[Row]:
     from PySide6 import QtWidgets
 
-    from app.main_window import MainWindow
-    from app.recovery import Recovery
+    from app.document.recovery import Recovery
+    from app.window.main_window import MainWindow
 
     found = []
     app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([])
@@ -306,7 +306,7 @@ def done(*_):
     print("first frame", flush=True)
     os._exit(0)
 window.show()
-plotter.ren_win.AddObserver("EndEvent", done)  # as app.gui does: the first frame after show
+plotter.ren_win.AddObserver("EndEvent", done)  # the first frame after show, as launch does
 app.exec()
 """
 

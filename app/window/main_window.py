@@ -1,0 +1,411 @@
+"""The Rigscope main window: joint tree and rotation editor beside the 3D viewport.
+
+The window lays out the widgets, opens rigs and switches the display. It delegates the
+rest: the pose as a document (open, save, the unsaved-changes prompt, the title,
+crash recovery) to ``RigDocument``, undoable edits to ``PoseEditing``, exports to
+``Exports``, and its menus, shortcuts and F1 list to the table in ``actions``.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from PySide6 import QtCore, QtGui, QtWidgets
+
+from app.document.document import RigDocument
+from app.document.recovery import Recovery
+from app.model import rig_source
+from app.model.playback import Playback
+from app.model.state import COLORMAPS, DisplayMode, ViewerState
+from app.render.skin_maps import MAP_MODES
+from app.resources import SAMPLE_RIG
+from app.weights.weight_editing import WeightEditing
+from app.widgets.joint_tree import JointTree
+from app.widgets.rotation_editor import RotationEditor
+from app.widgets.timeline import PlaybackClock, Timeline
+from app.widgets.vertex_overlay import VertexOverlay
+from app.widgets.viewport import Viewport
+from app.window.actions import build_menus, group_actions, help_text
+from app.window.clip_editing import ClipEditing
+from app.window.exports import Exports
+from app.window.pose_editing import PoseEditing
+from app.window.preferences import Preferences
+from app.window.skinning_selector import SkinningSelector, VolumeReadout
+from skeleton_core import RigFormatError, load_animations
+
+if TYPE_CHECKING:
+    from app.weights.dock import DiagnosticsPanel
+
+RIG_FILTER = (
+    "Rigs (*.skel *.obj *.attach *.gltf *.glb);;6.837 rigs (*.skel *.obj *.attach);;"
+    "glTF (*.gltf *.glb);;All files (*)"
+)
+STATUS_MS = 5000  # how long a status-bar message stays
+
+
+class _Forward:
+    """``name = _Forward("part")`` in the window: ``window.name`` is ``window.part.name``.
+
+    Keeps the window's entry points (``window.save_pose``, ``window.pose_path``, …)
+    where scripts and tests find them, while the work lives in its part.
+    """
+
+    def __init__(self, part: str, writable: bool = False) -> None:
+        self.part, self.writable = part, writable
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    def __get__(self, window, owner=None):
+        if window is None:
+            return self
+        return getattr(getattr(window, self.part), self.name)
+
+    def __set__(self, window, value) -> None:
+        if not self.writable:
+            raise AttributeError(f"{self.name} belongs to window.{self.part} and is read-only")
+        setattr(getattr(window, self.part), self.name, value)
+
+
+class MainWindow(QtWidgets.QMainWindow):
+    """Opens a rig, shows it, and routes the user's edits through an undo stack."""
+
+    # The pose document's entry points.
+    rig_path = _Forward("document")
+    rig_skin = _Forward("document")
+    pose_path = _Forward("document")
+    ask_before_discarding = _Forward("document", writable=True)
+    choose_pose = _Forward("document")
+    open_pose = _Forward("document")
+    save_pose = _Forward("document")
+    save_pose_as = _Forward("document")
+    write_pose_file = _Forward("document")
+    maybe_keep_changes = _Forward("document")
+    # Editing (each one undo step) and exporting.
+    reset_joint = _Forward("pose_editing")
+    reset_pose = _Forward("pose_editing")
+    choose_export = _Forward("exports")
+    export_mesh = _Forward("exports")
+    choose_image = _Forward("exports")
+    save_image = _Forward("exports")
+
+    def __init__(
+        self,
+        open_sample: bool = True,
+        recovery: Recovery | None = None,
+        preferences: Preferences | None = None,
+    ) -> None:
+        super().__init__()
+        # Names QSettings and AppDataLocation use, however the QApplication was made.
+        QtCore.QCoreApplication.setOrganizationName("Rigscope")
+        QtCore.QCoreApplication.setApplicationName("Rigscope")
+        self.state = ViewerState()
+        self.preferences = preferences or Preferences()
+        self.recovery = recovery or Recovery()
+        self._mode_before_weights = DisplayMode.MESH  # where W (D, A) goes back to
+
+        self.viewport = Viewport(self.state, self)
+        self.setCentralWidget(self.viewport)
+        self.joint_tree = JointTree(self.state)
+        self.rotation_editor = RotationEditor(self.state)
+        self.display_mode = QtWidgets.QComboBox()
+        self.display_mode.setObjectName("displayMode")
+        for mode in DisplayMode:
+            self.display_mode.addItem(mode.label, mode)
+        self.colormap = QtWidgets.QComboBox()
+        self.colormap.setObjectName("colormap")
+        self.colormap.addItems(COLORMAPS)
+        self.skinning = SkinningSelector(self.state, self)
+        self.document = RigDocument(self.state, self.recovery, self)
+        self.undo_stack = self.document.undo_stack
+        self.pose_editing = PoseEditing(self.state, self.undo_stack, self)
+        self.exports = Exports(self.state, self.viewport, self.document, self)
+        self.playback = Playback(self.state)
+        self.clips = ClipEditing(self.playback, self.document, self)
+        self.highlight = VertexOverlay(self.viewport)  # a finding's vertices
+        self.weights = WeightEditing(
+            self.state, self.document, self.highlight, self, self.skinning.prepare_rig
+        )
+        # Built when first shown: it brings scipy and matplotlib, which start-up need not.
+        self._diagnostics: DiagnosticsPanel | None = None
+        self.diagnostics_dock = QtWidgets.QDockWidget("Diagnostics", self)
+        self.diagnostics_dock.setObjectName("diagnosticsDock")
+        self.addDockWidget(QtCore.Qt.DockWidgetArea.RightDockWidgetArea, self.diagnostics_dock)
+        self.diagnostics_dock.hide()  # until asked for: Weights → Diagnostics
+        self.diagnostics_dock.visibilityChanged.connect(
+            lambda visible: visible and self.diagnostics
+        )
+        self.clock = PlaybackClock(self.playback, lambda: self.viewport.renders, self)
+        self.viewport.frame_drawn.connect(self.clock.frame_drawn)
+        self.timeline = Timeline(self.playback, self.clock)
+        self._build_dock()
+        self.menu_actions = build_menus(self)
+        self.skinning.attach_menu(
+            {group: group_actions(self.menu_actions, group) for group in ("skinning", "reference")}
+        )
+        self._up_axis_actions = group_actions(self.menu_actions, "up_axis")
+        self.state.up_axis_changed.connect(self._show_up_axis)
+        self._show_up_axis(self.state.up_axis)
+        self.volume_label = VolumeReadout(self.viewport)
+        self.statusBar().addPermanentWidget(self.volume_label)
+        self.skinning.status_message.connect(self._show_status)
+        self.weights_label = QtWidgets.QLabel()
+        self.statusBar().addPermanentWidget(self.weights_label)
+
+        self.display_mode.currentIndexChanged.connect(
+            lambda i: self.state.set_display_mode(self.display_mode.itemData(i))
+        )
+        self.colormap.currentTextChanged.connect(self.state.set_colormap)
+        self.state.colormap_changed.connect(self._show_colormap)
+        self.state.colormap_changed.connect(self.preferences.set_colormap)
+        self.rotation_editor.rotation_edited.connect(self.pose_editing.edit_axis)
+        self.rotation_editor.editing_finished.connect(self.pose_editing.end_gesture)
+        self.rotation_editor.reset_requested.connect(self.pose_editing.reset_joint)
+        self.viewport.status_message.connect(self.statusBar().showMessage)
+        self.document.status_message.connect(self._show_status)
+        self.exports.status_message.connect(self._show_status)
+        self.clips.status_message.connect(self._show_status)
+        self.weights.status_message.connect(self._show_status)
+        self.state.weights_changed.connect(self._show_weights_report)
+        self.document.title_changed.connect(self.setWindowTitle)
+        self.state.display_mode_changed.connect(self._show_display_mode)
+
+        self.state.set_display_mode(self.preferences.display_mode(DisplayMode.BOTH))
+        self._show_display_mode(self.state.display_mode)
+        self.colormap.setCurrentText(self.preferences.colormap(COLORMAPS[0]))
+        self.resize(1100, 720)
+        self.preferences.restore_window(self)
+        self.setWindowTitle(self.document.title())
+        if open_sample:
+            self.open_rig(SAMPLE_RIG)
+
+    @property
+    def diagnostics(self) -> DiagnosticsPanel:
+        """The Diagnostics dock's panel, built on first use."""
+        if self._diagnostics is None:
+            from app.weights.dock import DiagnosticsPanel
+
+            self._diagnostics = DiagnosticsPanel(self.state, self.weights, self.highlight)
+            self.diagnostics_dock.setWidget(self._diagnostics)
+        return self._diagnostics
+
+    @property
+    def settings(self) -> Preferences:
+        """The old name of ``preferences``."""
+        return self.preferences
+
+    # --- layout ----------------------------------------------------------------
+
+    def _build_dock(self) -> None:
+        panel = QtWidgets.QWidget()
+        panel.setMinimumWidth(290)  # room for nested joint names and their indices
+        form = QtWidgets.QFormLayout()
+        form.addRow("Display", self.display_mode)
+        form.addRow("Colour map", self.colormap)
+        form.addRow("Skinning", self.skinning.method_box)
+        form.addRow("Compare with", self.skinning.reference_box)
+        layout = QtWidgets.QVBoxLayout(panel)
+        layout.setContentsMargins(4, 4, 4, 4)
+        layout.addLayout(form)
+        layout.addWidget(self.joint_tree.filter_box)
+        layout.addWidget(self.joint_tree, stretch=1)
+        layout.addWidget(self.rotation_editor)
+        dock = QtWidgets.QDockWidget("Rig", self)
+        dock.setObjectName("rigDock")
+        dock.setWidget(panel)
+        dock.setFeatures(
+            QtWidgets.QDockWidget.DockWidgetFeature.DockWidgetMovable
+            | QtWidgets.QDockWidget.DockWidgetFeature.DockWidgetFloatable
+        )
+        self.addDockWidget(QtCore.Qt.DockWidgetArea.LeftDockWidgetArea, dock)
+        history = QtWidgets.QDockWidget("History", self)
+        history.setObjectName("historyDock")
+        history.setWidget(QtWidgets.QUndoView(self.undo_stack))
+        self.addDockWidget(QtCore.Qt.DockWidgetArea.LeftDockWidgetArea, history)
+        history.hide()
+        self.history_dock = history
+        timeline = QtWidgets.QDockWidget("Timeline", self)
+        timeline.setObjectName("timelineDock")
+        timeline.setWidget(self.timeline)
+        timeline.setFeatures(
+            QtWidgets.QDockWidget.DockWidgetFeature.DockWidgetMovable
+            | QtWidgets.QDockWidget.DockWidgetFeature.DockWidgetFloatable
+            | QtWidgets.QDockWidget.DockWidgetFeature.DockWidgetClosable
+        )
+        self.addDockWidget(QtCore.Qt.DockWidgetArea.BottomDockWidgetArea, timeline)
+        self.timeline_dock = timeline
+
+    def _show_status(self, text: str) -> None:
+        self.statusBar().showMessage(text, STATUS_MS)
+
+    def _show_weights_report(self) -> None:
+        """Whether the rows of the weights on screen sum to 1 (after a repair too)."""
+        report = self.state.rig.weights_report()
+        self.weights_label.setText(str(report))
+        self.weights_label.setStyleSheet("" if report.ok else "color: #e0a030")
+
+    # --- opening rigs --------------------------------------------------------------
+
+    def choose_rig(self) -> None:
+        start = str(self.rig_path.parent) if self.rig_path else ""
+        path, _ = QtWidgets.QFileDialog.getOpenFileName(self, "Open Rig", start, RIG_FILTER)
+        if path:
+            self.open_rig(path)
+
+    def open_rig(self, path: str | os.PathLike, skin: int | None = None) -> bool:
+        """Load and show a rig: a base path or any of a 6.837 rig's three files, or a
+        .gltf / .glb file. ``skin`` picks one of a glTF file's skins by index; left None,
+        a file whose skins bind several skeletons asks: the whole scene or which skin
+        (cancelling keeps the current rig); otherwise the whole scene opens.
+
+        On failure, show why in a message box and keep the current rig unchanged.
+        """
+        try:
+            found = rig_source.skins(path)
+            several = rig_source.asks_for_a_skin(found)
+            if skin is None and several:
+                chosen = self.choose_skin(path, found)
+                if chosen is None:
+                    return False
+                skin = chosen.index  # None: the whole scene
+            elif skin is not None:
+                rig_source.check_skin(path, skin, found)
+            rig = rig_source.load(path, skin)
+        except RigFormatError as error:
+            QtWidgets.QMessageBox.critical(self, "Cannot open rig", str(error))
+            return False
+        except Exception as error:  # never let a traceback reach the user
+            QtWidgets.QMessageBox.critical(
+                self, "Cannot open rig", f"{path}: unexpected error: {error}"
+            )
+            return False
+        # Asked only now: a file that fails to load loses nothing.
+        if not self.document.maybe_keep_changes():
+            return False
+        self.skinning.prepare_rig(rig)  # e.g. CoR's precompute, under a progress dialog
+        state = self.state
+        previous = (state.rig, state.pose.copy(), state.selected_joint, state.up_axis)
+        try:
+            state.set_up_axis(self.preferences.up_axis(path))
+            state.set_rig(rig)
+        except Exception as error:  # e.g. the scene could not be built: put back what was
+            if previous[0] is not None:
+                state.set_up_axis(previous[3])
+                state.set_rig(previous[0])
+                state.set_pose(previous[1])
+                state.select_joint(previous[2])
+            QtWidgets.QMessageBox.critical(self, "Cannot show rig", f"{path}: {error}")
+            return False
+        # The skin is part of the document's name only where the file has several (the
+        # whole scene is None), so a one-skin file is one document however it was opened.
+        self.document.begin(Path(path), skin if len(rig_source.file_skins(found)) > 1 else None)
+        self.preferences.add_recent_model(str(path))
+        self._show_weights_report()
+        opened = f"Opened {rig.name}: {rig.num_joints} joints, {rig.num_vertices} vertices"
+        self._show_status(f"{opened}{self._load_animations(path, rig)}")
+        self.document.offer_recovery()
+        return True
+
+    def _load_animations(self, path: str | os.PathLike, rig) -> str:
+        """Put a glTF rig's animations in the clip selector; what to add to the status
+        line (a bad animation is reported there and the rig stays open)."""
+        if not rig_source.is_gltf(path):
+            return ""
+        try:
+            clips = load_animations(path, rig)
+            self.playback.set_file_clips(clips)
+        except (RigFormatError, ValueError) as error:
+            return f"; animations not read: {error}"
+        except Exception as error:  # never let a traceback reach the user
+            return f"; animations not read: {path}: unexpected error: {error}"
+        if not clips:
+            return ""
+        return f"; {len(clips)} animation{'s' if len(clips) != 1 else ''}"
+
+    def choose_skin(self, path: str | os.PathLike, found: list):
+        """Ask what of a file to open: the whole scene or one of its skins. The chosen
+        ``GltfSkin`` (index None: the whole scene), or None if cancelled."""
+        labels = rig_source.skin_labels(found)
+        count = len(rig_source.file_skins(found))
+        text, ok = QtWidgets.QInputDialog.getItem(
+            self,
+            "Choose a skin",
+            f"{Path(path).name} holds {count} skins. Open the whole scene or one skin?",
+            labels,
+            rig_source.default_skin(found),
+            False,
+        )
+        if not ok or text not in labels:
+            return None
+        return found[labels.index(text)]
+
+    def fill_recent_menu(self, menu: QtWidgets.QMenu) -> None:
+        """File → Open Recent, filled as it opens."""
+        menu.clear()
+        for path in self.preferences.recent_models():
+            menu.addAction(path, lambda p=path: self.open_rig(p))
+        if menu.isEmpty():
+            menu.addAction("(none)").setEnabled(False)
+
+    # --- selection and display -------------------------------------------------------
+
+    def select_joint(self, index: int) -> None:
+        self.state.select_joint(index)
+
+    def _show_display_mode(self, mode: DisplayMode) -> None:
+        self.display_mode.setCurrentIndex(self.display_mode.findData(mode))
+        # The choice colours Weights mode only (the other maps keep their own).
+        self.colormap.setEnabled(mode is DisplayMode.WEIGHTS)
+        self.preferences.set_display_mode(mode)
+
+    def _show_colormap(self, name: str) -> None:
+        # A bound method, not a lambda: psygnal holds methods weakly, so the window can go.
+        self.colormap.setCurrentText(name)
+
+    def choose_up_axis(self, axis: str) -> None:
+        """View → Up Axis: the views of this rig take ``axis`` as up, remembered for its
+        file (glTF is y-up by definition; z is for files that break the rule)."""
+        self.state.set_up_axis(axis)
+        if self.rig_path is not None:
+            self.preferences.set_up_axis(self.rig_path, axis)
+
+    def _show_up_axis(self, axis: str) -> None:
+        self._up_axis_actions[axis].setChecked(True)
+
+    def toggle_skeleton(self) -> None:
+        """S, as in the 6.837 program: skeleton alone, or the skinned mesh."""
+        showing_skeleton = self.state.display_mode is DisplayMode.SKELETON
+        self.state.set_display_mode(DisplayMode.MESH if showing_skeleton else DisplayMode.SKELETON)
+
+    def toggle_weights(self) -> None:
+        """W: the selected joint's weights, or back to the mode before."""
+        self.toggle_display(DisplayMode.WEIGHTS)
+
+    def toggle_display(self, mode: DisplayMode) -> None:
+        """W, D, A: show ``mode``, or, if shown, go back to the mode before."""
+        if self.state.display_mode is mode:
+            self.state.set_display_mode(self._mode_before_weights)
+        else:
+            if self.state.display_mode not in (DisplayMode.WEIGHTS, *MAP_MODES):
+                self._mode_before_weights = self.state.display_mode
+            self.state.set_display_mode(mode)
+
+    def show_shortcuts(self) -> None:
+        """F1: every shortcut of the menus, from the same table that binds them."""
+        QtWidgets.QMessageBox.information(self, "Keyboard shortcuts", help_text())
+
+    # --- closing ---------------------------------------------------------------------
+
+    def closeEvent(self, event: QtGui.QCloseEvent) -> None:
+        if not self.document.maybe_keep_changes():
+            event.ignore()
+            return
+        self.playback.set_playing(False)  # no tick may reach the closed plotter
+        self.document.leave()
+        self.recovery.close()
+        self.preferences.save_window(self)
+        self.highlight.remove()
+        self.viewport.close_plotter()
+        super().closeEvent(event)
