@@ -1,0 +1,1 @@
+"""The command line: ``rigscope`` (window or batch), ``rigscope lint``, ``--report``."""

@@ -1,0 +1,1 @@
+"""The rig's document: its parts on one undo stack, the undo commands, crash recovery."""

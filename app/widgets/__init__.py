@@ -1,0 +1,1 @@
+"""Qt widgets that observe the state: viewport, joint tree, rotation editor, timeline, dialogs."""
