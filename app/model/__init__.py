@@ -1,1 +1,1 @@
-"""The Qt-free model of what is shown: the viewer state, playback of clips, where a rig comes from."""
+"""The Qt-free model of what is shown: viewer state, clip playback, where a rig comes from."""

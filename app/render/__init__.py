@@ -1,1 +1,1 @@
-"""Rendering shared by the window and batch mode: the scene on any pyvista plotter, its maps, off-screen output."""
+"""Rendering for window and batch alike: the scene on any plotter, its maps, off-screen output."""

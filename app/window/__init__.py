@@ -1,1 +1,1 @@
-"""The main window and its parts: actions, menus, editing, exports, the skinning selector, launch."""
+"""The main window and its parts: actions, editing, exports, the skinning selector, launch."""
