@@ -10,7 +10,7 @@ import importlib
 
 from .base import Deformer
 from .normals import VertexNormals
-from .skin_weights import Influences, SkinWeights
+from ..model.skin_weights import Influences, SkinWeights
 
 # method name -> "module:class"; a leading dot means a module of this package.
 DEFORMERS: dict[str, str] = {

@@ -18,7 +18,7 @@ from collections.abc import Callable
 import numpy as np
 
 from .buffers import check_points
-from .skin_weights import SkinWeights
+from ..model.skin_weights import SkinWeights
 
 Progress = Callable[[int, int], None]
 CancelCheck = Callable[[], bool]

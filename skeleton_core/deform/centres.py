@@ -29,7 +29,7 @@ from .. import native
 from ..errors import Cancelled
 from ..io.files import atomic_write_bytes
 from .base import CancelCheck, Progress
-from .skin_weights import SkinWeights
+from ..model.skin_weights import SkinWeights
 
 SIGMA = 0.1  # the paper's width of the similarity's exponential kernel
 # The work is cut into about this many kernel calls, between which progress is reported

@@ -22,7 +22,7 @@ from .. import native
 from .base import CancelCheck, Deformer, Progress
 from .centres import SIGMA, cached_centres
 from .rigid_parts import blend_pairs, joint_dual_quaternions
-from .skin_weights import SkinWeights
+from ..model.skin_weights import SkinWeights
 
 
 class CentresOfRotationSkinning(Deformer):

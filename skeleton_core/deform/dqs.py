@@ -20,7 +20,7 @@ import numpy as np
 from .. import native
 from .base import CancelCheck, Deformer, Progress
 from .rigid_parts import blend_pairs, joint_dual_quaternions
-from .skin_weights import SkinWeights
+from ..model.skin_weights import SkinWeights
 
 
 class DualQuaternionSkinning(Deformer):

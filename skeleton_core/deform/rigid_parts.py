@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import native
-from .skin_weights import TABLE_STRIDE, SkinWeights
+from ..model.skin_weights import TABLE_STRIDE, SkinWeights
 
 # |A^T A - I| entrywise up to this (and det A > 0) counts as a rotation: FK's products of
 # rotations are orthonormal to ~1e-15, float32 rotations to ~1e-7.

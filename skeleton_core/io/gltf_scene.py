@@ -26,7 +26,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..deform.skin_weights import Influences
+from ..model.skin_weights import Influences
 from ..model.mesh import Mesh, MeshPart
 from ..model.morph import MorphTargets
 from ..model.rig import Rig

@@ -12,7 +12,7 @@ import numpy as np
 
 from .. import native
 from ..deform import Deformer, SkinWeights, VertexNormals, deformer_class
-from ..deform.skin_weights import TABLE_STRIDE, Influences
+from .skin_weights import TABLE_STRIDE, Influences
 from ..sparse import issparse
 from .mesh import Mesh
 from .morph import MorphTargets, morphed_points

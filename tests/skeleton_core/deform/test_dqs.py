@@ -16,7 +16,7 @@ from test_posed_mesh import RIGS
 
 from skeleton_core import Influences, Mesh, Rig, Skeleton, load_rig
 from skeleton_core.deform.rigid_parts import joint_dual_quaternions
-from skeleton_core.deform.skin_weights import FIXED_WIDTH
+from skeleton_core.model.skin_weights import FIXED_WIDTH
 
 # --- random rigs ---------------------------------------------------------------------
 

@@ -13,7 +13,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from skeleton_core import Mesh, Rig, Skeleton, load_rig
-from skeleton_core.deform.skin_weights import FIXED_WIDTH
+from skeleton_core.model.skin_weights import FIXED_WIDTH
 
 SPARSE_KINDS = ["dense", "csr_array", "csc_array", "coo_array", "csr_matrix", "lil_matrix"]
 

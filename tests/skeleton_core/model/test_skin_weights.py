@@ -8,7 +8,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from skeleton_core import Influences, Mesh, Rig, Skeleton
-from skeleton_core.deform.skin_weights import SkinWeights
+from skeleton_core.model.skin_weights import SkinWeights
 
 
 def matrix_of(joints: np.ndarray, weights: np.ndarray, num_joints: int) -> np.ndarray:
