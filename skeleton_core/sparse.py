@@ -28,3 +28,21 @@ def csr_parts(weights) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[int, i
     counts = np.bincount(rows, minlength=dense.shape[0])
     indptr = np.concatenate([[0], np.cumsum(counts)])
     return indptr, columns, dense[rows, columns], dense.shape
+
+
+def row_argmax(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray) -> np.ndarray:
+    """Each CSR row's column of largest value, (N,) int64, columns sorted within rows:
+    ties go to the lower column, an empty row gives 0 (as ``np.argmax`` of its dense
+    row of non-negative values would). One pass over the entries, no Python loop."""
+    count = len(indptr) - 1
+    best_columns = np.zeros(count, dtype=np.int64)
+    sizes = np.diff(indptr)
+    filled = sizes > 0
+    if filled.any():
+        starts = indptr[:-1][filled]
+        best = np.zeros(count, dtype=data.dtype)
+        best[filled] = np.maximum.reduceat(data, starts)
+        rows = np.repeat(np.arange(count), sizes)
+        candidates = np.where(data == best[rows], indices, np.iinfo(np.int64).max)
+        best_columns[filled] = np.minimum.reduceat(candidates, starts)
+    return best_columns

@@ -14,6 +14,8 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from skeleton_core.weights import REPAIRS
+
 # Exit statuses of ``rigscope lint``: a build script gates on 1.
 CLEAN, ERRORS, USAGE_ERROR = 0, 1, 2
 CANCELLED = 130  # as a shell reports a command stopped by Ctrl+C
@@ -221,34 +223,14 @@ def add_repair_arguments(parser: argparse.ArgumentParser) -> None:
         "repair the weights before anything is saved, exported or rendered, in the order "
         "the flags are given (each prints a report line on stderr unless --quiet)",
     )
-    group.add_argument(
-        "--clean",
-        action=_Repair,
-        type=_epsilon,
-        metavar="EPS",
-        help="drop weights below EPS of their vertex's total (a vertex keeps its largest), "
-        "then normalise",
-    )
-    group.add_argument(
-        "--limit",
-        action=_Repair,
-        type=_positive_int,
-        metavar="K",
-        help="keep each vertex's K largest weights, then normalise",
-    )
-    group.add_argument(
-        "--normalize",
-        action=_Repair,
-        nargs=0,
-        help="scale each vertex's weights to sum to 1",
-    )
-    group.add_argument(
-        "--smooth",
-        action=_Repair,
-        type=_positive_int,
-        metavar="N",
-        help="N iterations of uniform Laplacian smoothing over the mesh's edges, then normalise",
-    )
+    for repair in REPAIRS:  # the flag sets the repair's first parameter, if it has one
+        parameter = repair.parameters[0] if repair.parameters else None
+        if parameter is None:
+            options = {"nargs": 0}
+        else:
+            value_type = _epsilon if parameter.kind is float else _positive_int
+            options = {"type": value_type, "metavar": parameter.metavar}
+        group.add_argument(repair.flag, action=_Repair, help=repair.help, **options)
     group.add_argument(
         "--save-weights",
         metavar="OUT.attach",
@@ -260,20 +242,14 @@ def add_repair_arguments(parser: argparse.ArgumentParser) -> None:
 def repaired(rig, repairs: Sequence[tuple[str, object]], report: Callable[[str], None] | None):
     """``rig`` with ``repairs`` ((flag, value) pairs, as parsed) applied in order, each
     report line passed to ``report``; the rig itself if there are none."""
-    from skeleton_core.weights import clean, limit_total, normalize, smooth
-
     if not repairs:
         return rig
+    by_flag = {repair.flag: repair for repair in REPAIRS}
     weights = rig.weights
     for flag, value in repairs:
-        if flag == "--clean":
-            result = clean(weights, value)
-        elif flag == "--limit":
-            result = limit_total(weights, value)
-        elif flag == "--normalize":
-            result = normalize(weights)
-        else:
-            result = smooth(weights, rig, value)
+        repair = by_flag[flag]
+        values = {repair.parameters[0].name: value} if repair.parameters else {}
+        result = repair.run(rig, weights, **values)
         weights = result.weights
         if report is not None:
             report(result.report)

@@ -104,7 +104,7 @@ class SetWeightsCommand(PartCommand):
 
     ``prepare(rig)`` binds the skinning methods in use to a rig before it is shown
     (the centres of rotation take seconds: off the GUI thread, behind a dialog), on
-    undo and redo alike."""
+    undo and redo alike, except a first redo of a rig its caller bound (``prepared``)."""
 
     part = WEIGHTS_PART
 
@@ -119,9 +119,13 @@ class SetWeightsCommand(PartCommand):
         self.state = state
         self.before, self.after = state.rig, rig
         self.prepare = prepare
+        # True when the caller bound ``rig`` already: the first redo (the push) skips it.
+        self.prepared = False
 
     def _show(self, rig: Rig) -> None:
-        if self.prepare is not None:
+        if self.prepared:
+            self.prepared = False
+        elif self.prepare is not None:
             self.prepare(rig)  # cancelled there: that method falls back to LBS
         self.state.set_weights_rig(rig)
 

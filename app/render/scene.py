@@ -352,10 +352,9 @@ class Scene:
     def set_weights(self, rig: Rig) -> None:
         """Skin by ``rig`` from now on: the same skeleton and mesh with other weights (a
         repair). The pose, camera and mode stay; skin, weights and dominant colours follow."""
+        changed = rig.changed_rows(self.rig)  # None: weights of unknown kinship
         self.rig = rig
-        self._posed = self._posed_mesh(rig, self._method)
-        if self._world is not None:
-            self._posed.update(self._world)
+        self._posed.set_rig(rig, changed)  # only the changed rows are skinned again
         self.mesh.point_data["dominant"][:] = rig.dominant_joints
         self._skin_changed()
         self._apply_display()

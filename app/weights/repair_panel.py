@@ -9,6 +9,15 @@ from app.model.state import ViewerState
 from app.weights.influence_plot import InfluencePlot
 from app.weights.weight_editing import WeightEditing
 from app.widgets.vertex_overlay import VertexOverlay
+from skeleton_core.weights import REPAIRS, Parameter
+
+# The editors' object names (tests and style sheets find them by these).
+_EDITOR_NAMES = {
+    "epsilon": "cleanEpsilon",
+    "max_influences": "limitTotal",
+    "iterations": "smoothIterations",
+    "all_joints": "smoothScope",
+}
 
 
 class RepairPanel(QtWidgets.QWidget):
@@ -33,32 +42,19 @@ class RepairPanel(QtWidgets.QWidget):
             "Repair only the vertices of the finding selected in Findings (drawn in "
             "magenta); off, or with nothing highlighted, every vertex."
         )
-        self.epsilon = QtWidgets.QDoubleSpinBox()
-        self.epsilon.setObjectName("cleanEpsilon")
-        self.epsilon.setDecimals(6)
-        self.epsilon.setRange(0.0, 1.0)
-        self.epsilon.setSingleStep(1e-4)
-        self.max_influences = QtWidgets.QSpinBox()
-        self.max_influences.setObjectName("limitTotal")
-        self.max_influences.setRange(1, 64)
-        self.iterations = QtWidgets.QSpinBox()
-        self.iterations.setObjectName("smoothIterations")
-        self.iterations.setRange(1, 1000)
-        self.scope = QtWidgets.QComboBox()
-        self.scope.setObjectName("smoothScope")
-        self.scope.addItems(["all joints", "the selected joint"])
+        # One editor per repair parameter (the registry's), under its old object name.
+        self.editors = {p.name: _editor(p) for repair in REPAIRS for p in repair.parameters}
+        self.epsilon = self.editors["epsilon"]
+        self.max_influences = self.editors["max_influences"]
+        self.iterations = self.editors["iterations"]
+        self.scope = self.editors["all_joints"]
 
         buttons = {}
-        for name, text, slot in (
-            ("normalize", "Normalize", weights.normalize),
-            ("clean", "Clean", weights.clean),
-            ("limit_total", "Limit Total", weights.limit_total),
-            ("smooth", "Smooth", weights.smooth),
-        ):
-            button = QtWidgets.QPushButton(text)
-            button.setObjectName(f"repair_{name}")
-            button.clicked.connect(lambda *_, slot=slot: slot())
-            buttons[name] = button
+        for repair in REPAIRS:
+            button = QtWidgets.QPushButton(repair.title)
+            button.setObjectName(f"repair_{repair.name}")
+            button.clicked.connect(lambda *_, name=repair.name: weights.run_repair(name))
+            buttons[repair.name] = button
         self.buttons = buttons
 
         self.report = QtWidgets.QLabel("No repair yet.")
@@ -67,24 +63,7 @@ class RepairPanel(QtWidgets.QWidget):
         self.report.setTextInteractionFlags(QtCore.Qt.TextInteractionFlag.TextSelectableByMouse)
         self.plot = InfluencePlot(self)
 
-        form = QtWidgets.QGridLayout()
-        form.addWidget(self.only_highlighted, 0, 0, 1, 3)
-        form.addWidget(buttons["normalize"], 1, 0)
-        form.addWidget(QtWidgets.QLabel("rows sum to 1"), 1, 1, 1, 2)
-        form.addWidget(buttons["clean"], 2, 0)
-        form.addWidget(QtWidgets.QLabel("drop below ε"), 2, 1)
-        form.addWidget(self.epsilon, 2, 2)
-        form.addWidget(buttons["limit_total"], 3, 0)
-        form.addWidget(QtWidgets.QLabel("keep K largest"), 3, 1)
-        form.addWidget(self.max_influences, 3, 2)
-        form.addWidget(buttons["smooth"], 4, 0)
-        form.addWidget(self.iterations, 4, 1)
-        form.addWidget(self.scope, 4, 2)
-        layout = QtWidgets.QVBoxLayout(self)
-        layout.setContentsMargins(4, 4, 4, 4)
-        layout.addLayout(form)
-        layout.addWidget(self.report)
-        layout.addWidget(self.plot, stretch=1)
+        self._lay_out()
 
         self.epsilon.valueChanged.connect(lambda v: self._set("epsilon", float(v)))
         self.max_influences.valueChanged.connect(lambda v: self._set("max_influences", int(v)))
@@ -97,6 +76,22 @@ class RepairPanel(QtWidgets.QWidget):
         self.show_highlighted()
         if weights.last is not None:  # built after a repair (the dock is built when shown)
             self._show_repair(weights.last)
+
+    def _lay_out(self) -> None:
+        """One row per repair: its button, its summary and its parameters' editors."""
+        form = QtWidgets.QGridLayout()
+        form.addWidget(self.only_highlighted, 0, 0, 1, 3)
+        for row, repair in enumerate(REPAIRS, start=1):
+            form.addWidget(self.buttons[repair.name], row, 0)
+            cells = [QtWidgets.QLabel(repair.summary)] if repair.summary else []
+            cells += [self.editors[p.name] for p in repair.parameters]
+            for column, cell in enumerate(cells, start=1):
+                form.addWidget(cell, row, column, 1, 3 - len(cells))
+        layout = QtWidgets.QVBoxLayout(self)
+        layout.setContentsMargins(4, 4, 4, 4)
+        layout.addLayout(form)
+        layout.addWidget(self.report)
+        layout.addWidget(self.plot, stretch=1)
 
     def _set(self, name: str, value) -> None:
         if getattr(self.weights.settings, name) != value:
@@ -133,3 +128,20 @@ class RepairPanel(QtWidgets.QWidget):
 
     def _show_repair(self, repaired) -> None:
         self.report.setText(repaired.report)
+
+
+def _editor(parameter: Parameter) -> QtWidgets.QWidget:
+    """A spin box over the parameter's bounds, or a choice of its two captions."""
+    if parameter.choices is not None:
+        editor = QtWidgets.QComboBox()
+        editor.addItems(list(parameter.choices))
+    elif parameter.kind is float:
+        editor = QtWidgets.QDoubleSpinBox()
+        editor.setDecimals(6)
+        editor.setSingleStep(1e-4)
+        editor.setRange(parameter.minimum, parameter.maximum)
+    else:
+        editor = QtWidgets.QSpinBox()
+        editor.setRange(int(parameter.minimum), int(parameter.maximum))
+    editor.setObjectName(_EDITOR_NAMES.get(parameter.name, parameter.name))
+    return editor

@@ -33,18 +33,13 @@ from app.widgets.parameters_dialog import ask_parameters
 from app.widgets.vertex_overlay import VertexOverlay
 from skeleton_core import Rig
 from skeleton_core.io.attach_format import write_attach
+from skeleton_core.weights import REPAIRS, repair_named
 
 if TYPE_CHECKING:
     from skeleton_core.weights.repair import RepairResult
 
-
-def _repairs():
-    """skeleton_core.weights.repair, imported on first use: it brings scipy, which the
-    window's start-up does not need."""
-    from skeleton_core.weights import repair
-
-    return repair
-
+# Each repair parameter's starting value, as the registry gives it.
+_DEFAULTS = {parameter.name: parameter.default for r in REPAIRS for parameter in r.parameters}
 
 ATTACH_FILTER = "6.837 weights (*.attach);;All files (*)"
 
@@ -59,10 +54,10 @@ class RepairSettings:
     only (when some are), not every vertex.
     """
 
-    epsilon: float = 1e-3
-    max_influences: int = 4
-    iterations: int = 3
-    all_joints: bool = True
+    epsilon: float = _DEFAULTS["epsilon"]
+    max_influences: int = _DEFAULTS["max_influences"]
+    iterations: int = _DEFAULTS["iterations"]
+    all_joints: bool = _DEFAULTS["all_joints"]
     only_highlighted: bool = False
     listeners: list[Callable[[], None]] = field(default_factory=list, repr=False)
 
@@ -79,6 +74,16 @@ class Repaired:
     after: Rig
     report: str
     changed_vertices: np.ndarray
+
+
+def _given(**values) -> dict:
+    """The keyword arguments that were given (not None)."""
+    return {name: value for name, value in values.items() if value is not None}
+
+
+def _kind(repair, name: str) -> type:
+    """The type of ``repair``'s parameter ``name`` (a dialog's answers become it)."""
+    return next(p.kind for p in repair.parameters if p.name == name)
 
 
 class WeightEditing(QtCore.QObject):
@@ -142,41 +147,44 @@ class WeightEditing(QtCore.QObject):
 
     # --- the repairs ---------------------------------------------------------------
 
+    def run_repair(self, name: str, **values) -> Repaired | None:
+        """Run the repair ``name`` of ``skeleton_core.weights.REPAIRS``: ``values`` given
+        become the settings, the settings give the rest."""
+        repair = repair_named(name)
+        if values:
+            self._set(**{key: _kind(repair, key)(value) for key, value in values.items()})
+        given = {p.name: getattr(self.settings, p.name) for p in repair.parameters}
+        joint = self.state.selected_joint
+        return self._run(
+            lambda rig, vertices: repair.run(rig, vertices=vertices, selected_joint=joint, **given)
+        )
+
+    def choose(self, name: str) -> None:
+        """Ask for the repair's parameters (starting from the settings), then run it."""
+        repair = repair_named(name)
+        fields = [(p.name, p.label, getattr(self.settings, p.name)) for p in repair.parameters]
+        values = self._ask(repair.title, fields)
+        if values is not None:
+            self.run_repair(name, **values)
+
     def normalize(self) -> Repaired | None:
         """Rows sum to 1."""
-        return self._run(lambda rig, vertices: _repairs().normalize(rig, vertices=vertices))
+        return self.run_repair("normalize")
 
     def clean(self, epsilon: float | None = None) -> Repaired | None:
         """Drop weights below ``epsilon`` (default: the settings'), then normalise."""
-        if epsilon is not None:
-            self._set(epsilon=float(epsilon))
-        epsilon = self.settings.epsilon
-        return self._run(lambda rig, vertices: _repairs().clean(rig, epsilon, vertices=vertices))
+        return self.run_repair("clean", **_given(epsilon=epsilon))
 
     def limit_total(self, max_influences: int | None = None) -> Repaired | None:
         """Keep the K largest weights per vertex, then normalise."""
-        if max_influences is not None:
-            self._set(max_influences=int(max_influences))
-        k = self.settings.max_influences
-        return self._run(lambda rig, vertices: _repairs().limit_total(rig, k, vertices=vertices))
+        return self.run_repair("limit_total", **_given(max_influences=max_influences))
 
     def smooth(
         self, iterations: int | None = None, all_joints: bool | None = None
     ) -> Repaired | None:
         """``iterations`` of Laplacian smoothing over the mesh's edges, of every joint's
         weights or of the selected joint's only, then normalise."""
-        if iterations is not None:
-            self._set(iterations=int(iterations))
-        if all_joints is not None:
-            self._set(all_joints=bool(all_joints))
-        n, joint = self.settings.iterations, self.smooth_joint()
-        return self._run(
-            lambda rig, vertices: _repairs().smooth(rig, rig, n, joint=joint, vertices=vertices)
-        )
-
-    def smooth_joint(self) -> int | None:
-        """The joint Smooth works on: None for every joint, else the selected one."""
-        return None if self.settings.all_joints else self.state.selected_joint
+        return self.run_repair("smooth", **_given(iterations=iterations, all_joints=all_joints))
 
     def _set(self, **values) -> None:
         for name, value in values.items():
@@ -198,7 +206,8 @@ class WeightEditing(QtCore.QObject):
             return None
         try:
             result = function(rig, self.target_vertices())
-            after = rig.with_weights(result.weights)
+            # Only the changed rows are bound anew and, on screen, skinned again.
+            after = rig.with_weights(result.weights, changed_rows=result.changed)
         except ValueError as error:
             QtWidgets.QMessageBox.critical(self.window, "Cannot repair the weights", str(error))
             return None
@@ -209,7 +218,9 @@ class WeightEditing(QtCore.QObject):
         if self.prepare_rig is not None and not self.prepare_rig(after, fallback=False):
             self.status_message.emit(f"{result.title} cancelled: the weights are unchanged")
             return None
-        self.undo_stack.push(SetWeightsCommand(self.state, after, result.title, self.prepare_rig))
+        command = SetWeightsCommand(self.state, after, result.title, self.prepare_rig)
+        command.prepared = True  # just above: its first redo need not bind again
+        self.undo_stack.push(command)
         self.last = Repaired(rig, after, report, result.changed)
         self.repaired.emit(self.last)
         self.status_message.emit(report)
@@ -218,24 +229,13 @@ class WeightEditing(QtCore.QObject):
     # --- the menu's "…" entries ----------------------------------------------------
 
     def choose_clean(self) -> None:
-        values = self._ask("Clean", [("epsilon", "Drop weights below", self.settings.epsilon)])
-        if values is not None:
-            self.clean(values["epsilon"])
+        self.choose("clean")
 
     def choose_limit_total(self) -> None:
-        fields = [("max_influences", "Influences kept per vertex", self.settings.max_influences)]
-        values = self._ask("Limit Total", fields)
-        if values is not None:
-            self.limit_total(values["max_influences"])
+        self.choose("limit_total")
 
     def choose_smooth(self) -> None:
-        fields = [
-            ("iterations", "Iterations", self.settings.iterations),
-            ("all_joints", "Every joint (else the selected one)", self.settings.all_joints),
-        ]
-        values = self._ask("Smooth", fields)
-        if values is not None:
-            self.smooth(values["iterations"], values["all_joints"])
+        self.choose("smooth")
 
     def _ask(self, title: str, fields: list) -> dict | None:
         if self.state.rig is None:

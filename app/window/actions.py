@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from app.model.state import DisplayMode
+from skeleton_core.weights import REPAIRS
 
 Key = QtGui.QKeySequence.StandardKey
 Shortcut = str | QtGui.QKeySequence.StandardKey
@@ -59,6 +60,16 @@ class DockToggle:
 
 
 SEPARATOR = "-"
+
+
+def repair_action(repair) -> Action:
+    """The Weights menu's entry of a ``skeleton_core.weights.Repair``: a repair with
+    parameters asks for them first ("…", ``WeightEditing.choose_<name>``)."""
+    if repair.parameters:
+        return Action(f"{repair.menu_text}…", f"weights.choose_{repair.name}")
+    return Action(repair.menu_text, f"weights.{repair.name}")
+
+
 Entry = Action | Submenu | DockToggle | str
 
 # Undo and redo come from the undo stack, whose actions follow it (enabled, "Undo Rotate …").
@@ -227,10 +238,7 @@ MENUS: tuple[tuple[str, tuple[Entry, ...]], ...] = (
     (
         "&Weights",
         (
-            Action("&Normalize", "weights.normalize"),
-            Action("&Clean…", "weights.choose_clean"),
-            Action("&Limit Total…", "weights.choose_limit_total"),
-            Action("S&mooth…", "weights.choose_smooth"),
+            *(repair_action(repair) for repair in REPAIRS),
             SEPARATOR,
             Action("&Save Weights As…", "weights.save_weights_as"),
             SEPARATOR,

@@ -6,7 +6,12 @@
   random triangles and random weights make every joint a cloud of islands: the worst
   case, with no target;
 - each repair (normalize, clean 1e-3, limit total 4, smooth once over all joints) of
-  Model1 (≤ 20 ms) and of the tube rig (≤ 1 s), the adjacency already kept.
+  Model1 (≤ 20 ms) and of the tube rig (≤ 1 s), the adjacency already kept;
+- applying a repair to the posed tube rig and skinning it again (what the window does
+  after Smooth of 100,000 highlighted vertices): ``with_weights(new, changed_rows)``
+  and ``PosedMesh.set_rig``, which bind and skin only the changed rows, against the
+  full path of commit 3d6c426 (bind every row, skin every vertex), measured in the
+  same run (target ≥ 2×).
 
 The tube rig is what a real skin looks like to these tools: a grid of 1,000 rings of
 1,000 vertices, bound to a chain of joints along its axis by smooth falloffs with long
@@ -25,7 +30,7 @@ import numpy as np
 import scipy.sparse
 from common import BenchConfig, Row, median_times
 
-from skeleton_core import Mesh, Rig, Skeleton, load_rig
+from skeleton_core import Mesh, PosedMesh, Rig, Skeleton, load_rig
 from skeleton_core.weights import (
     clean,
     clear_adjacency_cache,
@@ -181,6 +186,41 @@ def repair_rows(model: Rig, tube: Rig, config: BenchConfig) -> list[Row]:
     return found
 
 
+def reskin_row(tube: Rig, config: BenchConfig) -> Row:
+    """Apply + re-skin of Smooth ×1 over a band of a tenth of the tube's vertices, posed."""
+    middle, tenth = tube.num_vertices // 2, tube.num_vertices // 10
+    result = smooth(
+        tube.weights, tube, 1, vertices=np.arange(middle - tenth // 2, middle + tenth // 2)
+    )
+    pose = np.zeros((tube.num_joints, 3))
+    pose[tube.num_joints // 2] = [0.0, 0.0, 0.6]  # the band bends
+    world = tube.skeleton.world_transforms(pose)
+    points = np.empty((tube.num_vertices, 3), dtype=np.float32)
+    normals = np.empty_like(points)
+    posed = PosedMesh(tube, points, normals)
+    posed.update(world)
+
+    def full() -> None:  # as at 3d6c426: every row bound, every vertex skinned
+        PosedMesh(tube.with_weights(result.weights), points, normals).update(world)
+
+    def rows_only() -> None:
+        after = tube.with_weights(result.weights, changed_rows=result.changed)
+        posed.set_rig(after, after.changed_rows(tube))
+
+    times = median_times({"full": full, "rows": rows_only}, config.rounds_large, warmup=1)
+    ratio = times["full"] / times["rows"]
+    return Row(
+        SECTION,
+        f"repair on {tube.num_vertices:,}-vertex rig: apply + re-skin",
+        times["rows"],
+        times["full"],
+        "≥ 2×",
+        ratio >= 2,
+        f"smooth ×1 of {len(result.changed):,} changed rows; baseline: bind and skin "
+        "every row (the path before)",
+    )
+
+
 def rows(base: Path, config: BenchConfig) -> list[Row]:
     """Section (g) for the rig at ``base`` (Model1), in table order."""
     import core_bench  # the synthetic rig
@@ -190,6 +230,7 @@ def rows(base: Path, config: BenchConfig) -> list[Row]:
     synthetic = core_bench.synthetic_rig(config.synthetic_vertices, faces=True)
     found = diagnose_rows(model, tube, synthetic, config)
     found += repair_rows(model, tube, config)
+    found.append(reskin_row(tube, config))
     return found
 
 

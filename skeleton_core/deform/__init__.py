@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import importlib
 
+from ..model.skin_weights import Influences, SkinWeights
 from .base import Deformer
 from .normals import VertexNormals
-from ..model.skin_weights import Influences, SkinWeights
 
 # method name -> "module:class"; a leading dot means a module of this package.
 DEFORMERS: dict[str, str] = {

@@ -17,8 +17,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .buffers import check_points
 from ..model.skin_weights import SkinWeights
+from .buffers import check_points
 
 Progress = Callable[[int, int], None]
 CancelCheck = Callable[[], bool]
@@ -34,6 +34,9 @@ class Deformer(ABC):
 
     #: The name ``Rig.skin(method=...)`` knows it by.
     name: str = ""
+    #: Whether a vertex's posed point depends on its own weight row only (LBS, DQS); not
+    #: so for CoR, whose centres weigh every triangle: new weights there move every vertex.
+    per_row: bool = False
 
     def __init__(
         self,
@@ -66,6 +69,16 @@ class Deformer(ABC):
     ) -> None:
         """Write posed points for (J, 4, 4) ``skinning_matrices`` into (N, 3) float32
         ``out``; only the vertices listed in ``rows`` (int64) when given."""
+
+    def rebound(
+        self, rest_points: np.ndarray, weights: SkinWeights, changed_rows: np.ndarray
+    ) -> Deformer | None:
+        """This method bound to other ``weights`` whose (K,) ``changed_rows`` differ from
+        this one's (the same rest points and faces), reusing what it prepared for the
+        other rows; None when it cannot (its preparation depends on every row), and the
+        rig binds it afresh when asked. Methods that prepare nothing per rig (LBS)
+        cost nothing here."""
+        return None
 
     def rows_moved_by(self, joints: np.ndarray) -> np.ndarray:
         """(N,) bool: the vertices whose position can change when the (J,) bool ``joints``

@@ -28,8 +28,8 @@ import numpy as np
 from .. import native
 from ..errors import Cancelled
 from ..io.files import atomic_write_bytes
-from .base import CancelCheck, Progress
 from ..model.skin_weights import SkinWeights
+from .base import CancelCheck, Progress
 
 SIGMA = 0.1  # the paper's width of the similarity's exponential kernel
 # The work is cut into about this many kernel calls, between which progress is reported

@@ -19,10 +19,10 @@ import os
 import numpy as np
 
 from .. import native
+from ..model.skin_weights import SkinWeights
 from .base import CancelCheck, Deformer, Progress
 from .centres import SIGMA, cached_centres
 from .rigid_parts import blend_pairs, joint_dual_quaternions
-from ..model.skin_weights import SkinWeights
 
 
 class CentresOfRotationSkinning(Deformer):

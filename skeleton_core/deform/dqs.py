@@ -18,9 +18,9 @@ import os
 import numpy as np
 
 from .. import native
+from ..model.skin_weights import SkinWeights
 from .base import CancelCheck, Deformer, Progress
 from .rigid_parts import blend_pairs, joint_dual_quaternions
-from ..model.skin_weights import SkinWeights
 
 
 class DualQuaternionSkinning(Deformer):
@@ -29,6 +29,7 @@ class DualQuaternionSkinning(Deformer):
     influence's (pivot, joint) pair (see ``rigid_parts.blend_pairs``)."""
 
     name = "dqs"
+    per_row = True
 
     def __init__(
         self,
@@ -42,6 +43,12 @@ class DualQuaternionSkinning(Deformer):
     ) -> None:
         super().__init__(rest_points, faces, weights)  # nothing long to report or cache
         self.pair_index, self.pairs = blend_pairs(weights)
+
+    def rebound(
+        self, rest_points: np.ndarray, weights: SkinWeights, changed_rows: np.ndarray
+    ) -> DualQuaternionSkinning:
+        """The blend pairs are found again (one pass over the influences, no wait)."""
+        return DualQuaternionSkinning(rest_points, self.faces, weights)
 
     def deform(
         self, skinning_matrices: np.ndarray, out: np.ndarray, rows: np.ndarray | None = None

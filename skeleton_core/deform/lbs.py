@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import native
+from ..model.skin_weights import SkinWeights
 from .base import Deformer
 from .buffers import check_points
 
@@ -13,6 +14,13 @@ class LinearBlendSkinning(Deformer):
     """The weighted sum of the joints' skinning matrices, in one fused compiled pass."""
 
     name = "lbs"
+    per_row = True
+
+    def rebound(
+        self, rest_points: np.ndarray, weights: SkinWeights, changed_rows: np.ndarray
+    ) -> LinearBlendSkinning:
+        """Nothing is prepared per rig: the same method over the new weights."""
+        return LinearBlendSkinning(rest_points, self.faces, weights)
 
     def deform(
         self, skinning_matrices: np.ndarray, out: np.ndarray, rows: np.ndarray | None = None

@@ -71,7 +71,14 @@ class VertexNormals:
 
     def faces_around(self, vertices: np.ndarray) -> np.ndarray:
         """Indices (int64) of the faces that touch any vertex of the (N,) bool mask."""
-        return np.flatnonzero(vertices[self._faces].any(axis=1))
+        # Through the vertices' incident faces: work in their number, not in F.
+        chosen = np.flatnonzero(vertices)
+        starts = self._indptr[chosen].astype(np.int64)
+        counts = self._indptr[chosen + 1].astype(np.int64) - starts
+        within = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+        touched = np.zeros(len(self._faces), dtype=bool)
+        touched[self._incident_faces[np.repeat(starts, counts) + within]] = True
+        return np.flatnonzero(touched)
 
     def corners_of(self, faces: np.ndarray) -> np.ndarray:
         """Indices (int64) of the vertices of ``faces``, each once, ascending."""

@@ -56,6 +56,42 @@ class PosedMesh:
         self.deformer = deformer
         self._world = None
 
+    def set_rig(self, rig: Rig, changed_rows: np.ndarray | None = None) -> int:
+        """Skin by ``rig`` from now on: this rig's skeleton and mesh with other weights
+        (a repair, its undo), ``changed_rows`` the (K,) vertices whose weights differ
+        (``rig.changed_rows(old rig)``; None: any may). For the pose shown, only those
+        rows are skinned again, then the faces around them and their normals; the
+        other points stay as they are, their weights being the same (for a method whose
+        points depend on every row, ``Deformer.per_row`` False, all are). Rest points set by
+        ``set_rest_points`` stay. Returns how many vertices were skinned."""
+        if rig.skeleton is not self.rig.skeleton or rig.mesh is not self.rig.mesh:
+            raise ValueError("new weights must bind the same skeleton and mesh")
+        rest_points = (
+            None
+            if self.deformer.rest_points is self.rig.rest_points
+            else (self.deformer.rest_points)
+        )
+        world = self._world
+        self.rig = rig
+        self._normals_of = rig.vertex_normals
+        self.set_rest_points(rest_points)  # the new rig's deformer; next update: all rows
+        self._region_key, self._region = None, None
+        if world is None:
+            return 0
+        if changed_rows is None or not self.deformer.per_row:
+            return self.update(world)
+        vertices = np.asarray(changed_rows, dtype=np.int64)
+        if len(vertices) > FULL_PASS_FRACTION * rig.num_vertices:
+            return self.update(world)
+        self.deformer.deform(rig.skinning_matrices(world), self.points, rows=vertices)
+        weighted = np.zeros(rig.num_vertices, dtype=bool)
+        weighted[vertices] = True
+        faces = self._normals_of.faces_around(weighted)
+        shaded = self._normals_of.corners_of(faces)
+        self._normals_of.update(self.points, self.normals, self._face_normals, faces, shaded)
+        self._world = world
+        return len(vertices)
+
     def update(self, world: np.ndarray) -> int:
         """Pose the skin for (J, 4, 4) ``world``; returns how many vertices were skinned."""
         world = np.array(world, dtype=np.float64)

@@ -11,6 +11,7 @@ import numpy as np
 
 from .. import native
 from ..model.skin_weights import TABLE_STRIDE, SkinWeights
+from ..sparse import row_argmax
 
 # |A^T A - I| entrywise up to this (and det A > 0) counts as a rotation: FK's products of
 # rotations are orthonormal to ~1e-15, float32 rotations to ~1e-7.
@@ -65,19 +66,10 @@ def blend_pairs(weights: SkinWeights) -> tuple[np.ndarray, np.ndarray]:
     Returns (pair_index, pairs): pair_index uint32 in the layout of
     ``weights.table_offsets``, each < P, read-only; pairs (P, 2) uint32 (pivot, joint).
     """
-    count, joints = weights.shape
+    joints = weights.shape[1]
     csr = weights.to_csr()
     csr.sort_indices()
-    sizes = np.diff(csr.indptr)
-    pivots = np.zeros(count, dtype=np.int64)
-    filled = sizes > 0
-    if filled.any():
-        starts = csr.indptr[:-1][filled]
-        best = np.zeros(count)
-        best[filled] = np.maximum.reduceat(csr.data, starts)
-        rows = np.repeat(np.arange(count), sizes)
-        candidates = np.where(csr.data == best[rows], csr.indices, joints)
-        pivots[filled] = np.minimum.reduceat(candidates, starts)
+    pivots = row_argmax(csr.indptr, csr.indices.astype(np.int64), csr.data)
     influence_joints = (weights.table_offsets // TABLE_STRIDE).astype(np.int64)
     if weights.layout == "fixed4":
         influence_pivots = np.broadcast_to(pivots[:, None], influence_joints.shape)

@@ -26,11 +26,11 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..model.skin_weights import Influences
 from ..model.mesh import Mesh, MeshPart
 from ..model.morph import MorphTargets
 from ..model.rig import Rig
 from ..model.skeleton import Skeleton
+from ..model.skin_weights import Influences
 from ..model.transforms import rigid_inverse
 
 # Two bind offsets D are the same when they move no point of the part further apart

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import os
+import weakref
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import cached_property
@@ -11,13 +12,20 @@ from functools import cached_property
 import numpy as np
 
 from .. import native
-from ..deform import Deformer, SkinWeights, VertexNormals, deformer_class
-from .skin_weights import TABLE_STRIDE, Influences
-from ..sparse import issparse
+from ..deform import Deformer, VertexNormals, deformer_class
+from ..sparse import csr_parts, issparse, row_argmax
 from .mesh import Mesh
 from .morph import MorphTargets, morphed_points
 from .pose import Pose
 from .skeleton import Skeleton
+from .skin_weights import (
+    TABLE_STRIDE,
+    Influences,
+    SkinWeights,
+    row_divisors,
+    rows_of,
+    rows_off_one,
+)
 from .transforms import rigid_inverse
 
 
@@ -68,7 +76,7 @@ class Rig:
         *,
         inverse_bind_matrices: np.ndarray | None = None,
     ) -> None:
-        if not (issparse(weights) or isinstance(weights, Influences)):
+        if not (issparse(weights) or isinstance(weights, (Influences, SkinWeights))):
             weights = np.asarray(weights, dtype=np.float64)
         shape = (mesh.num_vertices, skeleton.num_joints)
         if weights.shape != shape:
@@ -80,9 +88,10 @@ class Rig:
         # Influences (glTF's per-vertex lists, often views of a whole file's bytes) are
         # kept only as bound: rig.weights rebuilds the matrix from the kernels' float32
         # layout, and the file can be freed.
-        self._weights = None if isinstance(weights, Influences) else weights
+        self._weights = None if isinstance(weights, (Influences, SkinWeights)) else weights
         self.name = name
-        self.skin_weights = SkinWeights(weights)
+        # A SkinWeights given is bound already (``with_weights``).
+        self.skin_weights = weights if isinstance(weights, SkinWeights) else SkinWeights(weights)
         rest_points = np.empty(mesh.vertices.shape, dtype=np.float32)
         if not native.floats_within(mesh.vertices, np.finfo(np.float32).max, rest_points):
             raise ValueError("vertex coordinates must lie within float32 range (|x| < 3.4e38)")
@@ -95,6 +104,8 @@ class Rig:
         self.source_nodes: tuple[int, ...] | None = None
         # A glTF rig's morph targets, their default weights already in rest_points.
         self.morph_targets: tuple[MorphTargets, ...] = ()
+        # (the rig these weights were made from, the rows that differ): see changed_rows.
+        self._derived: tuple[weakref.ref, np.ndarray] | None = None
 
     def __repr__(self) -> str:
         return f"Rig({self.name!r}, {self.skeleton.num_joints} joints, {self.mesh!r})"
@@ -192,11 +203,7 @@ class Rig:
     @cached_property
     def dominant_joints(self) -> np.ndarray:
         """Each vertex's largest-weight joint, (N,) int; ties go to the lower index."""
-        if issparse(self.weights):
-            import scipy.sparse
-
-            return np.asarray(scipy.sparse.csr_array(self.weights).argmax(axis=1)).ravel()
-        return np.argmax(np.asarray(self.weights), axis=1)
+        return _dominant(self.weights)
 
     @cached_property
     def weighted_joints(self) -> np.ndarray:
@@ -227,7 +234,7 @@ class Rig:
         deviation = np.abs(sums - 1.0)
         return WeightsReport(
             num_vertices=self.num_vertices,
-            rows_off=int(np.count_nonzero(deviation > tolerance)),
+            rows_off=int(np.count_nonzero(rows_off_one(sums, tolerance))),
             max_deviation=float(deviation.max()) if len(deviation) else 0.0,
             unweighted=int(np.count_nonzero(sums == 0)),
             tolerance=tolerance,
@@ -235,32 +242,77 @@ class Rig:
 
     def normalized(self) -> Rig:
         """A copy whose weight rows sum to 1 (rows with no weight stay empty)."""
-        sums = self.skin_weights.row_sums
-        scale = np.divide(1.0, sums, out=np.zeros_like(sums), where=sums > 0)
+        divisors = row_divisors(self.skin_weights.row_sums)
         if issparse(self.weights):
             import scipy.sparse
 
-            weights = scipy.sparse.csr_array(scipy.sparse.diags_array(scale) @ self.weights)
+            weights = scipy.sparse.csr_array(self.weights, dtype=np.float64, copy=True)
+            weights.data /= np.repeat(divisors, np.diff(weights.indptr))
         else:
-            weights = np.asarray(self.weights, dtype=np.float64) * scale[:, None]
+            weights = np.asarray(self.weights, dtype=np.float64) / divisors[:, None]
         return self.with_weights(weights)
 
-    def with_weights(self, weights) -> Rig:
+    def with_weights(self, weights, changed_rows: np.ndarray | None = None) -> Rig:
         """A new rig with (N, J) ``weights`` (dense, scipy.sparse or Influences, root
         column included) in place of this one's, and all else shared: skeleton, mesh,
         name, inverse bind matrices, rest points, source nodes and morph targets.
-        ValueError for weights of another shape or that the kernels cannot bind."""
+        ValueError for weights of another shape or that the kernels cannot bind.
+
+        ``changed_rows``: the (K,) sorted vertices whose rows differ from this rig's (a
+        ``RepairResult.changed``), all others equal bit for bit. Then only those rows
+        are bound (``SkinWeights.with_rows``), the deformers bound here that can be are
+        carried over (``Deformer.rebound``), and ``changed_rows(this rig)`` gives them,
+        so a posed skin re-skins those rows only."""
+        if changed_rows is None:
+            layout = weights
+        else:
+            changed_rows = np.asarray(changed_rows, dtype=np.int64)
+            layout = self.skin_weights.with_rows(weights, changed_rows)
         rig = Rig(
             self.skeleton,
             self.mesh,
-            weights,
+            layout,
             self.name,
             inverse_bind_matrices=self.inverse_bind_matrices,
         )
+        if layout is not weights and not isinstance(weights, Influences):
+            rig._weights = weights if issparse(weights) else np.asarray(weights, np.float64)
         rig.rest_points = self.rest_points  # as a reader left them (morph defaults in)
         rig.source_nodes = self.source_nodes
         rig.morph_targets = self.morph_targets
+        if "vertex_normals" in self.__dict__:  # the same mesh: its normals' index sets
+            rig.vertex_normals = self.vertex_normals
+        if changed_rows is not None:
+            changed_rows.flags.writeable = False
+            rig._derived = (weakref.ref(self), changed_rows)
+            for method, deformer in self._deformers.items():
+                carried = deformer.rebound(rig.rest_points, rig.skin_weights, changed_rows)
+                if carried is not None:
+                    rig._deformers[method] = carried
+            if "dominant_joints" in self.__dict__:
+                dominant = self.dominant_joints.copy()
+                dominant[changed_rows] = _dominant(rows_of(weights, changed_rows))
+                rig.dominant_joints = dominant
         return rig
+
+    def changed_rows(self, other: Rig) -> np.ndarray | None:
+        """The (K,) vertices whose weights differ between this rig and ``other`` when one
+        was made from the other by ``with_weights(..., changed_rows)`` (a repair, its
+        undo), else None (not known: treat every row as changed)."""
+        for rig, base in ((self, other), (other, self)):
+            if rig._derived is not None and rig._derived[0]() is base:
+                return rig._derived[1]
+        return None
+
+
+def _dominant(weights) -> np.ndarray:
+    """Each row's largest-weight column, (N,) int; ties go to the lower index."""
+    if issparse(weights) or isinstance(weights, Influences):
+        if isinstance(weights, Influences):
+            weights = weights.to_csr()
+        indptr, indices, data, _ = csr_parts(weights)
+        return row_argmax(indptr, indices.astype(np.int64), data)
+    return np.argmax(np.asarray(weights), axis=1)
 
 
 def _inverse_bind_matrices(skeleton: Skeleton, given: np.ndarray | None) -> np.ndarray:

@@ -2,16 +2,21 @@
 
 from __future__ import annotations
 
+import copy
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
 
 from .. import native
-from ..sparse import csr_parts
+from ..sparse import csr_parts, issparse
 
 # Rigs with at most this many influences per vertex (the glTF / game-engine
 # convention) get the padded fixed-width layout and its faster kernel.
 FIXED_WIDTH = 4
+
+# Past this many runs of changed and unchanged rows, splicing gathers instead of slicing.
+_SLICED_RUNS = 4096
 
 # The kernels' table holds each skinning matrix transposed, 16 doubles per joint.
 TABLE_STRIDE = 16
@@ -22,6 +27,21 @@ _PROBLEMS = {
     "float32": "weights must lie within float32 range (|w| < 3.4e38)",
     "joint": "influence joints must lie in 0..{last}",
 }
+
+
+def row_divisors(sums: np.ndarray, selected: np.ndarray | None = None) -> np.ndarray:
+    """What normalising divides each weight row by, from the (N,) row sums: its sum where
+    the row is selected ((N,) bool, default all) and holds weight, else 1. A row with no
+    weight stays empty (there is nothing to scale), and dividing by 1 leaves a row's
+    bits as they were. The one rule of ``Rig.normalized`` and the Normalize repair."""
+    keep = sums > 0 if selected is None else selected & (sums > 0)
+    return np.where(keep, sums, 1.0)
+
+
+def rows_off_one(sums: np.ndarray, tolerance: float) -> np.ndarray:
+    """(N,) bool: the weight rows whose (N,) sums are off 1 by more than ``tolerance``.
+    The one row-sum check of ``Rig.weights_report`` and the row-sum finding."""
+    return np.abs(sums - 1.0) > tolerance
 
 
 @dataclass(frozen=True)
@@ -192,6 +212,45 @@ class SkinWeights:
         matrix.eliminate_zeros()
         return matrix
 
+    def with_rows(self, weights, rows: np.ndarray) -> SkinWeights:
+        """This layout with the (K,) sorted unique ``rows`` rebound from the (N, J)
+        ``weights`` (dense, scipy.sparse or Influences), whose other rows must equal
+        this layout's: only the K rows are checked and converted to float32, the rest
+        are copied as bound. The layout is the one a full bind of ``weights`` picks."""
+        rows = np.asarray(rows, dtype=np.int64)
+        part = SkinWeights(rows_of(weights, rows))
+        counts = self.row_counts()
+        counts[rows] = part.row_counts()
+        most = int(counts.max()) if len(counts) else 0
+        if (most <= FIXED_WIDTH) != (self.layout == "fixed4"):
+            return SkinWeights(weights)  # the layout changes: bind afresh
+        spliced = copy.copy(self)
+        spliced.nnz, spliced.max_influences = int(counts.sum()), most
+        spliced.row_sums = self.row_sums.copy()
+        spliced.row_sums[rows] = part.row_sums
+        if self.layout == "fixed4":
+            spliced.table_offsets = _replaced(self.table_offsets, rows, part.table_offsets)
+            spliced.weights = _replaced(self.weights, rows, part.weights)
+            return spliced
+        if part.layout == "fixed4":  # the K rows' entries, in CSR order
+            used = part.weights != 0
+            part_offsets, part_weights = part.table_offsets[used], part.weights[used]
+        else:
+            part_offsets, part_weights = part.table_offsets, part.weights
+        spliced.indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        parts = {"table_offsets": part_offsets, "weights": part_weights}
+        for name, array in _spliced_entries(self, spliced.indptr, rows, parts).items():
+            array.flags.writeable = False
+            setattr(spliced, name, array)
+        spliced.indptr.flags.writeable = False
+        return spliced
+
+    def row_counts(self) -> np.ndarray:
+        """(N,) int64: each row's number of influences (non-zero weights)."""
+        if self.layout == "fixed4":
+            return np.count_nonzero(self.weights, axis=1).astype(np.int64)
+        return np.diff(self.indptr)
+
     def rows_using(self, joints: np.ndarray) -> np.ndarray:
         """(N,) bool: the vertices with non-zero weight on any of the (J,) bool ``joints``."""
         used = joints[self.table_offsets // TABLE_STRIDE] & (self.weights > 0)
@@ -205,6 +264,56 @@ class SkinWeights:
         """Bytes of weights the kernel reads per pose: offsets, weights, row pointers."""
         extra = self.indptr.nbytes if self.indptr is not None else 0
         return self.table_offsets.nbytes + self.weights.nbytes + extra
+
+
+def _spliced_entries(old: SkinWeights, indptr: np.ndarray, rows: np.ndarray, parts: dict):
+    """The CSR entry arrays of ``old`` with ``rows``' entries replaced by ``parts`` (name
+    -> the K rows' entries in row order), laid out by the new ``indptr``. Runs of rows
+    alike (all changed, or none) are copied as slices: a band of changed rows costs a
+    few copies; many scattered runs take one gather instead."""
+    changed = np.zeros(len(indptr) - 1, dtype=bool)
+    changed[rows] = True
+    bounds = np.concatenate([[0], np.flatnonzero(changed[1:] != changed[:-1]) + 1, [len(changed)]])
+    arrays = {name: np.empty(indptr[-1], dtype=getattr(old, name).dtype) for name in parts}
+    if len(bounds) > _SLICED_RUNS:
+        kept_before = np.repeat(~changed, np.diff(old.indptr))
+        kept_after = np.repeat(~changed, np.diff(indptr))
+        for name, array in arrays.items():
+            array[kept_after] = getattr(old, name)[kept_before]
+            array[~kept_after] = parts[name]
+        return arrays
+    taken = 0  # entries of ``parts`` used so far
+    for start, stop in itertools.pairwise(bounds):
+        begin, end = indptr[start], indptr[stop]
+        for name, array in arrays.items():
+            if changed[start]:
+                array[begin:end] = parts[name][taken : taken + end - begin]
+            else:
+                array[begin:end] = getattr(old, name)[old.indptr[start] : old.indptr[stop]]
+        if changed[start]:
+            taken += end - begin
+    return arrays
+
+
+def rows_of(weights, rows: np.ndarray):
+    """The (K, J) weights of ``rows`` of (N, J) dense, scipy.sparse or Influences weights."""
+    if isinstance(weights, Influences):
+        return Influences(
+            np.asarray(weights.joints)[rows], np.asarray(weights.weights)[rows], weights.num_joints
+        )
+    if issparse(weights):
+        import scipy.sparse
+
+        return scipy.sparse.csr_array(weights)[rows]
+    return np.asarray(weights)[rows]
+
+
+def _replaced(array: np.ndarray, rows: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """A read-only copy of ``array`` with ``rows`` set to ``values``."""
+    result = array.copy()
+    result[rows] = values
+    result.flags.writeable = False
+    return result
 
 
 def _influence_parts(influences: Influences):

@@ -1,13 +1,16 @@
 """Skin weights: what is wrong with them, how to repair them, and their statistics.
 
 Needs scipy (sparse matrices, graph components), so ``import skeleton_core`` does not
-load it: ``from skeleton_core.weights import diagnose``.
+load it: ``from skeleton_core.weights import diagnose``. Each name below is imported on
+first use, so ``REPAIRS`` (the list of repairs a menu shows) loads no scipy.
 
 - ``diagnose(rig) -> list[Finding]``: row sums, unweighted vertices, too many
   influences, torn seams, islands, distant influence, abrupt gradients, negligible
   weights, root weight (``diagnostics``); ``to_json`` for the lint document.
 - ``normalize``, ``clean``, ``limit_total``, ``smooth``: repairs returning a
-  ``RepairResult`` (new weights, changed vertices, a report line) (``repair``).
+  ``RepairResult`` (new weights, changed vertices, a report line) (``repair``);
+  ``REPAIRS``: each with its title and parameters, the one list the Weights menu, the
+  repair panel and the command line offer (``registry``).
 - ``joint_statistics``, ``influences_per_vertex``: for the statistics table and the
   histogram (``statistics``).
 - ``MeshAdjacency`` / ``mesh_adjacency(mesh)``: the mesh's edges, built once per mesh.
@@ -16,57 +19,52 @@ Weights are (N, J), root column included, as ``Rig.weights``; results are canoni
 float64 scipy.sparse.csr_array. ``Rig.with_weights`` binds repaired weights to a rig.
 """
 
-from .adjacency import MeshAdjacency, clear_adjacency_cache, mesh_adjacency
-from .diagnostics import (
-    ERROR_KINDS,
-    KINDS,
-    SEVERITIES,
-    SEVERITY,
-    Finding,
-    bind_positions,
-    bone_distances,
-    bone_segments,
-    diagnose,
-    has_errors,
-    joint_label,
-    severity_counts,
-    summary_text,
-    to_json,
-)
-from .repair import SMOOTH_FACTOR, RepairResult, clean, limit_total, normalize, smooth
-from .statistics import (
-    JointStatistics,
-    influence_histogram,
-    influences_per_vertex,
-    joint_statistics,
-)
+import importlib
 
-__all__ = [
-    "ERROR_KINDS",
-    "KINDS",
-    "SEVERITIES",
-    "SEVERITY",
-    "SMOOTH_FACTOR",
-    "Finding",
-    "JointStatistics",
-    "MeshAdjacency",
-    "RepairResult",
-    "bind_positions",
-    "bone_distances",
-    "bone_segments",
-    "clean",
-    "clear_adjacency_cache",
-    "diagnose",
-    "has_errors",
-    "influence_histogram",
-    "influences_per_vertex",
-    "joint_label",
-    "joint_statistics",
-    "limit_total",
-    "mesh_adjacency",
-    "normalize",
-    "severity_counts",
-    "smooth",
-    "summary_text",
-    "to_json",
-]
+# name -> the module defining it, imported on first use (PEP 562).
+_HOMES = {
+    **dict.fromkeys(("MeshAdjacency", "clear_adjacency_cache", "mesh_adjacency"), "adjacency"),
+    **dict.fromkeys(
+        (
+            "ERROR_KINDS",
+            "KINDS",
+            "SEVERITIES",
+            "SEVERITY",
+            "Finding",
+            "bind_positions",
+            "bone_distances",
+            "bone_segments",
+            "diagnose",
+            "has_errors",
+            "joint_label",
+            "severity_counts",
+            "summary_text",
+            "to_json",
+        ),
+        "diagnostics",
+    ),
+    **dict.fromkeys(
+        ("SMOOTH_FACTOR", "RepairResult", "clean", "limit_total", "normalize", "smooth"),
+        "repair",
+    ),
+    **dict.fromkeys(("REPAIRS", "Parameter", "Repair", "repair_named"), "registry"),
+    **dict.fromkeys(
+        ("JointStatistics", "influence_histogram", "influences_per_vertex", "joint_statistics"),
+        "statistics",
+    ),
+}
+
+
+def __getattr__(name: str):
+    if name not in _HOMES:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{_HOMES[name]}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_HOMES])
+
+
+__all__ = sorted(_HOMES)

@@ -13,8 +13,8 @@ def as_csr(weights) -> scipy.sparse.csr_array:
     """(N, J) weights (dense ndarray, any scipy.sparse, a Rig, or Influences) as a fresh
     float64 csr_array: columns sorted within each row, no explicit zeros, nothing shared
     with the input."""
-    from ..model.skin_weights import Influences
     from ..model.rig import Rig
+    from ..model.skin_weights import Influences
 
     if isinstance(weights, Rig):
         weights = weights.weights

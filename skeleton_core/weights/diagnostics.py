@@ -59,6 +59,7 @@ import scipy.sparse
 from .. import native
 from ..model.rig import Rig
 from ..model.skeleton import Skeleton
+from ..model.skin_weights import rows_off_one
 from ._common import as_csr, count, entry_rows, number, plural, span, vertex_array
 from .adjacency import MeshAdjacency, mesh_adjacency
 
@@ -240,7 +241,7 @@ def _row_findings(matrix, rows, max_influences, row_tolerance) -> list[Finding]:
         sums = np.bincount(rows[~unsound], weights=data[~unsound], minlength=num_vertices)
     else:  # as a Rig's weights always are: no copies of the sound ones
         sums = np.bincount(rows, weights=data, minlength=num_vertices)
-    off = (np.abs(sums - 1.0) > row_tolerance) & (influences > 0) & ~bad_rows
+    off = rows_off_one(sums, row_tolerance) & (influences > 0) & ~bad_rows
     if off.any():
         findings.append(
             _finding(

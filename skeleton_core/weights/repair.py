@@ -26,6 +26,7 @@ import numpy as np
 import scipy.sparse
 
 from ..model.rig import Rig
+from ..model.skin_weights import row_divisors
 from ._common import as_csr, entry_rows, number, plural, selection_mask, span
 from .adjacency import MeshAdjacency, mesh_adjacency
 
@@ -180,19 +181,8 @@ def smooth(
                a seam's coincident copies count as neighbours, so smoothing closes it).
     factor:    the step λ in (0, 1]; 1 replaces each weight by its neighbours' mean.
     """
-    if int(iterations) != iterations or iterations < 1:
-        raise ValueError(f"iterations must be a whole number >= 1, not {iterations}")
-    if not 0 < factor <= 1:
-        raise ValueError(f"the smoothing factor must lie in (0, 1], not {factor}")
-    if isinstance(adjacency, Rig):
-        adjacency = mesh_adjacency(adjacency.mesh)
     before = as_csr(weights)
-    if adjacency.num_vertices != before.shape[0]:
-        raise ValueError(
-            f"the mesh has {adjacency.num_vertices} vertices, the weights {before.shape[0]}"
-        )
-    if joint is not None and not 0 <= joint < before.shape[1]:
-        raise ValueError(f"joint {joint} outside 0..{before.shape[1] - 1}")
+    adjacency = _smoothing_adjacency(adjacency, before.shape, iterations, joint, factor)
     selected = selection_mask(vertices, before.shape[0])
     step = _smoothing_step(adjacency, selected & (adjacency.degree > 0), factor)
     if joint is None:
@@ -235,8 +225,7 @@ def _normalized(matrix, rows, selected: np.ndarray) -> scipy.sparse.csr_array:
     if rows is None:
         rows = entry_rows(matrix)
     sums = np.bincount(rows, weights=matrix.data, minlength=matrix.shape[0])
-    # Dividing by 1 leaves the other rows' bits as they were.
-    matrix.data /= np.where(selected & (sums > 0), sums, 1.0)[rows]
+    matrix.data /= row_divisors(sums, selected)[rows]
     return matrix
 
 
@@ -266,6 +255,22 @@ def _changed_rows(difference) -> np.ndarray:
     For finite floats x - y == 0 exactly when x == y, and a sparse difference stores no
     zeros: the rows of the difference holding anything are the changed ones."""
     return np.flatnonzero(np.diff(difference.indptr)).astype(np.int64)
+
+
+def _smoothing_adjacency(adjacency, shape, iterations, joint, factor) -> MeshAdjacency:
+    """``smooth``'s arguments checked (ValueError says which is wrong) for (N, J)
+    weights of ``shape``; the MeshAdjacency (a Rig's mesh's, if a Rig is given)."""
+    if int(iterations) != iterations or iterations < 1:
+        raise ValueError(f"iterations must be a whole number >= 1, not {iterations}")
+    if not 0 < factor <= 1:
+        raise ValueError(f"the smoothing factor must lie in (0, 1], not {factor}")
+    if isinstance(adjacency, Rig):
+        adjacency = mesh_adjacency(adjacency.mesh)
+    if adjacency.num_vertices != shape[0]:
+        raise ValueError(f"the mesh has {adjacency.num_vertices} vertices, the weights {shape[0]}")
+    if joint is not None and not 0 <= joint < shape[1]:
+        raise ValueError(f"joint {joint} outside 0..{shape[1] - 1}")
+    return adjacency
 
 
 def _smoothing_step(adjacency: MeshAdjacency, moving: np.ndarray, factor: float):

@@ -22,8 +22,8 @@ from test_posed_mesh import RIGS
 
 from skeleton_core import Mesh, Rig, Skeleton, load_rig
 from skeleton_core.deform import centres
-from skeleton_core.model.skin_weights import FIXED_WIDTH
 from skeleton_core.errors import Cancelled
+from skeleton_core.model.skin_weights import FIXED_WIDTH
 
 # --- the centres --------------------------------------------------------------------
 
