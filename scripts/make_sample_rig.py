@@ -290,14 +290,7 @@ def surface_nets(values: np.ndarray, xs, ys, zs) -> tuple[np.ndarray, np.ndarray
     inside = values < 0
     shape = np.array(values.shape)
     cells = tuple(shape - 1)
-    corner_sum = np.zeros(cells, dtype=np.int64)
-    for dx in (0, 1):
-        for dy in (0, 1):
-            for dz in (0, 1):
-                corner_sum += inside[dx : cells[0] + dx, dy : cells[1] + dy, dz : cells[2] + dz]
-    active = (corner_sum > 0) & (corner_sum < 8)
-    cell_id = np.full(cells, -1, dtype=np.int64)
-    cell_id[active] = np.arange(np.count_nonzero(active))
+    active, cell_id = _active_cells(inside)
 
     # Crossing points of every grid edge, summed into the (up to 4) cells that share it.
     crossing_sum = np.zeros((*cells, 3))
@@ -323,27 +316,52 @@ def surface_nets(values: np.ndarray, xs, ys, zs) -> tuple[np.ndarray, np.ndarray
                 src[v] = slice(dv, dv + cells[v])
                 crossing_sum[tuple(dst)] += point[tuple(src)]
                 crossing_count[tuple(dst)] += crossed[tuple(src)]
-        # One quad per crossed interior edge, around it counter-clockwise seen from +axis.
-        e = np.argwhere(crossed)
-        e = e[(e[:, u] > 0) & (e[:, u] < shape[u] - 1) & (e[:, v] > 0) & (e[:, v] < shape[v] - 1)]
-        ring = []
-        for du, dv in ((-1, -1), (0, -1), (0, 0), (-1, 0)):
-            c = e.copy()
-            c[:, u] += du
-            c[:, v] += dv
-            ring.append(cell_id[c[:, 0], c[:, 1], c[:, 2]])
-        ring = np.stack(ring, axis=1)
-        # The ring faces +axis, as the surface must where the edge's low end is inside;
-        # except for axis y, where (u, v) = (x, z) and x cross z = -y.
-        flip = ~inside[e[:, 0], e[:, 1], e[:, 2]]
-        if axis == 1:
-            flip = ~flip
-        ring[flip] = ring[flip][:, ::-1]
-        quads.append(ring)
+        quads.append(_edge_quads(crossed, inside, cell_id, axis))
     quads = np.concatenate(quads)
     vertices = crossing_sum[active] / crossing_count[active][:, None]
     triangles = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
     return vertices, triangles
+
+
+def _active_cells(inside: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The cells (nx-1, ny-1, nz-1) whose corners are some inside, some outside, and
+    each cell's vertex index (-1 where inactive), for ``inside`` (nx, ny, nz) bool."""
+    cells = tuple(np.array(inside.shape) - 1)
+    corner_sum = np.zeros(cells, dtype=np.int64)
+    for dx in (0, 1):
+        for dy in (0, 1):
+            for dz in (0, 1):
+                corner_sum += inside[dx : cells[0] + dx, dy : cells[1] + dy, dz : cells[2] + dz]
+    active = (corner_sum > 0) & (corner_sum < 8)
+    cell_id = np.full(cells, -1, dtype=np.int64)
+    cell_id[active] = np.arange(np.count_nonzero(active))
+    return active, cell_id
+
+
+def _edge_quads(
+    crossed: np.ndarray, inside: np.ndarray, cell_id: np.ndarray, axis: int
+) -> np.ndarray:
+    """One quad (Q, 4) of cell vertex indices per crossed interior edge along ``axis``
+    (``crossed`` marks them, indexed by the edge's low end), around it counter-clockwise
+    seen from +axis, turned to face outward."""
+    shape = np.array(inside.shape)
+    u, v = [a for a in range(3) if a != axis]
+    e = np.argwhere(crossed)
+    e = e[(e[:, u] > 0) & (e[:, u] < shape[u] - 1) & (e[:, v] > 0) & (e[:, v] < shape[v] - 1)]
+    ring = []
+    for du, dv in ((-1, -1), (0, -1), (0, 0), (-1, 0)):
+        c = e.copy()
+        c[:, u] += du
+        c[:, v] += dv
+        ring.append(cell_id[c[:, 0], c[:, 1], c[:, 2]])
+    ring = np.stack(ring, axis=1)
+    # The ring faces +axis, as the surface must where the edge's low end is inside;
+    # except for axis y, where (u, v) = (x, z) and x cross z = -y.
+    flip = ~inside[e[:, 0], e[:, 1], e[:, 2]]
+    if axis == 1:
+        flip = ~flip
+    ring[flip] = ring[flip][:, ::-1]
+    return ring
 
 
 # --- mesh helpers ------------------------------------------------------------------------

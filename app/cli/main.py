@@ -85,6 +85,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="write the posed mesh (.obj, .ply, .stl or .vtp) or the posed rig (.glb, "
         "binary glTF) and exit",
     )
+    _add_view_arguments(parser)
+    _add_animation_arguments(parser)
+    _add_skinning_arguments(parser)
+    lint.add_repair_arguments(parser)
+    return parser
+
+
+def _add_view_arguments(parser: argparse.ArgumentParser) -> None:
+    """What is shown and how: size, display mode, joint, camera, up axis, background."""
     parser.add_argument(
         "--size",
         type=_size,
@@ -115,6 +124,9 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="screenshot (or --frames PNGs) with a transparent background",
     )
+
+
+def _add_animation_arguments(parser: argparse.ArgumentParser) -> None:
     clips = parser.add_argument_group(
         "animation", "play a clip off-screen: every frame from its start to its end"
     )
@@ -146,9 +158,6 @@ def build_parser() -> argparse.ArgumentParser:
         "--fps", type=_fps, default=30.0, help="frames per second of the clip (default 30)"
     )
     clips.add_argument("--quiet", action="store_true", help="no progress or report lines on stderr")
-    _add_skinning_arguments(parser)
-    lint.add_repair_arguments(parser)
-    return parser
 
 
 def _add_skinning_arguments(parser: argparse.ArgumentParser) -> None:
@@ -263,6 +272,26 @@ def _batch(args: argparse.Namespace) -> int:
 
 
 def _run_batch(args: argparse.Namespace) -> int:
+    _check_batch_arguments(args)
+    state = load_state(args)
+    has_clip = args.animation is not None or args.clip
+    clip = load_clip(args, state.rig) if has_clip else None
+    _prepare_skinning(args, state)
+    progress = None if args.quiet else _ProgressLine()
+    try:
+        _write_outputs(args, state, clip, progress)
+    except OSError as error:
+        raise UsageError(f"cannot write {error.filename or ''}: {error.strerror}") from None
+    except ValueError as error:
+        raise UsageError(str(error)) from None
+    finally:
+        if progress is not None:
+            progress.finish()
+    return 0
+
+
+def _check_batch_arguments(args: argparse.Namespace) -> None:
+    """Refuse, before any work, the combinations of outputs that cannot be made."""
     from app.render import offscreen
 
     if args.export and Path(args.export).suffix.lower() not in offscreen.EXPORT_SUFFIXES:
@@ -285,52 +314,45 @@ def _run_batch(args: argparse.Namespace) -> int:
         raise UsageError("--json: writes the report; add --report")
     if args.skinning not in (None, "lbs") and Path(args.export or "").suffix.lower() == ".glb":
         raise UsageError("--skinning: a .glb holds the rig, which glTF skins by LBS")
-    state = load_state(args)
-    clip = load_clip(args, state.rig) if has_clip else None
-    _prepare_skinning(args, state)
-    progress = None if args.quiet else _ProgressLine()
-    try:
-        if args.save_weights:
-            from skeleton_core import write_attach
 
-            write_attach(args.save_weights, state.rig)
-        if args.export:
-            offscreen.export_posed_mesh(state, args.export, clip)
-        if args.screenshot:
-            offscreen.render_screenshot(
-                state, args.screenshot, args.size, args.transparent, view=args.view
-            )
-        if args.movie:
-            offscreen.write_movie(
-                state, clip, args.movie, args.fps, args.size, args.view, progress=progress
-            )
-        if args.frames:
-            offscreen.write_frame_images(
-                state,
-                clip,
-                args.frames,
-                args.fps,
-                args.size,
-                args.view,
-                args.transparent,
-                progress=progress,
-            )
-        if args.export_frames:
-            offscreen.export_frame_meshes(
-                state, clip, args.export_frames, args.fps, args.format, progress=progress
-            )
-        if args.report:
-            from app.cli import report
 
-            report.run(state, clip, args.fps, args.pose, args.json, progress=progress)
-    except OSError as error:
-        raise UsageError(f"cannot write {error.filename or ''}: {error.strerror}") from None
-    except ValueError as error:
-        raise UsageError(str(error)) from None
-    finally:
-        if progress is not None:
-            progress.finish()
-    return 0
+def _write_outputs(args: argparse.Namespace, state, clip, progress) -> None:
+    """Every output asked for, in the order the options are documented."""
+    from app.render import offscreen
+
+    if args.save_weights:
+        from skeleton_core import write_attach
+
+        write_attach(args.save_weights, state.rig)
+    if args.export:
+        offscreen.export_posed_mesh(state, args.export, clip)
+    if args.screenshot:
+        offscreen.render_screenshot(
+            state, args.screenshot, args.size, args.transparent, view=args.view
+        )
+    if args.movie:
+        offscreen.write_movie(
+            state, clip, args.movie, args.fps, args.size, args.view, progress=progress
+        )
+    if args.frames:
+        offscreen.write_frame_images(
+            state,
+            clip,
+            args.frames,
+            args.fps,
+            args.size,
+            args.view,
+            args.transparent,
+            progress=progress,
+        )
+    if args.export_frames:
+        offscreen.export_frame_meshes(
+            state, clip, args.export_frames, args.fps, args.format, progress=progress
+        )
+    if args.report:
+        from app.cli import report
+
+        report.run(state, clip, args.fps, args.pose, args.json, progress=progress)
 
 
 def load_clip(args: argparse.Namespace, rig):

@@ -116,25 +116,37 @@ def measure(
                 worst[method] = (mean_abs, k, change, difference, volume)
         if progress is not None:
             progress(k + 1, len(poses))
-    reports = []
-    for method in methods:
-        _, k, change, difference, volume = worst[method]
-        means, counts = region_area_change(change, rig.dominant_joints, rig.num_joints)
-        ranked = [j for j in np.argsort(-means, kind="stable") if counts[j] > 0][:TOP_JOINTS]
-        values = change[on_face] if on_face.any() else np.zeros(1)
-        reports.append(
-            MethodReport(
-                method=method,
-                volume_ratio=volume,
-                area_percentiles=tuple(float(v) for v in np.percentile(values, PERCENTILES)),
-                max_difference=difference,
-                top_joints=tuple((int(j), float(means[j]), int(counts[j])) for j in ranked),
-                frame=k if times is not None else None,
-                time=float(times[k]) if times is not None else None,
-                per_frame=series[method] if times is not None else {},
-            )
-        )
-    return tuple(reports)
+    return tuple(
+        _method_report(rig, method, worst[method], series[method], on_face, times)
+        for method in methods
+    )
+
+
+def _method_report(
+    rig: Rig,
+    method: str,
+    worst: tuple[float, int, np.ndarray, float, float | None],
+    series: dict[str, list[float]],
+    on_face: np.ndarray,
+    times: Sequence[float] | None,
+) -> MethodReport:
+    """``method``'s report at its worst frame ``worst`` = (mean |area change|, frame,
+    area change per vertex (N,), max difference, volume ratio); ``on_face`` (N,) bool,
+    the vertices on a valid face."""
+    _, k, change, difference, volume = worst
+    means, counts = region_area_change(change, rig.dominant_joints, rig.num_joints)
+    ranked = [j for j in np.argsort(-means, kind="stable") if counts[j] > 0][:TOP_JOINTS]
+    values = change[on_face] if on_face.any() else np.zeros(1)
+    return MethodReport(
+        method=method,
+        volume_ratio=volume,
+        area_percentiles=tuple(float(v) for v in np.percentile(values, PERCENTILES)),
+        max_difference=difference,
+        top_joints=tuple((int(j), float(means[j]), int(counts[j])) for j in ranked),
+        frame=k if times is not None else None,
+        time=float(times[k]) if times is not None else None,
+        per_frame=series if times is not None else {},
+    )
 
 
 def format_report(report: SkinReport) -> str:

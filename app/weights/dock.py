@@ -45,7 +45,11 @@ class DiagnosticsPanel(QtWidgets.QWidget):
         self.highlighted: list[Finding] = []
         self._stale = True
         self._used: dict = {}  # the parameters of the last diagnosis
+        self._build_controls()
+        self._build_layout()
+        self._connect_signals()
 
+    def _build_controls(self) -> None:
         # The diagnosis' own thresholds: the Repair tab's ε and K are the tools', so
         # trying a Clean threshold does not re-diagnose (and drop the highlight).
         self.max_influences = QtWidgets.QSpinBox()
@@ -84,7 +88,11 @@ class DiagnosticsPanel(QtWidgets.QWidget):
         self.summary.setObjectName("diagnosisSummary")
         self.summary.setWordWrap(True)
         self.tree = FindingsTree()
+        self.repair = RepairPanel(self.state, self.weights, self.overlay)
+        self.statistics = JointStatisticsTable(self.state)
 
+    def _build_layout(self) -> None:
+        """Three tabs: the findings with their thresholds, the repairs, the joints."""
         findings_tab = QtWidgets.QWidget()
         form = QtWidgets.QFormLayout()
         form.addRow("Max influences K", self.max_influences)
@@ -101,8 +109,6 @@ class DiagnosticsPanel(QtWidgets.QWidget):
         layout.addWidget(self.tree, stretch=1)
         layout.addLayout(buttons)
 
-        self.repair = RepairPanel(state, weights, overlay)
-        self.statistics = JointStatisticsTable(state)
         self.tabs = QtWidgets.QTabWidget()
         self.tabs.addTab(findings_tab, "Findings")
         self.tabs.addTab(self.repair, "Repair")
@@ -111,14 +117,15 @@ class DiagnosticsPanel(QtWidgets.QWidget):
         outer.setContentsMargins(0, 0, 0, 0)
         outer.addWidget(self.tabs)
 
+    def _connect_signals(self) -> None:
         self.rerun.clicked.connect(self.refresh)
         self.frame.clicked.connect(self.frame_highlighted)
         self.tree.findings_selected.connect(self.highlight)
         for editor in (self.max_influences, self.epsilon, self.distance_factor, self.gradient):
             editor.editingFinished.connect(self._parameters_changed)
-        weights.repaired.connect(self._show_repair)
-        state.rig_changed.connect(self._rig_changed)
-        state.weights_changed.connect(self.invalidate)
+        self.weights.repaired.connect(self._show_repair)
+        self.state.rig_changed.connect(self._rig_changed)
+        self.state.weights_changed.connect(self.invalidate)
 
     # --- when to diagnose ----------------------------------------------------------
 

@@ -25,8 +25,16 @@ class RepairPanel(QtWidgets.QWidget):
     ) -> None:
         super().__init__(parent)
         self.state, self.weights, self.overlay = state, weights, overlay
-        settings = weights.settings
+        self._build_controls()
+        self._build_layout()
+        self._connect_signals()
+        self.show_settings()
+        self.show_highlighted()
+        if weights.last is not None:  # built after a repair (the dock is built when shown)
+            self._show_repair(weights.last)
 
+    def _build_controls(self) -> None:
+        weights = self.weights
         self.only_highlighted = QtWidgets.QCheckBox()
         self.only_highlighted.setObjectName("onlyHighlighted")
         self.only_highlighted.setToolTip(
@@ -67,6 +75,8 @@ class RepairPanel(QtWidgets.QWidget):
         self.report.setTextInteractionFlags(QtCore.Qt.TextInteractionFlag.TextSelectableByMouse)
         self.plot = InfluencePlot(self)
 
+    def _build_layout(self) -> None:
+        buttons = self.buttons
         form = QtWidgets.QGridLayout()
         form.addWidget(self.only_highlighted, 0, 0, 1, 3)
         form.addWidget(buttons["normalize"], 1, 0)
@@ -86,17 +96,14 @@ class RepairPanel(QtWidgets.QWidget):
         layout.addWidget(self.report)
         layout.addWidget(self.plot, stretch=1)
 
+    def _connect_signals(self) -> None:
         self.epsilon.valueChanged.connect(lambda v: self._set("epsilon", float(v)))
         self.max_influences.valueChanged.connect(lambda v: self._set("max_influences", int(v)))
         self.iterations.valueChanged.connect(lambda v: self._set("iterations", int(v)))
         self.scope.currentIndexChanged.connect(lambda i: self._set("all_joints", i == 0))
         self.only_highlighted.toggled.connect(lambda on: self._set("only_highlighted", on))
-        settings.listeners.append(self.show_settings)
-        weights.repaired.connect(self._show_repair)
-        self.show_settings()
-        self.show_highlighted()
-        if weights.last is not None:  # built after a repair (the dock is built when shown)
-            self._show_repair(weights.last)
+        self.weights.settings.listeners.append(self.show_settings)
+        self.weights.repaired.connect(self._show_repair)
 
     def _set(self, name: str, value) -> None:
         if getattr(self.weights.settings, name) != value:

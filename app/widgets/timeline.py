@@ -194,6 +194,18 @@ class Timeline(QtWidgets.QWidget):
     ) -> None:
         super().__init__(parent)
         self.playback = playback
+        self._shown = QtCore.QElapsedTimer()  # since the time was last shown
+        self._refresh = QtCore.QTimer(self)
+        self._refresh.setSingleShot(True)
+        self._build_controls()
+        self._build_layout()
+        self._connect_signals(clock)
+        self._show_clips()
+        self._show_loop(playback.loop)
+        self._show_speed(playback.speed)
+        self._show_playing(playback.playing)
+
+    def _build_controls(self) -> None:
         self.clip_selector = QtWidgets.QComboBox()
         self.clip_selector.setObjectName("clipSelector")
         self.clip_selector.setSizeAdjustPolicy(
@@ -236,6 +248,8 @@ class Timeline(QtWidgets.QWidget):
         self.slider.setFocusPolicy(QtCore.Qt.FocusPolicy.NoFocus)
         self.slider.setToolTip("Scrub; the marks are your keys")
 
+    def _build_layout(self) -> None:
+        """The transport row over the scrubbing slider."""
         row = QtWidgets.QHBoxLayout()
         row.setContentsMargins(0, 0, 0, 0)
         row.addWidget(self.clip_selector)
@@ -257,6 +271,8 @@ class Timeline(QtWidgets.QWidget):
         layout.addLayout(row)
         layout.addLayout(scrub)
 
+    def _connect_signals(self, clock: PlaybackClock) -> None:
+        playback = self.playback
         self.clip_selector.activated.connect(playback.set_active)
         self.back_button.clicked.connect(lambda: playback.step(-1))
         self.forward_button.clicked.connect(lambda: playback.step(1))
@@ -275,14 +291,7 @@ class Timeline(QtWidgets.QWidget):
         playback.loop_changed.connect(self._show_loop)
         playback.speed_changed.connect(self._show_speed)
         clock.fps_changed.connect(self._show_fps)
-        self._shown = QtCore.QElapsedTimer()  # since the time was last shown
-        self._refresh = QtCore.QTimer(self)
-        self._refresh.setSingleShot(True)
         self._refresh.timeout.connect(lambda: self._show_time(self.playback.time))
-        self._show_clips()
-        self._show_loop(playback.loop)
-        self._show_speed(playback.speed)
-        self._show_playing(playback.playing)
 
     def _button(self, icon, tip: str) -> QtWidgets.QToolButton:
         button = QtWidgets.QToolButton()

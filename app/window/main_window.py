@@ -1,22 +1,19 @@
 """The Rigscope main window: joint tree and rotation editor beside the 3D viewport.
 
-The window lays out the widgets, opens rigs and switches the display. It delegates the
-rest: the pose as a document (open, save, the unsaved-changes prompt, the title,
-crash recovery) to ``RigDocument``, undoable edits to ``PoseEditing``, exports to
-``Exports``, and its menus, shortcuts and F1 list to the table in ``actions``.
+The window lays out the widgets and switches the display. It delegates the rest:
+opening rigs to ``RigOpening``, the pose as a document (open, save, the unsaved-changes
+prompt, the title, crash recovery) to ``RigDocument``, undoable edits to ``PoseEditing``,
+exports to ``Exports``, and its menus, shortcuts and F1 list to the table in ``actions``.
 """
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from app.document.document import RigDocument
 from app.document.recovery import Recovery
-from app.model import rig_source
 from app.model.playback import Playback
 from app.model.state import COLORMAPS, DisplayMode, ViewerState
 from app.render.skin_maps import MAP_MODES
@@ -32,16 +29,12 @@ from app.window.clip_editing import ClipEditing
 from app.window.exports import Exports
 from app.window.pose_editing import PoseEditing
 from app.window.preferences import Preferences
+from app.window.rig_opening import RigOpening
 from app.window.skinning_selector import SkinningSelector, VolumeReadout
-from skeleton_core import RigFormatError, load_animations
 
 if TYPE_CHECKING:
     from app.weights.dock import DiagnosticsPanel
 
-RIG_FILTER = (
-    "Rigs (*.skel *.obj *.attach *.gltf *.glb);;6.837 rigs (*.skel *.obj *.attach);;"
-    "glTF (*.gltf *.glb);;All files (*)"
-)
 STATUS_MS = 5000  # how long a status-bar message stays
 
 
@@ -90,6 +83,11 @@ class MainWindow(QtWidgets.QMainWindow):
     export_mesh = _Forward("exports")
     choose_image = _Forward("exports")
     save_image = _Forward("exports")
+    # Opening rigs.
+    choose_rig = _Forward("rigs")
+    open_rig = _Forward("rigs")
+    choose_skin = _Forward("rigs")
+    fill_recent_menu = _Forward("rigs")
 
     def __init__(
         self,
@@ -105,9 +103,23 @@ class MainWindow(QtWidgets.QMainWindow):
         self.preferences = preferences or Preferences()
         self.recovery = recovery or Recovery()
         self._mode_before_weights = DisplayMode.MESH  # where W (D, A) goes back to
+        self._build_parts()
+        self._build_layout()
+        self._connect_signals()
 
+        self.state.set_display_mode(self.preferences.display_mode(DisplayMode.BOTH))
+        self._show_display_mode(self.state.display_mode)
+        self._show_up_axis(self.state.up_axis)
+        self.colormap.setCurrentText(self.preferences.colormap(COLORMAPS[0]))
+        self.resize(1100, 720)
+        self.preferences.restore_window(self)
+        self.setWindowTitle(self.document.title())
+        if open_sample:
+            self.open_rig(SAMPLE_RIG)
+
+    def _build_parts(self) -> None:
+        """The widgets and the parts the work is delegated to (not yet laid out)."""
         self.viewport = Viewport(self.state, self)
-        self.setCentralWidget(self.viewport)
         self.joint_tree = JointTree(self.state)
         self.rotation_editor = RotationEditor(self.state)
         self.display_mode = QtWidgets.QComboBox()
@@ -123,6 +135,9 @@ class MainWindow(QtWidgets.QMainWindow):
         self.pose_editing = PoseEditing(self.state, self.undo_stack, self)
         self.exports = Exports(self.state, self.viewport, self.document, self)
         self.playback = Playback(self.state)
+        self.rigs = RigOpening(
+            self.state, self.document, self.skinning, self.playback, self.preferences, self
+        )
         self.clips = ClipEditing(self.playback, self.document, self)
         self.highlight = VertexOverlay(self.viewport)  # a finding's vertices
         self.weights = WeightEditing(
@@ -130,30 +145,33 @@ class MainWindow(QtWidgets.QMainWindow):
         )
         # Built when first shown: it brings scipy and matplotlib, which start-up need not.
         self._diagnostics: DiagnosticsPanel | None = None
+        self.clock = PlaybackClock(self.playback, lambda: self.viewport.renders, self)
+        self.timeline = Timeline(self.playback, self.clock)
+        self.volume_label = VolumeReadout(self.viewport)
+        self.weights_label = QtWidgets.QLabel()
+
+    def _build_layout(self) -> None:
+        """The viewport in the middle, the docks around it, menus and status bar."""
+        self.setCentralWidget(self.viewport)
         self.diagnostics_dock = QtWidgets.QDockWidget("Diagnostics", self)
         self.diagnostics_dock.setObjectName("diagnosticsDock")
         self.addDockWidget(QtCore.Qt.DockWidgetArea.RightDockWidgetArea, self.diagnostics_dock)
         self.diagnostics_dock.hide()  # until asked for: Weights → Diagnostics
-        self.diagnostics_dock.visibilityChanged.connect(
-            lambda visible: visible and self.diagnostics
-        )
-        self.clock = PlaybackClock(self.playback, lambda: self.viewport.renders, self)
-        self.viewport.frame_drawn.connect(self.clock.frame_drawn)
-        self.timeline = Timeline(self.playback, self.clock)
         self._build_dock()
         self.menu_actions = build_menus(self)
         self.skinning.attach_menu(
             {group: group_actions(self.menu_actions, group) for group in ("skinning", "reference")}
         )
         self._up_axis_actions = group_actions(self.menu_actions, "up_axis")
-        self.state.up_axis_changed.connect(self._show_up_axis)
-        self._show_up_axis(self.state.up_axis)
-        self.volume_label = VolumeReadout(self.viewport)
         self.statusBar().addPermanentWidget(self.volume_label)
-        self.skinning.status_message.connect(self._show_status)
-        self.weights_label = QtWidgets.QLabel()
         self.statusBar().addPermanentWidget(self.weights_label)
 
+    def _connect_signals(self) -> None:
+        self.diagnostics_dock.visibilityChanged.connect(
+            lambda visible: visible and self.diagnostics
+        )
+        self.viewport.frame_drawn.connect(self.clock.frame_drawn)
+        self.state.up_axis_changed.connect(self._show_up_axis)
         self.display_mode.currentIndexChanged.connect(
             lambda i: self.state.set_display_mode(self.display_mode.itemData(i))
         )
@@ -164,22 +182,19 @@ class MainWindow(QtWidgets.QMainWindow):
         self.rotation_editor.editing_finished.connect(self.pose_editing.end_gesture)
         self.rotation_editor.reset_requested.connect(self.pose_editing.reset_joint)
         self.viewport.status_message.connect(self.statusBar().showMessage)
-        self.document.status_message.connect(self._show_status)
-        self.exports.status_message.connect(self._show_status)
-        self.clips.status_message.connect(self._show_status)
-        self.weights.status_message.connect(self._show_status)
+        for part in (
+            self.skinning,
+            self.document,
+            self.rigs,
+            self.exports,
+            self.clips,
+            self.weights,
+        ):
+            part.status_message.connect(self._show_status)
+        self.rigs.opened.connect(self._show_weights_report)
         self.state.weights_changed.connect(self._show_weights_report)
         self.document.title_changed.connect(self.setWindowTitle)
         self.state.display_mode_changed.connect(self._show_display_mode)
-
-        self.state.set_display_mode(self.preferences.display_mode(DisplayMode.BOTH))
-        self._show_display_mode(self.state.display_mode)
-        self.colormap.setCurrentText(self.preferences.colormap(COLORMAPS[0]))
-        self.resize(1100, 720)
-        self.preferences.restore_window(self)
-        self.setWindowTitle(self.document.title())
-        if open_sample:
-            self.open_rig(SAMPLE_RIG)
 
     @property
     def diagnostics(self) -> DiagnosticsPanel:
@@ -245,109 +260,6 @@ class MainWindow(QtWidgets.QMainWindow):
         report = self.state.rig.weights_report()
         self.weights_label.setText(str(report))
         self.weights_label.setStyleSheet("" if report.ok else "color: #e0a030")
-
-    # --- opening rigs --------------------------------------------------------------
-
-    def choose_rig(self) -> None:
-        start = str(self.rig_path.parent) if self.rig_path else ""
-        path, _ = QtWidgets.QFileDialog.getOpenFileName(self, "Open Rig", start, RIG_FILTER)
-        if path:
-            self.open_rig(path)
-
-    def open_rig(self, path: str | os.PathLike, skin: int | None = None) -> bool:
-        """Load and show a rig: a base path or any of a 6.837 rig's three files, or a
-        .gltf / .glb file. ``skin`` picks one of a glTF file's skins by index; left None,
-        a file whose skins bind several skeletons asks: the whole scene or which skin
-        (cancelling keeps the current rig); otherwise the whole scene opens.
-
-        On failure, show why in a message box and keep the current rig unchanged.
-        """
-        try:
-            found = rig_source.skins(path)
-            several = rig_source.asks_for_a_skin(found)
-            if skin is None and several:
-                chosen = self.choose_skin(path, found)
-                if chosen is None:
-                    return False
-                skin = chosen.index  # None: the whole scene
-            elif skin is not None:
-                rig_source.check_skin(path, skin, found)
-            rig = rig_source.load(path, skin)
-        except RigFormatError as error:
-            QtWidgets.QMessageBox.critical(self, "Cannot open rig", str(error))
-            return False
-        except Exception as error:  # never let a traceback reach the user
-            QtWidgets.QMessageBox.critical(
-                self, "Cannot open rig", f"{path}: unexpected error: {error}"
-            )
-            return False
-        # Asked only now: a file that fails to load loses nothing.
-        if not self.document.maybe_keep_changes():
-            return False
-        self.skinning.prepare_rig(rig)  # e.g. CoR's precompute, under a progress dialog
-        state = self.state
-        previous = (state.rig, state.pose.copy(), state.selected_joint, state.up_axis)
-        try:
-            state.set_up_axis(self.preferences.up_axis(path))
-            state.set_rig(rig)
-        except Exception as error:  # e.g. the scene could not be built: put back what was
-            if previous[0] is not None:
-                state.set_up_axis(previous[3])
-                state.set_rig(previous[0])
-                state.set_pose(previous[1])
-                state.select_joint(previous[2])
-            QtWidgets.QMessageBox.critical(self, "Cannot show rig", f"{path}: {error}")
-            return False
-        # The skin is part of the document's name only where the file has several (the
-        # whole scene is None), so a one-skin file is one document however it was opened.
-        self.document.begin(Path(path), skin if len(rig_source.file_skins(found)) > 1 else None)
-        self.preferences.add_recent_model(str(path))
-        self._show_weights_report()
-        opened = f"Opened {rig.name}: {rig.num_joints} joints, {rig.num_vertices} vertices"
-        self._show_status(f"{opened}{self._load_animations(path, rig)}")
-        self.document.offer_recovery()
-        return True
-
-    def _load_animations(self, path: str | os.PathLike, rig) -> str:
-        """Put a glTF rig's animations in the clip selector; what to add to the status
-        line (a bad animation is reported there and the rig stays open)."""
-        if not rig_source.is_gltf(path):
-            return ""
-        try:
-            clips = load_animations(path, rig)
-            self.playback.set_file_clips(clips)
-        except (RigFormatError, ValueError) as error:
-            return f"; animations not read: {error}"
-        except Exception as error:  # never let a traceback reach the user
-            return f"; animations not read: {path}: unexpected error: {error}"
-        if not clips:
-            return ""
-        return f"; {len(clips)} animation{'s' if len(clips) != 1 else ''}"
-
-    def choose_skin(self, path: str | os.PathLike, found: list):
-        """Ask what of a file to open: the whole scene or one of its skins. The chosen
-        ``GltfSkin`` (index None: the whole scene), or None if cancelled."""
-        labels = rig_source.skin_labels(found)
-        count = len(rig_source.file_skins(found))
-        text, ok = QtWidgets.QInputDialog.getItem(
-            self,
-            "Choose a skin",
-            f"{Path(path).name} holds {count} skins. Open the whole scene or one skin?",
-            labels,
-            rig_source.default_skin(found),
-            False,
-        )
-        if not ok or text not in labels:
-            return None
-        return found[labels.index(text)]
-
-    def fill_recent_menu(self, menu: QtWidgets.QMenu) -> None:
-        """File → Open Recent, filled as it opens."""
-        menu.clear()
-        for path in self.preferences.recent_models():
-            menu.addAction(path, lambda p=path: self.open_rig(p))
-        if menu.isEmpty():
-            menu.addAction("(none)").setEnabled(False)
 
     # --- selection and display -------------------------------------------------------
 

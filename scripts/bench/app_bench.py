@@ -136,7 +136,6 @@ def measure_window() -> list[Row]:
     from app.document.recovery import Recovery
     from app.window.main_window import MainWindow
 
-    found = []
     app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([])
     recovery = Recovery(Path(tempfile.mkdtemp(prefix="rigscope-bench-")) / "recovery")
     window = MainWindow(open_sample=False, recovery=recovery)
@@ -144,15 +143,26 @@ def measure_window() -> list[Row]:
     window.resize(*WINDOW_SIZE)
     window.show()
     app.processEvents()
-    viewport = window.viewport
-    width, height = viewport.plotter.width(), viewport.plotter.height()
+    found = pose_edit_rows(app, window)
+    found.append(burst_row(app, window))
+    found.append(playback_row(app, window))
+    window.close()
+    recovery.close()
+    return found
 
+
+def pose_edit_rows(app, window) -> list[Row]:
+    """The app and draw times of one joint's edit, on the bench rig (as read and as
+    our own .glb read back) and on the big rig."""
+    viewport = window.viewport
+    size = (viewport.plotter.width(), viewport.plotter.height())
     model1, big = load_rig(models_dir() / MODEL), big_rig()
     # The same rig as a glTF file of our exporter, read back: glTF rest TRS and IBMs.
     gltf_path = Path(tempfile.mkdtemp(prefix="rigscope-bench-")) / f"{MODEL}.glb"
     write_glb(gltf_path, model1)
     model1_gltf = load_rig(gltf_path)
     first_child = 1  # the pelvis-like joint: in both rigs it moves nearly every vertex
+    found = []
     for label, rig, joint, target_ms, draw in (
         (f"{MODEL}, a hip", model1, 8, 2.0, True),
         (f"{MODEL} as .glb (glTF rest TRS and IBMs), a hip", model1_gltf, 8, 2.0, False),
@@ -168,43 +178,55 @@ def measure_window() -> list[Row]:
         if window.state.rig is not rig:
             window.state.set_rig(rig)
             viewport.render_now()
-        angles = iter(np.linspace(-1.0, 1.0, 10_000))
-        repeats = 40 if rig.num_vertices < 100_000 else 8
+        found += edit_rows(window, label, joint, target_ms, draw, size)
+        app.processEvents()
+    return found
 
-        def edit(joint=joint, angles=angles):
-            window.state.set_rotation(joint, np.array([next(angles), 0.3, -0.2]))
 
-        def edit_and_draw(edit=edit):
-            edit()
-            viewport.render_now()
+def edit_rows(window, label: str, joint: int, target_ms: float, draw: bool, size) -> list[Row]:
+    """Editing ``joint`` of the rig shown: its app time, and its draw time if ``draw``."""
+    viewport, rig = window.viewport, window.state.rig
+    angles = iter(np.linspace(-1.0, 1.0, 10_000))
+    repeats = 40 if rig.num_vertices < 100_000 else 8
 
-        edit()  # the first edit of a joint finds the vertices it moves; time the next ones
+    def edit():
+        window.state.set_rotation(joint, np.array([next(angles), 0.3, -0.2]))
+
+    def edit_and_draw():
+        edit()
         viewport.render_now()
-        app_time = median_times({"edit": edit}, repeats, warmup=0)["edit"]
-        moved = rig.skin_weights.rows_using(subtree_mask(rig, joint)).mean()
+
+    edit()  # the first edit of a joint finds the vertices it moves; time the next ones
+    viewport.render_now()
+    app_time = median_times({"edit": edit}, repeats, warmup=0)["edit"]
+    moved = rig.skin_weights.rows_using(subtree_mask(rig, joint)).mean()
+    found = [
+        Row(
+            SECTION,
+            f"pose edit, {label}: app time (FK, skin, normals, "
+            "joints, bones into the VTK arrays; no draw)",
+            app_time,
+            target=f"≤ {target_ms:g} ms",
+            passed=app_time <= target_ms / 1e3,
+            note=f"state.set_rotation through the window; {moved:.0%} of vertices move",
+        )
+    ]
+    if draw:
+        total = median_times({"draw": edit_and_draw}, max(4, repeats // 4), warmup=0)["draw"]
         found.append(
             Row(
                 SECTION,
-                f"pose edit, {label}: app time (FK, skin, normals, "
-                "joints, bones into the VTK arrays; no draw)",
-                app_time,
-                target=f"≤ {target_ms:g} ms",
-                passed=app_time <= target_ms / 1e3,
-                note=f"state.set_rotation through the window; {moved:.0%} of vertices move",
+                f"pose edit, {label}: draw time (one frame, {size[0]}x{size[1]}, software GL)",
+                max(total - app_time, 0.0),
+                note="render_now() after an edit, minus the app time",
             )
         )
-        if draw:
-            total = median_times({"draw": edit_and_draw}, max(4, repeats // 4), warmup=0)["draw"]
-            found.append(
-                Row(
-                    SECTION,
-                    f"pose edit, {label}: draw time (one frame, {width}x{height}, software GL)",
-                    max(total - app_time, 0.0),
-                    note="render_now() after an edit, minus the app time",
-                )
-            )
-        app.processEvents()
+    return found
 
+
+def burst_row(app, window) -> Row:
+    """How many frames a burst of spin-box edits draws: a few, coalesced, not one each."""
+    viewport = window.viewport
     window.state.set_rig(load_rig(models_dir() / MODEL))
     viewport.render_now()
     window.select_joint(13)
@@ -215,21 +237,15 @@ def measure_window() -> list[Row]:
     app.processEvents()
     app.processEvents()
     frames = viewport.renders - before
-    found.append(
-        Row(
-            SECTION,
-            "burst of 100 spin-box setValue calls: frames drawn",
-            None,
-            str(frames),
-            target="a few, not 100",
-            passed=frames <= 3,
-            note=f"{frames} frame(s); the mesh ends at the last value",
-        )
+    return Row(
+        SECTION,
+        "burst of 100 spin-box setValue calls: frames drawn",
+        None,
+        str(frames),
+        target="a few, not 100",
+        passed=frames <= 3,
+        note=f"{frames} frame(s); the mesh ends at the last value",
     )
-    found.append(playback_row(app, window))
-    window.close()
-    recovery.close()
-    return found
 
 
 PLAY_SECONDS = 0.5  # one stretch of each kind...

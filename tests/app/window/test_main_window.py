@@ -498,7 +498,7 @@ def test_the_window_is_not_blank(make_window, models_dir, shot):
 
 
 def test_the_open_dialog_offers_gltf_files():
-    from app.window.main_window import RIG_FILTER
+    from app.window.rig_opening import RIG_FILTER
 
     filters = RIG_FILTER.split(";;")
     assert filters[0] == "Rigs (*.skel *.obj *.attach *.gltf *.glb)"
