@@ -1,4 +1,5 @@
-"""Hypothesis strategies for general rigs: shuffled trees with rest TRS and affine IBMs."""
+"""Hypothesis strategies for general rigs: shuffled trees with rest TRS and affine IBMs,
+and random skinning cases on them with their reference matrices."""
 
 from __future__ import annotations
 
@@ -6,9 +7,10 @@ import math
 
 import numpy as np
 import reference as ref
+import scipy.sparse
 from hypothesis import strategies as st
 
-from skeleton_core import Skeleton
+from skeleton_core import Mesh, Rig, Skeleton
 
 
 def unit_quaternions(count: int):
@@ -81,3 +83,42 @@ def shuffled_trees(draw, min_joints: int = 1, max_joints: int = 12):
         draw(st.lists(st.tuples(angle, angle, angle), min_size=count, max_size=count))
     )
     return offsets.reshape(count, 3), parents, angles.reshape(count, 3)
+
+
+def random_weights(rng, count: int, joints: int, most: int) -> np.ndarray:
+    """(count, joints) float32-exact weights, 1..most influences per vertex, unnormalised;
+    vertex 0 has none."""
+    weights = np.zeros((count, joints))
+    for i in range(1, count):
+        chosen = rng.choice(joints, rng.integers(1, min(most, joints) + 1), replace=False)
+        weights[i, chosen] = rng.uniform(0.05, 1.5, len(chosen))
+    return weights.astype(np.float32).astype(np.float64)
+
+
+def random_case(tree: dict, most: int, rigid: bool, affine: bool, faces: int = 0):
+    """(rig, vertices, weights, skinning matrices from the reference FK) for a general tree:
+    with ``rigid``, no rest scales and default IBMs (every M_j a rotation and translation);
+    else the tree's scales and, with ``affine``, sheared and scaled IBMs."""
+    rng = np.random.default_rng(tree["seed"])
+    count = len(tree["parents"])
+    scales = np.ones((count, 3)) if rigid else tree["rest_scales"]
+    skeleton = general_skeleton({**tree, "rest_scales": scales})
+    vertices = rng.uniform(-2, 2, size=(30, 3)).astype(np.float32).astype(np.float64)
+    weights = random_weights(rng, len(vertices), count, most)
+    triangles = rng.integers(0, len(vertices), size=(faces, 3))
+    rest_world = ref.trs_world_transforms(
+        tree["offsets"],
+        [ref.quaternion_rotation(q) for q in tree["rest_rotations"]],
+        scales,
+        tree["parents"],
+    )
+    ibms = random_affine(rng, count) if affine else np.linalg.inv(rest_world)
+    rig = Rig(
+        skeleton,
+        Mesh(vertices, triangles),
+        scipy.sparse.csr_array(weights),
+        inverse_bind_matrices=ibms if affine else None,
+    )
+    rotations = ref.euler_pose_rotations(tree["rest_rotations"], tree["angles"])
+    world = ref.trs_world_transforms(tree["offsets"], rotations, scales, tree["parents"])
+    return rig, vertices, weights, [w @ b for w, b in zip(world, ibms, strict=True)]

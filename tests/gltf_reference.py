@@ -21,6 +21,7 @@ FORMATS = {5120: "b", 5121: "B", 5122: "h", 5123: "H", 5125: "I", 5126: "f"}
 SIZES = {5120: 1, 5121: 1, 5122: 2, 5123: 2, 5125: 4, 5126: 4}
 COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
 DIVISORS = {5120: 127.0, 5121: 255.0, 5122: 32767.0, 5123: 65535.0}
+FLOAT, UBYTE, USHORT = 5126, 5121, 5123  # the componentType codes the small files use
 
 
 def load(path: Path) -> tuple[dict, list[bytes]]:
@@ -279,6 +280,76 @@ def chain_document(builder: Builder, joints: int = 3, carrier: bool = False) -> 
     return builder.doc
 
 
+def strip_mesh(builder: Builder, **position_options) -> dict:
+    """A 2-wide ribbon of 8 vertices up the y axis, weighted between joints 0..2."""
+    y = np.repeat(np.arange(4.0), 2)
+    positions = np.column_stack([np.tile([-0.5, 0.5], 4), y, np.zeros(8)])
+    weights = np.zeros((8, 4))
+    weights[:, 0] = np.clip(1 - y / 2, 0, 1)
+    weights[:, 1] = 1 - weights[:, 0]
+    joints = np.tile([0, 1, 2, 0], (8, 1))
+    joints[y >= 2, :2] = [1, 2]
+    weights[y >= 2, :2] = np.column_stack([1 - (y[y >= 2] - 2) / 2, (y[y >= 2] - 2) / 2])
+    faces = np.array([[0, 1, 3], [0, 3, 2], [2, 3, 5], [2, 5, 4], [4, 5, 7], [4, 7, 6]])
+    attributes = {
+        "POSITION": builder.accessor(positions, FLOAT, "VEC3", **position_options),
+        "JOINTS_0": builder.accessor(joints, UBYTE, "VEC4"),
+        "WEIGHTS_0": builder.accessor(weights, FLOAT, "VEC4"),
+    }
+    indices = builder.accessor(faces.ravel(), USHORT, "SCALAR")
+    builder.doc["meshes"] = [
+        {"name": "ribbon", "primitives": [{"attributes": attributes, "indices": indices}]}
+    ]
+    return builder.doc
+
+
+def write(tmp_path: Path, builder: Builder, name: str = "rig.gltf", glb: bool = False) -> Path:
+    """``builder``'s file written as ``tmp_path / name`` (binary with ``glb``)."""
+    return builder.write(tmp_path / name, glb=glb)
+
+
+def morph_file(tmp_path, interpolation: str, second_primitive: bool = False):
+    """The ribbon with two morph targets (default weights 0.25, 0) and a clip whose
+    ``weights`` channel drives them, beside a rotation of joint 1."""
+    builder = Builder()
+    doc = chain_document(builder, joints=3)
+    strip_mesh(builder)
+    rng = np.random.default_rng(3)
+    primitive = doc["meshes"][0]["primitives"][0]
+    deltas = rng.normal(scale=0.2, size=(2, 8, 3))
+    primitive["targets"] = [{"POSITION": builder.accessor(delta, 5126, "VEC3")} for delta in deltas]
+    doc["meshes"][0]["weights"] = [0.25, 0.0]
+    if second_primitive:  # a second primitive whose first target moves nothing
+        other = json.loads(json.dumps(primitive))
+        other["targets"] = [{}, {"POSITION": builder.accessor(deltas[0], 5126, "VEC3")}]
+        doc["meshes"][0]["primitives"].append(other)
+    times = np.array([0.0, 0.5, 1.5])
+    per_key = 3 if interpolation == "CUBICSPLINE" else 1
+    weights = rng.uniform(-0.5, 1.5, size=(len(times), per_key, 2))
+    half_turn = [0.0, 0.0, math.sin(math.pi / 6), math.cos(math.pi / 6)]
+    doc["animations"] = [
+        {
+            "name": "breathe",
+            "samplers": [
+                {
+                    "input": builder.accessor(times, 5126, "SCALAR"),
+                    "output": builder.accessor(weights.reshape(-1), 5126, "SCALAR"),
+                    "interpolation": interpolation,
+                },
+                {
+                    "input": builder.accessor([0.0, 1.5], 5126, "SCALAR"),
+                    "output": builder.accessor([[0, 0, 0, 1.0], half_turn], 5126, "VEC4"),
+                },
+            ],
+            "channels": [
+                {"sampler": 0, "target": {"node": 0, "path": "weights"}},
+                {"sampler": 1, "target": {"node": 2, "path": "rotation"}},
+            ],
+        }
+    ]
+    return write(tmp_path, builder), times, weights.astype(np.float32).astype(np.float64)
+
+
 # --- the whole scene ----------------------------------------------------------------
 
 
@@ -435,3 +506,21 @@ def _slerp(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
     if math.sin(angle) < 1e-9:  # the same rotation
         return a
     return (math.sin((1 - s) * angle) * a + math.sin(s * angle) * b) / math.sin(angle)
+
+
+def hermite(times, keys, t):
+    """Spec Appendix A, one value at a time: keys (K, 3, W) of (in, value, out)."""
+    if t <= times[0]:
+        return keys[0, 1]
+    if t >= times[-1]:
+        return keys[-1, 1]
+    k = max(i for i in range(len(times)) if times[i] <= t)
+    k = min(k, len(times) - 2)
+    td = times[k + 1] - times[k]
+    s = (t - times[k]) / td
+    return (
+        (2 * s**3 - 3 * s**2 + 1) * keys[k, 1]
+        + td * (s**3 - 2 * s**2 + s) * keys[k, 2]
+        + (-2 * s**3 + 3 * s**2) * keys[k + 1, 1]
+        + td * (s**3 - s**2) * keys[k + 1, 0]
+    )

@@ -1,15 +1,17 @@
-"""A small strip rig with clean weights for the weight tools' tests, faults to plant in
-it, and plain references of the diagnostics and repairs, written from their definitions
-(per-vertex and per-edge Python loops; nothing here imports skeleton_core.weights)."""
+"""A small strip rig with clean weights for the weight tools' tests (and its 6.837 files),
+faults to plant in it, and plain references of the diagnostics and repairs, written from
+their definitions (per-vertex and per-edge Python loops; nothing here imports
+skeleton_core.weights)."""
 
 from __future__ import annotations
 
 import math
 from collections import deque
+from pathlib import Path
 
 import numpy as np
 
-from skeleton_core import Mesh, Rig, Skeleton
+from skeleton_core import Mesh, Rig, Skeleton, write_attach, write_obj, write_skel
 from skeleton_core.model.mesh import MeshPart
 
 COLUMNS, ROWS = 4, 12  # vertex (row r, column c) sits at (c, r, 0)
@@ -56,6 +58,16 @@ def strip_rig(weights: np.ndarray | None = None) -> Rig:
     if weights is None:
         weights = clean_weights()
     return Rig(skeleton, Mesh(vertices, faces), weights, name="Strip")
+
+
+def write_rig(folder: Path, rig, name: str = "Strip") -> Path:
+    """``rig`` as a 6.837 rig's three files in ``folder``; its base path."""
+    folder.mkdir(parents=True, exist_ok=True)
+    base = folder / name
+    write_skel(f"{base}.skel", rig.skeleton)
+    write_obj(f"{base}.obj", rig.mesh)
+    write_attach(f"{base}.attach", rig)
+    return base
 
 
 def clean_weights() -> np.ndarray:

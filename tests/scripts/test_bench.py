@@ -3,35 +3,24 @@ Rig.skin computes."""
 
 from __future__ import annotations
 
-import importlib
 import json
 import os
 import re
 import subprocess
 import sys
 from pathlib import Path
-from types import ModuleType
 
 import gltf_reference as gref
 import numpy as np
 import pytest
 import scipy.sparse
+from bench_scripts import BENCH_DIR, PROJECT_ROOT, bench_module
 
 from skeleton_core import Skeleton, load_rig
 
-PROJECT_ROOT = Path(__file__).resolve().parents[2]
-BENCH_DIR = PROJECT_ROOT / "scripts" / "bench"
 RUN = BENCH_DIR / "run.py"
 SECTIONS = ("(a) Model1 pose", "(b) synthetic", "(c) load Model1", "(d) start-up", "(e) app")
 GUI_MODULES = ("PySide6", "PyQt5", "PyQt6", "vtk", "vtkmodules", "pyvista", "pyvistaqt", "app")
-
-
-def bench_module(name: str) -> ModuleType:
-    """A module of scripts/bench, a folder of scripts (not a package) that import each other
-    by their bare names, as ``python scripts/bench/run.py`` runs them."""
-    if str(BENCH_DIR) not in sys.path:
-        sys.path.insert(0, str(BENCH_DIR))
-    return importlib.import_module(name)
 
 
 common = bench_module("common")

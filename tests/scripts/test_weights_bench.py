@@ -4,7 +4,7 @@ falloffs, normalised, with a Model1-like number of influences and no faults but 
 from __future__ import annotations
 
 import numpy as np
-from test_bench import bench_module
+from bench_scripts import bench_module
 
 from skeleton_core.weights import diagnose, influences_per_vertex
 

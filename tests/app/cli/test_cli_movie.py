@@ -329,7 +329,7 @@ def test_export_glb_carries_the_clip(capsys, models_dir, keys, model1, tmp_path)
 
 
 def test_exported_frames_carry_the_clips_morph_weights(capsys, tmp_path):
-    from test_gltf_animation import morph_file
+    from gltf_reference import morph_file
 
     path, _, _ = morph_file(tmp_path, "LINEAR")
     out = tmp_path / "frames"

@@ -16,10 +16,11 @@ from weight_rigs import (
     unity_character,
     vertex,
     whole_scene_rig,
+    write_rig,
 )
 
 from app.cli.main import main
-from skeleton_core import load_rig, write_attach, write_glb, write_obj, write_skel
+from skeleton_core import load_rig, write_glb
 from skeleton_core.weights import clean, diagnose, limit_total, normalize, smooth
 
 # Model1 skinned with its weights after --clean 1e-3 --limit 4 --normalize, against its
@@ -32,16 +33,6 @@ from skeleton_core.weights import clean, diagnose, limit_total, normalize, smoot
 MAX_SKIN_DISTANCE = 0.04
 MEAN_SKIN_DISTANCE = 1e-3
 POSE_RANGE = 0.5
-
-
-def write_rig(folder: Path, rig, name: str = "Strip") -> Path:
-    """``rig`` as a 6.837 rig's three files in ``folder``; its base path."""
-    folder.mkdir(parents=True, exist_ok=True)
-    base = folder / name
-    write_skel(f"{base}.skel", rig.skeleton)
-    write_obj(f"{base}.obj", rig.mesh)
-    write_attach(f"{base}.attach", rig)
-    return base
 
 
 def with_attach(models_dir: Path, attach: Path, folder: Path) -> Path:

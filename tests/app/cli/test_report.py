@@ -450,8 +450,8 @@ def test_a_difference_movie_compares_with_lbs(capsys, models_dir, bend_clip, tmp
 
 
 def test_a_clips_morph_weights_are_in_its_report(tmp_path):
-    from test_distortion import loop_area_change
-    from test_gltf_animation import morph_file
+    from distortion_reference import loop_area_change
+    from gltf_reference import morph_file
 
     from app.cli import report
     from app.model.state import clip_frame

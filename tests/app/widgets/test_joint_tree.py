@@ -7,10 +7,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from exporter_fixtures import rigid_parts, threejs_skins
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from app.model.state import ViewerState
-from app.widgets.joint_tree import JointTree
+from app.widgets.joint_tree import BINDING_TIP, NOT_A_JOINT_TIP, RIGID_PART_TIP, JointTree
 from skeleton_core import Rig, load_rig
 
 Qt = QtCore.Qt
@@ -308,3 +309,27 @@ def test_the_filter_holds_when_another_rig_opens_and_arrows_walk_the_shown_rows(
     assert len(matches) == 9  # joint 1 and joints 10..17
     expected = {a for j in matches for a in _ancestors_and_self(model1.skeleton, j)}
     assert set(tree.matching_joints()) == expected
+
+
+# --- what a greyed node carries (glTF files) ------------------------------------------
+
+
+def test_the_joint_tree_says_what_each_greyed_node_carries(qtbot, tmp_path):
+    state = ViewerState()
+    tree = JointTree(state)
+    qtbot.addWidget(tree)
+    expected = {}
+    for path in (rigid_parts(tmp_path / "robot.glb"), threejs_skins(tmp_path / "j.glb", 3, True)):
+        rig = load_rig(path)
+        state.set_rig(rig)
+        items = {}
+        stack = [tree.topLevelItem(k) for k in range(tree.topLevelItemCount())]
+        while stack:
+            item = stack.pop()
+            items[item.text(0)] = item.toolTip(0)
+            stack += [item.child(k) for k in range(item.childCount())]
+        expected.update({name: items[name] for name in items})
+    assert RIGID_PART_TIP in expected["Head"] and RIGID_PART_TIP in expected["Pedestal"]
+    assert NOT_A_JOINT_TIP in expected["Armature"] and NOT_A_JOINT_TIP in expected["scene"]
+    assert BINDING_TIP in expected["j1 (skin 2)"]
+    assert RIGID_PART_TIP not in expected["j0"] and NOT_A_JOINT_TIP not in expected["j0"]

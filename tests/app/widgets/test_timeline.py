@@ -431,7 +431,7 @@ def test_closing_the_window_while_playing_stops_the_clock(qtbot, make_window, gl
 
 @pytest.mark.parametrize("mode", [DisplayMode.MESH, DisplayMode.DIFFERENCE])
 def test_a_clip_s_morph_weights_move_the_skin_on_screen(make_window, tmp_path, mode):
-    from test_gltf_animation import morph_file
+    from gltf_reference import morph_file
 
     path, _, _ = morph_file(tmp_path, "CUBICSPLINE")
     window = make_window(path)

@@ -12,9 +12,8 @@ import os
 import gltf_reference as gref
 import numpy as np
 import pytest
-from test_gltf_format import strip_mesh
-from test_lint import write_rig
-from weight_rigs import strip_rig
+from gltf_reference import strip_mesh
+from weight_rigs import strip_rig, write_rig
 
 from app.cli.main import main
 from skeleton_core import RigFormatError, load_animations, load_rig, read_clip, read_pose

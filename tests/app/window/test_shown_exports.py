@@ -13,7 +13,7 @@ import gltf_reference as gref
 import numpy as np
 import pytest
 import pyvista as pv
-from test_gltf_format import strip_mesh, write
+from gltf_reference import strip_mesh, write
 
 from app.cli import report
 from app.model.state import DisplayMode, ShownPose

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from gltf_reference import hermite
 from hypothesis import given
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation, Slerp
@@ -11,24 +12,6 @@ from scipy.spatial.transform import Rotation, Slerp
 from skeleton_core import Clip, Track
 
 REST = (np.zeros((3, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (3, 1)), np.ones((3, 3)))
-
-
-def hermite(times, keys, t):
-    """Spec Appendix A, one value at a time: keys (K, 3, W) of (in, value, out)."""
-    if t <= times[0]:
-        return keys[0, 1]
-    if t >= times[-1]:
-        return keys[-1, 1]
-    k = max(i for i in range(len(times)) if times[i] <= t)
-    k = min(k, len(times) - 2)
-    td = times[k + 1] - times[k]
-    s = (t - times[k]) / td
-    return (
-        (2 * s**3 - 3 * s**2 + 1) * keys[k, 1]
-        + td * (s**3 - 2 * s**2 + s) * keys[k, 2]
-        + (-2 * s**3 + 3 * s**2) * keys[k + 1, 1]
-        + td * (s**3 - s**2) * keys[k + 1, 0]
-    )
 
 
 def random_times(rng, count):

@@ -6,19 +6,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import reference as ref
-from general_rigs import general_trees
+from general_rigs import general_trees, random_case
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_dqs import (
+from tube_rigs import (
     BEND,
     RADIUS,
+    RIGS,
     TWIST,
     cylinder_rig,
     enclosed_volume,
     middle_ring_radii,
-    random_case,
 )
-from test_posed_mesh import RIGS
 
 from skeleton_core import Mesh, Rig, Skeleton, load_rig
 from skeleton_core.deform import centres

@@ -8,56 +8,25 @@ import math
 import numpy as np
 import pytest
 import reference as ref
-import scipy.sparse
-from general_rigs import general_skeleton, general_trees, random_affine
+from general_rigs import general_trees, random_case
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_posed_mesh import RIGS
+from tube_rigs import (
+    AROUND,
+    BEND,
+    RADIUS,
+    RIGS,
+    TWIST,
+    cylinder_rig,
+    enclosed_volume,
+    middle_ring_radii,
+)
 
 from skeleton_core import Influences, Mesh, Rig, Skeleton, load_rig
 from skeleton_core.deform.rigid_parts import joint_dual_quaternions
 from skeleton_core.deform.skin_weights import FIXED_WIDTH
 
-# --- random rigs ---------------------------------------------------------------------
-
-
-def random_weights(rng, count: int, joints: int, most: int) -> np.ndarray:
-    """(count, joints) float32-exact weights, 1..most influences per vertex, unnormalised;
-    vertex 0 has none."""
-    weights = np.zeros((count, joints))
-    for i in range(1, count):
-        chosen = rng.choice(joints, rng.integers(1, min(most, joints) + 1), replace=False)
-        weights[i, chosen] = rng.uniform(0.05, 1.5, len(chosen))
-    return weights.astype(np.float32).astype(np.float64)
-
-
-def random_case(tree: dict, most: int, rigid: bool, affine: bool, faces: int = 0):
-    """(rig, vertices, weights, skinning matrices from the reference FK) for a general tree:
-    with ``rigid``, no rest scales and default IBMs (every M_j a rotation and translation);
-    else the tree's scales and, with ``affine``, sheared and scaled IBMs."""
-    rng = np.random.default_rng(tree["seed"])
-    count = len(tree["parents"])
-    scales = np.ones((count, 3)) if rigid else tree["rest_scales"]
-    skeleton = general_skeleton({**tree, "rest_scales": scales})
-    vertices = rng.uniform(-2, 2, size=(30, 3)).astype(np.float32).astype(np.float64)
-    weights = random_weights(rng, len(vertices), count, most)
-    triangles = rng.integers(0, len(vertices), size=(faces, 3))
-    rest_world = ref.trs_world_transforms(
-        tree["offsets"],
-        [ref.quaternion_rotation(q) for q in tree["rest_rotations"]],
-        scales,
-        tree["parents"],
-    )
-    ibms = random_affine(rng, count) if affine else np.linalg.inv(rest_world)
-    rig = Rig(
-        skeleton,
-        Mesh(vertices, triangles),
-        scipy.sparse.csr_array(weights),
-        inverse_bind_matrices=ibms if affine else None,
-    )
-    rotations = ref.euler_pose_rotations(tree["rest_rotations"], tree["angles"])
-    world = ref.trs_world_transforms(tree["offsets"], rotations, scales, tree["parents"])
-    return rig, vertices, weights, [w @ b for w, b in zip(world, ibms, strict=True)]
+# --- random rigs (general_rigs.random_case) --------------------------------------------
 
 
 def layout_of(most: int) -> str:
@@ -198,55 +167,7 @@ def test_model1_matches_the_reference(models_dir):
     assert np.abs(got - rig.skin(angles)[picks]).max() > 1e-3  # not LBS
 
 
-# --- the canonical cylinder ---------------------------------------------------------
-
-RADIUS = 0.25
-AROUND = 32
-RINGS = 41  # rings at x = 0, 0.05, ..., 2: ring 20 is the middle, x = 1
-
-
-def cylinder_rig(blend: tuple[float, float] = (0.6, 1.4)) -> Rig:
-    """A closed tube along x from 0 to 2 (RINGS rings of AROUND vertices, a centre vertex
-    closing each end, faces outward), joint 0 at the origin and joint 1 at x = 1; joint
-    1's weight ramps from 0 to 1 over x in ``blend``, joint 0 has the rest."""
-    x = np.linspace(0.0, 2.0, RINGS)
-    theta = 2 * np.pi * np.arange(AROUND) / AROUND
-    ring = np.stack([np.zeros(AROUND), RADIUS * np.cos(theta), RADIUS * np.sin(theta)], axis=1)
-    rings = (ring + np.array([xr, 0.0, 0.0]) for xr in x)
-    vertices = np.concatenate([*rings, [[0.0, 0.0, 0.0], [2.0, 0.0, 0.0]]])
-
-    def v(r: int, k: int) -> int:
-        return r * AROUND + k % AROUND
-
-    faces = []
-    for r in range(RINGS - 1):
-        for k in range(AROUND):
-            faces += [
-                (v(r, k), v(r, k + 1), v(r + 1, k + 1)),
-                (v(r, k), v(r + 1, k + 1), v(r + 1, k)),
-            ]
-    first, last = RINGS * AROUND, RINGS * AROUND + 1
-    for k in range(AROUND):
-        faces += [(first, v(0, k + 1), v(0, k)), (last, v(RINGS - 1, k), v(RINGS - 1, k + 1))]
-    share = np.clip((vertices[:, 0] - blend[0]) / (blend[1] - blend[0]), 0.0, 1.0)
-    skeleton = Skeleton([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]], [-1, 0])
-    return Rig(skeleton, Mesh(vertices, np.array(faces)), np.stack([1 - share, share], axis=1))
-
-
-def enclosed_volume(points: np.ndarray, faces: np.ndarray) -> float:
-    """V = 1/6 sum p_a . (p_b x p_c) over the outward faces (the divergence theorem)."""
-    p = np.asarray(points, dtype=np.float64)[faces]
-    return float(np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])).sum() / 6.0)
-
-
-def middle_ring_radii(points: np.ndarray) -> np.ndarray:
-    """Distances from the x axis of ring 20's vertices (x = 1, weights half and half)."""
-    ring = points[20 * AROUND : 21 * AROUND]
-    return np.hypot(ring[:, 1], ring[:, 2])
-
-
-TWIST = np.array([[0.0, 0.0, 0.0], [math.pi, 0.0, 0.0]])  # joint 1 turned 180 about x
-BEND = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, math.pi / 2]])  # joint 1 bent 90 about z
+# --- the canonical cylinder (tube_rigs.cylinder_rig) ---------------------------------
 
 
 def test_the_cylinder_is_closed_and_outward():

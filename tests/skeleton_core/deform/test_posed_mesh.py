@@ -7,8 +7,9 @@ import pytest
 import scipy.sparse
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from tube_rigs import RIGS
 
-from skeleton_core import Mesh, PosedMesh, Rig, Skeleton, VertexNormals, load_rig
+from skeleton_core import PosedMesh, Rig, VertexNormals, load_rig
 
 
 def _buffers(rig: Rig) -> tuple[np.ndarray, np.ndarray]:
@@ -22,31 +23,6 @@ def _reference(rig: Rig, pose: np.ndarray, method: str = "lbs") -> tuple[np.ndar
     """A full, fresh skin and normals: what every incremental update must reproduce."""
     points = rig.skin(pose, method=method)
     return points, VertexNormals(rig.mesh.faces, rig.num_vertices).compute(points)
-
-
-def _chain_rig(num_joints: int = 12, side: int = 24, influences: int = 4) -> Rig:
-    """A tube around a joint chain with ``influences`` joints per vertex (both layouts)."""
-    around, along = np.meshgrid(
-        np.linspace(0, 2 * np.pi, side, endpoint=False), np.linspace(0, 1, side)
-    )
-    vertices = np.stack([0.1 * np.cos(around), along, 0.1 * np.sin(around)], -1).reshape(-1, 3)
-    i, j = np.meshgrid(np.arange(side - 1), np.arange(side), indexing="ij")
-    a, b = (i * side + j).ravel(), (i * side + (j + 1) % side).ravel()
-    faces = np.stack([np.stack([a, a + side, b], 1), np.stack([b, a + side, b + side], 1)], 1)
-    offsets = np.zeros((num_joints, 3))
-    offsets[1:, 1] = 1.0 / (num_joints - 1)
-    skeleton = Skeleton(offsets, np.arange(num_joints) - 1)
-    nearest = np.clip((vertices[:, 1] * (num_joints - 1)).astype(int), 1, num_joints - influences)
-    columns = nearest[:, None] + np.arange(influences)[None, :]
-    values = np.random.default_rng(5).random((len(vertices), influences)) + 0.1
-    rows = np.repeat(np.arange(len(vertices)), influences)
-    weights = scipy.sparse.csr_array(
-        (values.ravel(), (rows, columns.ravel())), shape=(len(vertices), num_joints)
-    )
-    return Rig(skeleton, Mesh(vertices, faces.reshape(-1, 3)), weights)
-
-
-RIGS = {"fixed4": _chain_rig(influences=4), "csr": _chain_rig(influences=6)}
 
 
 @pytest.mark.parametrize("method", ["lbs", "dqs", "cor"])

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 import reference as ref
 import scipy.sparse
+from float_spellings import float_tokens
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_obj_format import float_tokens
 
 from skeleton_core import RigFormatError, native, read_attach, write_attach
 from skeleton_core.io.attach_format import read_attach_plain

@@ -10,9 +10,8 @@ import gltf_reference as gref
 import numpy as np
 import pytest
 from conftest import GLTF_SAMPLES
+from gltf_reference import hermite, morph_file, strip_mesh, write
 from scipy.spatial.transform import Rotation, Slerp
-from test_clip import hermite
-from test_gltf_format import strip_mesh, write
 
 from skeleton_core import RigFormatError, load_animations, load_rig
 
@@ -237,48 +236,6 @@ def test_a_6837_rig_has_no_glTF_clips(models_dir, gltf_dir):
 
 
 # --- morph targets driven by a weights channel ------------------------------------
-
-
-def morph_file(tmp_path, interpolation: str, second_primitive: bool = False):
-    """The ribbon with two morph targets (default weights 0.25, 0) and a clip whose
-    ``weights`` channel drives them, beside a rotation of joint 1."""
-    builder = gref.Builder()
-    doc = gref.chain_document(builder, joints=3)
-    strip_mesh(builder)
-    rng = np.random.default_rng(3)
-    primitive = doc["meshes"][0]["primitives"][0]
-    deltas = rng.normal(scale=0.2, size=(2, 8, 3))
-    primitive["targets"] = [{"POSITION": builder.accessor(delta, 5126, "VEC3")} for delta in deltas]
-    doc["meshes"][0]["weights"] = [0.25, 0.0]
-    if second_primitive:  # a second primitive whose first target moves nothing
-        other = json.loads(json.dumps(primitive))
-        other["targets"] = [{}, {"POSITION": builder.accessor(deltas[0], 5126, "VEC3")}]
-        doc["meshes"][0]["primitives"].append(other)
-    times = np.array([0.0, 0.5, 1.5])
-    per_key = 3 if interpolation == "CUBICSPLINE" else 1
-    weights = rng.uniform(-0.5, 1.5, size=(len(times), per_key, 2))
-    half_turn = [0.0, 0.0, math.sin(math.pi / 6), math.cos(math.pi / 6)]
-    doc["animations"] = [
-        {
-            "name": "breathe",
-            "samplers": [
-                {
-                    "input": builder.accessor(times, 5126, "SCALAR"),
-                    "output": builder.accessor(weights.reshape(-1), 5126, "SCALAR"),
-                    "interpolation": interpolation,
-                },
-                {
-                    "input": builder.accessor([0.0, 1.5], 5126, "SCALAR"),
-                    "output": builder.accessor([[0, 0, 0, 1.0], half_turn], 5126, "VEC4"),
-                },
-            ],
-            "channels": [
-                {"sampler": 0, "target": {"node": 0, "path": "weights"}},
-                {"sampler": 1, "target": {"node": 2, "path": "rotation"}},
-            ],
-        }
-    ]
-    return write(tmp_path, builder), times, weights.astype(np.float32).astype(np.float64)
 
 
 def reference_weights(times, keys, interpolation, t) -> np.ndarray:

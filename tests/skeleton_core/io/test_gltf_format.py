@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import reference as ref
 from conftest import GLTF_SAMPLES as SAMPLES
+from gltf_reference import strip_mesh, write
 
 from skeleton_core import RigFormatError, load_rig
 from skeleton_core.io.gltf_format import gltf_skins, triangulate
@@ -81,33 +82,6 @@ def test_unnamed_nodes_are_named_by_index(gltf_dir):
 
 
 # --- small files of our own ----------------------------------------------------------
-
-
-def strip_mesh(builder: gref.Builder, **position_options) -> dict:
-    """A 2-wide ribbon of 8 vertices up the y axis, weighted between joints 0..2."""
-    y = np.repeat(np.arange(4.0), 2)
-    positions = np.column_stack([np.tile([-0.5, 0.5], 4), y, np.zeros(8)])
-    weights = np.zeros((8, 4))
-    weights[:, 0] = np.clip(1 - y / 2, 0, 1)
-    weights[:, 1] = 1 - weights[:, 0]
-    joints = np.tile([0, 1, 2, 0], (8, 1))
-    joints[y >= 2, :2] = [1, 2]
-    weights[y >= 2, :2] = np.column_stack([1 - (y[y >= 2] - 2) / 2, (y[y >= 2] - 2) / 2])
-    faces = np.array([[0, 1, 3], [0, 3, 2], [2, 3, 5], [2, 5, 4], [4, 5, 7], [4, 7, 6]])
-    attributes = {
-        "POSITION": builder.accessor(positions, FLOAT, "VEC3", **position_options),
-        "JOINTS_0": builder.accessor(joints, UBYTE, "VEC4"),
-        "WEIGHTS_0": builder.accessor(weights, FLOAT, "VEC4"),
-    }
-    indices = builder.accessor(faces.ravel(), USHORT, "SCALAR")
-    builder.doc["meshes"] = [
-        {"name": "ribbon", "primitives": [{"attributes": attributes, "indices": indices}]}
-    ]
-    return builder.doc
-
-
-def write(tmp_path: Path, builder: gref.Builder, name: str = "rig.gltf", glb: bool = False) -> Path:
-    return builder.write(tmp_path / name, glb=glb)
 
 
 def check_against_reference(path: Path, skin: int = 0, angles_seed: int | None = 1) -> None:

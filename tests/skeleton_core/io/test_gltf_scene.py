@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from conftest import GLTF_SAMPLES
 from exporter_fixtures import rigid_parts, threejs_skins
+from gltf_reference import strip_mesh
 from scipy.spatial import cKDTree
-from test_gltf_format import strip_mesh
 
 from skeleton_core import Mesh, Rig, Skeleton, load_animations, load_rig
 from skeleton_core.io import gltf_skins, read_gltf
@@ -172,30 +172,6 @@ def test_a_rigid_part_on_a_non_joint_node_is_no_weight_warning():
     found = [f for f in diagnose(rig) if f.kind in ("root-weight", "distant-influence")]
     assert found == [], "a rigid part's weight 1 on its node is the file's, by design"
     assert rig.weighted_joints.tolist() == [True, True]
-
-
-def test_the_joint_tree_says_what_each_greyed_node_carries(qtbot, tmp_path):
-    from app.model.state import ViewerState
-    from app.widgets.joint_tree import BINDING_TIP, NOT_A_JOINT_TIP, RIGID_PART_TIP, JointTree
-
-    state = ViewerState()
-    tree = JointTree(state)
-    qtbot.addWidget(tree)
-    expected = {}
-    for path in (rigid_parts(tmp_path / "robot.glb"), threejs_skins(tmp_path / "j.glb", 3, True)):
-        rig = load_rig(path)
-        state.set_rig(rig)
-        items = {}
-        stack = [tree.topLevelItem(k) for k in range(tree.topLevelItemCount())]
-        while stack:
-            item = stack.pop()
-            items[item.text(0)] = item.toolTip(0)
-            stack += [item.child(k) for k in range(item.childCount())]
-        expected.update({name: items[name] for name in items})
-    assert RIGID_PART_TIP in expected["Head"] and RIGID_PART_TIP in expected["Pedestal"]
-    assert NOT_A_JOINT_TIP in expected["Armature"] and NOT_A_JOINT_TIP in expected["scene"]
-    assert BINDING_TIP in expected["j1 (skin 2)"]
-    assert RIGID_PART_TIP not in expected["j0"] and NOT_A_JOINT_TIP not in expected["j0"]
 
 
 def test_skins_sharing_joints_through_a_third_are_one_skeleton(tmp_path):
