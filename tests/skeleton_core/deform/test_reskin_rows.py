@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import reference as ref
-from test_posed_mesh import _chain_rig
+from tube_rigs import chain_rig
 
 from skeleton_core import PosedMesh, VertexNormals
 from skeleton_core.model.skin_weights import SkinWeights
@@ -48,7 +48,7 @@ def _reference_points(rig, method: str, pose: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize("influences", [4, 6])  # the fixed and the CSR layout
 def test_reskinned_rows_equal_a_full_skin_of_the_repaired_rig(method, influences):
     side = 8 if method == "cor" else 16
-    rig = _chain_rig(num_joints=10, side=side, influences=influences)
+    rig = chain_rig(num_joints=10, side=side, influences=influences)
     pose = _bent_pose(rig)
     posed = _posed(rig, method, pose)
     band = np.arange(rig.num_vertices // 3, rig.num_vertices // 2)
@@ -79,7 +79,7 @@ class _Counting:
 
 
 def test_only_the_changed_rows_reach_the_deformer():
-    rig = _chain_rig(num_joints=10, side=20, influences=4)
+    rig = chain_rig(num_joints=10, side=20, influences=4)
     pose = _bent_pose(rig)
     posed = _posed(rig, "lbs", pose)
     result = smooth(rig.weights, rig, 1, vertices=np.arange(40, 90))
@@ -93,7 +93,7 @@ def test_only_the_changed_rows_reach_the_deformer():
 
 
 def test_weights_of_unknown_kinship_are_skinned_whole():
-    rig = _chain_rig(num_joints=10, side=12, influences=4)
+    rig = chain_rig(num_joints=10, side=12, influences=4)
     posed = _posed(rig, "lbs", _bent_pose(rig))
     other = rig.with_weights(limit_total(rig.weights, 2).weights)  # no changed rows given
     assert other.changed_rows(rig) is None
@@ -105,7 +105,7 @@ def test_weights_of_unknown_kinship_are_skinned_whole():
 
 @pytest.mark.parametrize("influences,keep", [(4, 3), (6, 5), (6, 4), (4, 4)])
 def test_rebinding_rows_is_a_full_bind_bit_for_bit(influences, keep):
-    rig = _chain_rig(num_joints=10, side=16, influences=influences)
+    rig = chain_rig(num_joints=10, side=16, influences=influences)
     rows = np.arange(rig.num_vertices // 4, rig.num_vertices // 2)
     result = limit_total(rig.weights, keep, vertices=rows)
     spliced = rig.skin_weights.with_rows(result.weights, result.changed)
@@ -124,7 +124,7 @@ def test_rebinding_rows_is_a_full_bind_bit_for_bit(influences, keep):
 
 
 def test_dominant_joints_follow_the_changed_rows():
-    rig = _chain_rig(num_joints=10, side=16, influences=6)
+    rig = chain_rig(num_joints=10, side=16, influences=6)
     assert rig.dominant_joints is not None  # computed before the repair, then carried
     result = limit_total(rig.weights, 1, vertices=np.arange(0, 100))
     after = rig.with_weights(result.weights, changed_rows=result.changed)
