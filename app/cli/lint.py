@@ -14,18 +14,11 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from app.cli.usage import Parser, UsageError
+
 # Exit statuses of ``rigscope lint``: a build script gates on 1.
 CLEAN, ERRORS, USAGE_ERROR = 0, 1, 2
 CANCELLED = 130  # as a shell reports a command stopped by Ctrl+C
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # one clear line, not the usage block
-        raise _UsageError(message)
-
-
-class _UsageError(Exception):
-    pass
 
 
 def _positive_int(text: str) -> int:
@@ -49,7 +42,7 @@ def _epsilon(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
+    parser = Parser(
         prog="rigscope lint",
         description="Report what is wrong with a rig's skin weights: rows that do not sum "
         "to 1, unweighted vertices (errors), too many influences, torn seams, islands, "
@@ -99,14 +92,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(list(sys.argv[2:] if argv is None else argv))
         if args.format == "json" and args.json not in (None, "-"):
-            raise _UsageError("--format json writes to standard output: drop --json FILE")
+            raise UsageError("--format json writes to standard output: drop --json FILE")
         to_stdout = args.format == "json" or args.json == "-"
         rig, weights = _load(args.model)
         findings = diagnose(rig, max_influences=args.max_influences, weights=weights)
         document = json_text(to_json(rig.name, findings, rig.skeleton))
         if args.json and not to_stdout:
             atomic_write_text(args.json, document)
-    except (_UsageError, RigFormatError) as error:
+    except (UsageError, RigFormatError) as error:
         return _fail(str(error))
     except OSError as error:
         return _fail(f"cannot write {error.filename or ''}: {error.strerror}")
@@ -128,8 +121,8 @@ def _load(path):
     written): lint reports them as errors rather than refusing the file."""
     from app.model import rig_source
     from skeleton_core import Rig, RigFormatError, read_obj, read_skel
+    from skeleton_core.io import is_gltf, rig_paths
     from skeleton_core.io.attach_format import read_attach
-    from skeleton_core.io.rig_files import is_gltf, rig_paths
 
     try:
         return rig_source.load(path), None

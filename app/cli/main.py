@@ -8,20 +8,12 @@ import sys
 from pathlib import Path
 
 from app.cli import lint
+from app.cli.usage import Parser, UsageError
 from app.model.state import UP_AXES, DisplayMode
+from app.render.mesh_formats import EXPORT_SUFFIXES, FRAME_MESH_FORMATS
 
 USAGE_ERROR = 2
 CANCELLED = 130  # as a shell reports a command stopped by Ctrl+C
-FRAME_MESH_FORMATS = ("obj", "ply", "vtp")
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # one clear line, not the usage block
-        raise UsageError(message)
-
-
-class UsageError(Exception):
-    """Bad flags or a bad file: reported as one line on stderr, exit status 2."""
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -55,7 +47,7 @@ def _fps(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
+    parser = Parser(
         prog="rigscope",
         description="Look inside a skinned character: skeleton, skin and weights "
         "(6.837 rigs and glTF 2.0 files).",
@@ -265,8 +257,8 @@ def _batch(args: argparse.Namespace) -> int:
 def _run_batch(args: argparse.Namespace) -> int:
     from app.render import offscreen
 
-    if args.export and Path(args.export).suffix.lower() not in offscreen.EXPORT_SUFFIXES:
-        raise UsageError(f"--export: use one of {', '.join(offscreen.EXPORT_SUFFIXES)}")
+    if args.export and Path(args.export).suffix.lower() not in EXPORT_SUFFIXES:
+        raise UsageError(f"--export: use one of {', '.join(EXPORT_SUFFIXES)}")
     if args.screenshot and Path(args.screenshot).suffix.lower() != ".png":
         raise UsageError("--screenshot: the image must be a .png file")
     if args.movie and Path(args.movie).suffix.lower() not in offscreen.MOVIE_SUFFIXES:

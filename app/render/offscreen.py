@@ -21,13 +21,12 @@ import numpy as np
 import pyvista as pv
 
 from app.model.state import ViewerState, clip_frame
+from app.render.mesh_formats import frame_mesh_format, mesh_format
 from app.render.scene import Scene, configure_plotter
-from skeleton_core import Clip, Mesh, Rig, write_glb, write_obj
+from skeleton_core import Clip, Rig
 from skeleton_core.errors import Cancelled  # what the ``cancelled`` checks raise
 
-EXPORT_SUFFIXES = (".obj", ".ply", ".stl", ".vtp", ".glb")
 MOVIE_SUFFIXES = (".gif", ".mp4")
-FRAME_MESH_FORMATS = ("obj", "ply", "vtp")
 MAX_FRAMES = 100_000
 # mp4 through libx264 at the quality imageio-ffmpeg calls 8 of 10 (0 worst, 10 best).
 MP4_QUALITY = 8
@@ -93,31 +92,13 @@ def export_posed_mesh(
     vertices, with ``clip`` as its animation if given (only a .glb holds one; a glTF
     viewer skins it by LBS, as the format defines)."""
     path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix not in EXPORT_SUFFIXES:
-        raise ValueError(f"cannot export {path.name}: use one of {', '.join(EXPORT_SUFFIXES)}")
-    rig = state.rig
-    if suffix == ".glb":
-        shown = state.shown()
-        write_glb(path, rig, shown.pose, clip=clip, morph_weights=shown.morph_weights)
+    chosen = mesh_format(path)
+    if chosen.write_rig is not None:
+        chosen.write_rig(state, path, clip)
         return
     if clip is not None:
         raise ValueError(f"cannot put an animation in {path.name}: only a .glb holds one")
-    _write_mesh(rig, state.posed_points(), path)
-
-
-def _write_mesh(rig: Rig, points: np.ndarray, path: Path) -> None:
-    """Posed ``points`` of ``rig``'s skin as OBJ (the rig's vertex order and faces), or
-    as PLY, STL or VTP with vertex normals."""
-    if path.suffix.lower() == ".obj":
-        write_obj(path, Mesh(points, rig.mesh.faces))
-        return
-    mesh = pv.PolyData.from_regular_faces(points, rig.mesh.faces)
-    mesh.point_data["Normals"] = rig.vertex_normals.compute(points)
-    mesh.point_data.active_normals_name = "Normals"  # what the PLY writer writes
-    # The skin's own normals, as shaded: pyvista would recompute PLY and STL ones, and
-    # may flip faces to make them agree.
-    mesh.save(path, recompute_normals=False)
+    chosen.write_skin(state.rig, state.posed_points(), path)
 
 
 # --- clips ------------------------------------------------------------------------
@@ -456,8 +437,7 @@ def export_frame_meshes(
     """Write the skin posed at each frame of ``clip`` into ``folder`` (new, or empty) as
     ``frame_0001.obj`` ... (or .ply, .vtp): each frame's pose and morph weights skinned
     by the state's method, as the viewport shows that frame; the number of frames."""
-    if mesh_format not in FRAME_MESH_FORMATS:
-        raise ValueError(f"frame meshes are one of {', '.join(FRAME_MESH_FORMATS)}")
+    write_skin = frame_mesh_format(mesh_format).write_skin
     folder = Path(folder)
     rig = state.rig
     times = frame_times(clip, fps)
@@ -467,7 +447,7 @@ def export_frame_meshes(
             if cancelled is not None and cancelled():
                 raise Cancelled("cancelled")
             points = clip_frame(poses, k).skin(rig, state.skinning_method)
-            _write_mesh(rig, points, temporary / frame_name(k, len(times), f".{mesh_format}"))
+            write_skin(rig, points, temporary / frame_name(k, len(times), f".{mesh_format}"))
             if progress is not None:
                 progress(k + 1, len(poses))
     return len(times)

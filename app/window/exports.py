@@ -12,14 +12,13 @@ from PySide6 import QtCore, QtWidgets
 from app.document.document import RigDocument
 from app.model.state import ViewerState
 from app.render import offscreen
+from app.render.mesh_formats import MESH_FORMATS
 from app.widgets import movie_dialog
 from app.widgets.image_dialog import ImageOptionsDialog
 from app.widgets.viewport import Viewport
 
-MESH_FILTER = (
-    "Wavefront OBJ (*.obj);;Stanford PLY (*.ply);;STL (*.stl);;VTK PolyData (*.vtp);;"
-    "Binary glTF (*.glb)"
-)
+# One filter a format of the export registry, in its order (OBJ first, the default).
+MESH_FILTER = ";;".join(f"{f.label} (*{suffix})" for suffix, f in MESH_FORMATS.items())
 
 
 def with_filter_suffix(path: str, chosen_filter: str) -> str:

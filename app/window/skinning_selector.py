@@ -9,24 +9,14 @@ method stays as it was. ``VolumeReadout`` is the status bar's "volume 0.93× bin
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from PySide6 import QtCore, QtGui, QtWidgets
 
 from app.model.state import METHOD_LABELS, METHOD_NAMES, ViewerState, check_method, method_label
+from app.render.offscreen import cache_folder  # one for the window and the command line
 from app.widgets.progress import run_with_progress
 from skeleton_core import Rig
 from skeleton_core.deform.distortion import Closedness
 from skeleton_core.errors import Cancelled
-
-
-def cache_folder() -> Path:
-    """The application's cache folder (QStandardPaths.CacheLocation), where a method's
-    precomputation is kept between runs."""
-    location = QtCore.QStandardPaths.writableLocation(
-        QtCore.QStandardPaths.StandardLocation.CacheLocation
-    )
-    return Path(location or Path.home() / ".cache" / "Rigscope")
 
 
 def volume_text(ratio: float | None, closedness: Closedness, method: str) -> str:

@@ -585,6 +585,10 @@ def triangulate(indices: np.ndarray, mode: int) -> np.ndarray:
     return np.column_stack([indices[i + 1], indices[i + 2], np.full(count, indices[0])])
 
 
+# This module's entries of the rig loaders (``rig_files.RIG_LOADERS``), by suffix.
+RIG_LOADERS = dict.fromkeys(GLTF_SUFFIXES, read_gltf)
+
+
 def is_gltf(path: str | os.PathLike) -> bool:
     """Whether ``path`` names a .gltf or .glb file (by its suffix, any case)."""
     return os.fspath(path).lower().endswith(GLTF_SUFFIXES)

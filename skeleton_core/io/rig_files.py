@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 from ..errors import RigFormatError
 from ..model.rig import Rig
+from . import gltf_format
 from .attach_format import read_attach
 from .files import UnreadableFile, referenced_error
-from .gltf_format import is_gltf, read_gltf
 from .obj_format import read_obj
 from .skel_format import read_skel
 
@@ -53,8 +54,14 @@ def load_rig(path: str | os.PathLike, skin: int | None = None) -> Rig:
     not that one (a glTF buffer, a 6.837 rig's sibling): ``Model1.obj: cannot read
     Model1.attach (no such file)``.
     """
-    if is_gltf(path):
-        return read_gltf(path, skin)
+    name = os.fspath(path).lower()
+    loader = next((f for s, f in RIG_LOADERS.items() if name.endswith(s)), read_6837_rig)
+    return loader(path, skin)
+
+
+def read_6837_rig(path: str | os.PathLike, skin: int | None = None) -> Rig:
+    """A 6.837 rig by its base path, any one of its three files, or a folder with one
+    rig (see ``load_rig``); ``skin`` can only be 0."""
     if skin not in (None, 0):
         raise RigFormatError(path, None, f"a 6.837 rig has one skin, not skin {skin}")
     paths = rig_paths(path)
@@ -79,3 +86,13 @@ def load_rig(path: str | os.PathLike, skin: int | None = None) -> Rig:
     except ValueError as error:  # values the float32 kernels cannot hold
         where = obj_path if "vertex" in str(error) else attach_path
         raise RigFormatError(where, None, str(error)) from None
+
+
+RigLoader = Callable[[str | os.PathLike, int | None], Rig]
+# Suffix (lower case) -> loader, merged from the entries each format module declares,
+# as trimesh's exchange/load.py does: another format is one more entry. A path with
+# none of them (a base path, a folder) is a 6.837 rig's.
+RIG_LOADERS: dict[str, RigLoader] = {
+    **dict.fromkeys(RIG_SUFFIXES, read_6837_rig),
+    **gltf_format.RIG_LOADERS,
+}

@@ -6,6 +6,7 @@ GUI thread behind a progress dialog whose Cancel keeps the method."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -314,6 +315,11 @@ def test_opening_a_rig_prepares_the_method_in_use(qtbot, models_dir, make_window
 
 def test_the_window_and_batch_share_one_cache_folder(qapp):
     assert cache_folder() == offscreen.cache_folder()
+    # the folder Qt names for the application, as the window's own was
+    qt_folder = QtCore.QStandardPaths.writableLocation(
+        QtCore.QStandardPaths.StandardLocation.CacheLocation
+    )
+    assert offscreen.cache_folder() == Path(qt_folder)
 
 
 # --- volume -------------------------------------------------------------------------------------
