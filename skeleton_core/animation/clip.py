@@ -175,10 +175,8 @@ class Clip:
             values,
             self.rest,
             times,
-            translations,
-            rotations,
-            scales,
-            UNIT_TOLERANCE * (1 - 1e-6),
+            out=(translations, rotations, scales),
+            tolerance=UNIT_TOLERANCE * (1 - 1e-6),
         )
 
 

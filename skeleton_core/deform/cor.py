@@ -66,8 +66,9 @@ class CentresOfRotationSkinning(Deformer):
         table = np.ascontiguousarray(np.swapaxes(skinning_matrices, 1, 2), dtype=np.float64)
         dual_quaternions, _ = joint_dual_quaternions(skinning_matrices)  # rotations only
         w = self.weights
-        blend = (self.pair_index, w.table_offsets, w.weights, self.pairs, table, dual_quaternions)
+        blend = native.Blend(self.pair_index, w.table_offsets, w.weights, self.pairs)
+        move = {"table": table, "dual_quaternions": dual_quaternions, "out": out}
         if w.layout == "fixed4":
-            native.skin_cor_fixed4(self.rest_points, self.centres, *blend, out, rows)
+            native.skin_cor_fixed4(self.rest_points, self.centres, blend, **move, rows=rows)
         else:
-            native.skin_cor_csr(self.rest_points, self.centres, w.indptr, *blend, out, rows)
+            native.skin_cor_csr(self.rest_points, self.centres, w.indptr, blend, **move, rows=rows)

@@ -49,8 +49,9 @@ class DualQuaternionSkinning(Deformer):
         self.check_arguments(skinning_matrices, out)
         dual_quaternions, stretch = joint_dual_quaternions(skinning_matrices)
         w = self.weights
-        blend = (self.pair_index, w.table_offsets, w.weights, self.pairs, dual_quaternions)
+        blend = native.Blend(self.pair_index, w.table_offsets, w.weights, self.pairs)
+        move = {"dual_quaternions": dual_quaternions, "stretch": stretch, "out": out}
         if w.layout == "fixed4":
-            native.skin_dq_fixed4(self.rest_points, *blend, stretch, out, rows)
+            native.skin_dq_fixed4(self.rest_points, blend, **move, rows=rows)
         else:
-            native.skin_dq_csr(self.rest_points, w.indptr, *blend, stretch, out, rows)
+            native.skin_dq_csr(self.rest_points, w.indptr, blend, **move, rows=rows)

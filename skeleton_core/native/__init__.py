@@ -13,6 +13,7 @@ imports ``_ckernels``. These are implementation details behind
 from __future__ import annotations
 
 import os
+from typing import NamedTuple
 
 # OpenMP workers that spin while waiting make poses far slower on a busy CPU
 # (Model1 skin + normals beside two busy processes, 90th percentile: 23 ms
@@ -21,6 +22,7 @@ import os
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import numpy as np
+import numpy.typing as npt
 
 from . import _ckernels
 
@@ -30,11 +32,11 @@ def threads() -> int:
     return _ckernels.threads()
 
 
-def _input(array: np.ndarray, dtype) -> np.ndarray:
+def _input(array: npt.ArrayLike, dtype: npt.DTypeLike) -> np.ndarray:
     return np.ascontiguousarray(array, dtype=dtype)
 
 
-def _output(name: str, array: np.ndarray, dtype) -> np.ndarray:
+def _output(name: str, array: np.ndarray, dtype: npt.DTypeLike) -> np.ndarray:
     if not (
         isinstance(array, np.ndarray)
         and array.dtype == dtype
@@ -45,7 +47,7 @@ def _output(name: str, array: np.ndarray, dtype) -> np.ndarray:
     return array
 
 
-def _optional_rows(rows: np.ndarray | None) -> tuple[np.ndarray, ...]:
+def _optional_rows(rows: npt.ArrayLike | None) -> tuple[np.ndarray, ...]:
     """The kernels' optional last argument: the int64 rows to do, when not all."""
     return () if rows is None else (_input(rows, np.int64),)
 
@@ -54,13 +56,14 @@ def _optional_rows(rows: np.ndarray | None) -> tuple[np.ndarray, ...]:
 
 
 def forward_kinematics(
-    translations: np.ndarray,
-    rotations: np.ndarray,
-    scales: np.ndarray,
-    parents: np.ndarray,
-    order: np.ndarray,
+    translations: npt.ArrayLike,
+    rotations: npt.ArrayLike,
+    scales: npt.ArrayLike,
+    parents: npt.ArrayLike,
+    order: npt.ArrayLike,
     world: np.ndarray,
-    euler: np.ndarray | None = None,
+    *,
+    euler: npt.ArrayLike | None = None,
 ) -> None:
     """W_j = W_parent L_j, L_j = T(t_j) R(q_j) [Rx Ry Rz] S(s_j), parents before children.
 
@@ -86,7 +89,15 @@ def forward_kinematics(
 # SkinWeights builds and checks them.
 
 
-def skin_csr(rest, indptr, table_offsets, weights, table, out, rows=None) -> None:
+def skin_csr(
+    rest: npt.ArrayLike,
+    indptr: npt.ArrayLike,
+    table_offsets: npt.ArrayLike,
+    weights: npt.ArrayLike,
+    table: npt.ArrayLike,
+    out: np.ndarray,
+    rows: npt.ArrayLike | None = None,
+) -> None:
     """p_i' = sum_k w_k M_{j_k} p_i over one CSR row of influences per vertex.
 
     rest: (N, 3) float32; indptr: (N+1,) int64; table_offsets: (nnz,) uint32 (16 * joint,
@@ -105,7 +116,14 @@ def skin_csr(rest, indptr, table_offsets, weights, table, out, rows=None) -> Non
     )
 
 
-def skin_fixed4(rest, table_offsets, weights, table, out, rows=None) -> None:
+def skin_fixed4(
+    rest: npt.ArrayLike,
+    table_offsets: npt.ArrayLike,
+    weights: npt.ArrayLike,
+    table: npt.ArrayLike,
+    out: np.ndarray,
+    rows: npt.ArrayLike | None = None,
+) -> None:
     """The same sum for rigs of at most 4 influences per vertex, padded to exactly 4.
 
     Straight-line code with no inner loop runs faster than the CSR loop.
@@ -130,7 +148,27 @@ def skin_fixed4(rest, table_offsets, weights, table, out, rows=None) -> None:
 # first flips each pair's quaternion into its pivot's hemisphere (Kavan et al. 2008).
 
 
-def joint_dual_quaternions(matrices: np.ndarray, out: np.ndarray, tolerance: float) -> bool:
+class Blend(NamedTuple):
+    """A rig's influences as the dual quaternion and CoR kernels read them, one entry an
+    influence (the CSR or the fixed layout of the table offsets): pair_index uint32,
+    table_offsets uint32 (16 * joint), weights float32; and pairs (P, 2) uint32."""
+
+    pair_index: npt.ArrayLike
+    table_offsets: npt.ArrayLike
+    weights: npt.ArrayLike
+    pairs: npt.ArrayLike
+
+    def inputs(self) -> tuple[np.ndarray, ...]:
+        """The four, converted, in the kernels' order."""
+        return (
+            _input(self.pair_index, np.uint32),
+            _input(self.table_offsets, np.uint32),
+            _input(self.weights, np.float32),
+            _input(self.pairs, np.uint32),
+        )
+
+
+def joint_dual_quaternions(matrices: npt.ArrayLike, out: np.ndarray, tolerance: float) -> bool:
     """Whether every (J, 4, 4) matrix's upper 3x3 A is a rotation: |A^T A - I| <= tolerance
     entrywise and det A > 0. Writes (J, 8) float64 ``out``: A's quaternion (as a rotation,
     normalised: meaningful where it is one) and t q0 / 2 for the translation t."""
@@ -139,29 +177,26 @@ def joint_dual_quaternions(matrices: np.ndarray, out: np.ndarray, tolerance: flo
     )
 
 
-def _blend_inputs(pair_index, table_offsets, weights, pairs) -> tuple[np.ndarray, ...]:
-    return (
-        _input(pair_index, np.uint32),
-        _input(table_offsets, np.uint32),
-        _input(weights, np.float32),
-        _input(pairs, np.uint32),
-    )
-
-
 def skin_dq_fixed4(
-    rest, pair_index, table_offsets, weights, pairs, dual_quaternions, stretch, out, rows=None
+    rest: npt.ArrayLike,
+    blend: Blend,
+    *,
+    dual_quaternions: npt.ArrayLike,
+    stretch: npt.ArrayLike | None,
+    out: np.ndarray,
+    rows: npt.ArrayLike | None = None,
 ) -> None:
     """Dual quaternion linear blending (Kavan et al. 2008) for 4 influences per vertex.
 
-    rest: (N, 3) float32; pair_index, table_offsets, weights: (N, 4) (see above and
-    ``skin_fixed4``); pairs: (P, 2); dual_quaternions: (J, 8); stretch: None for rigid
+    rest: (N, 3) float32; blend: pair_index, table_offsets, weights (N, 4) (see above and
+    ``skin_fixed4``), pairs (P, 2); dual_quaternions: (J, 8); stretch: None for rigid
     matrices, else (J, 4, 4) float64, the transposed [S_j 0; 0 1] of
     M_j = [R_j t_j; 0 1] [S_j 0; 0 1], blended first: p' = sum w S_j p / sum w.
     out: (N, 3) float32; ``rows`` as for ``skin_fixed4``.
     """
     _ckernels.skin_dq_fixed4(
         _input(rest, np.float32),
-        *_blend_inputs(pair_index, table_offsets, weights, pairs),
+        *blend.inputs(),
         _input(dual_quaternions, np.float64),
         _stretch(stretch),
         _output("out", out, np.float32),
@@ -170,22 +205,20 @@ def skin_dq_fixed4(
 
 
 def skin_dq_csr(
-    rest,
-    indptr,
-    pair_index,
-    table_offsets,
-    weights,
-    pairs,
-    dual_quaternions,
-    stretch,
-    out,
-    rows=None,
+    rest: npt.ArrayLike,
+    indptr: npt.ArrayLike,
+    blend: Blend,
+    *,
+    dual_quaternions: npt.ArrayLike,
+    stretch: npt.ArrayLike | None,
+    out: np.ndarray,
+    rows: npt.ArrayLike | None = None,
 ) -> None:
     """The same blend over one CSR row of influences per vertex (see ``skin_csr``)."""
     _ckernels.skin_dq_csr(
         _input(rest, np.float32),
         _input(indptr, np.int64),
-        *_blend_inputs(pair_index, table_offsets, weights, pairs),
+        *blend.inputs(),
         _input(dual_quaternions, np.float64),
         _stretch(stretch),
         _output("out", out, np.float32),
@@ -193,21 +226,19 @@ def skin_dq_csr(
     )
 
 
-def _stretch(stretch) -> np.ndarray:
+def _stretch(stretch: npt.ArrayLike | None) -> np.ndarray:
     return np.empty(0) if stretch is None else _input(stretch, np.float64)
 
 
 def skin_cor_fixed4(
-    rest,
-    centres,
-    pair_index,
-    table_offsets,
-    weights,
-    pairs,
-    table,
-    dual_quaternions,
-    out,
-    rows=None,
+    rest: npt.ArrayLike,
+    centres: npt.ArrayLike,
+    blend: Blend,
+    *,
+    table: npt.ArrayLike,
+    dual_quaternions: npt.ArrayLike,
+    out: np.ndarray,
+    rows: npt.ArrayLike | None = None,
 ) -> None:
     """Skinning with centres of rotation (Le and Hodgins 2016), 4 influences per vertex:
     p_i' = R(q_i)(p_i - c_i) + sum_j w_ij M_j c_i, q_i the normalised blend of the joints'
@@ -219,7 +250,7 @@ def skin_cor_fixed4(
     _ckernels.skin_cor_fixed4(
         _input(rest, np.float32),
         _input(centres, np.float32),
-        *_blend_inputs(pair_index, table_offsets, weights, pairs),
+        *blend.inputs(),
         _input(table, np.float64),
         _input(dual_quaternions, np.float64),
         _output("out", out, np.float32),
@@ -228,24 +259,22 @@ def skin_cor_fixed4(
 
 
 def skin_cor_csr(
-    rest,
-    centres,
-    indptr,
-    pair_index,
-    table_offsets,
-    weights,
-    pairs,
-    table,
-    dual_quaternions,
-    out,
-    rows=None,
+    rest: npt.ArrayLike,
+    centres: npt.ArrayLike,
+    indptr: npt.ArrayLike,
+    blend: Blend,
+    *,
+    table: npt.ArrayLike,
+    dual_quaternions: npt.ArrayLike,
+    out: np.ndarray,
+    rows: npt.ArrayLike | None = None,
 ) -> None:
     """The same over one CSR row of influences per vertex."""
     _ckernels.skin_cor_csr(
         _input(rest, np.float32),
         _input(centres, np.float32),
         _input(indptr, np.int64),
-        *_blend_inputs(pair_index, table_offsets, weights, pairs),
+        *blend.inputs(),
         _input(table, np.float64),
         _input(dual_quaternions, np.float64),
         _output("out", out, np.float32),
@@ -253,7 +282,15 @@ def skin_cor_csr(
     )
 
 
-def cor_accumulate(sigma, vertex_ab, vertices, triangle_cd, triangles, moments, sums) -> None:
+def cor_accumulate(
+    sigma: float,
+    vertex_ab: npt.ArrayLike,
+    vertices: npt.ArrayLike,
+    triangle_cd: npt.ArrayLike,
+    triangles: npt.ArrayLike,
+    moments: npt.ArrayLike,
+    sums: np.ndarray,
+) -> None:
     """One joint pair (j, k)'s terms of the centres' sums (Le and Hodgins 2016):
     sums[v] += sum_e 2 a b c d exp(-((a d - b c) / sigma)^2) moments[t_e], the 2 counting
     the ordered pairs (j, k) and (k, j).
@@ -276,7 +313,9 @@ def cor_accumulate(sigma, vertex_ab, vertices, triangle_cd, triangles, moments, 
 # --- vertex normals ----------------------------------------------------------
 
 
-def face_area_normals(points, faces, out, rows=None) -> None:
+def face_area_normals(
+    points: npt.ArrayLike, faces: npt.ArrayLike, out: np.ndarray, rows: npt.ArrayLike | None = None
+) -> None:
     """Cross products (b - a) x (c - a): normals of length twice the face area.
 
     points: (N, 3) float32, faces: (F, 3) uint32 (each < N), out: (F, 3) float32;
@@ -290,7 +329,13 @@ def face_area_normals(points, faces, out, rows=None) -> None:
     )
 
 
-def sum_and_normalize(face_normals, indptr, incident_faces, out, rows=None) -> None:
+def sum_and_normalize(
+    face_normals: npt.ArrayLike,
+    indptr: npt.ArrayLike,
+    incident_faces: npt.ArrayLike,
+    out: np.ndarray,
+    rows: npt.ArrayLike | None = None,
+) -> None:
     """out_i = normalize(sum of the normals of the faces around vertex i).
 
     face_normals: (F, 3) float32; indptr: (N+1,) uint32, incident_faces: (3F,) uint32
@@ -314,7 +359,7 @@ FLOAT_TYPES = (np.dtype(np.float32), np.dtype(np.float64))
 INTEGER_TYPES = tuple(np.dtype(t) for t in (np.uint8, np.uint16, np.uint32, np.int64))
 
 
-def _rows(values, types: tuple[np.dtype, ...]) -> np.ndarray:
+def _rows(values: npt.ArrayLike, types: tuple[np.dtype, ...]) -> np.ndarray:
     """``values`` as the loading kernels read them: (N,) or (N, K) of one of ``types``,
     each row's items side by side. Anything else is converted to the last of ``types``
     (within its kind: floats are never truncated to integers)."""
@@ -336,7 +381,7 @@ def _float_output(name: str, out: np.ndarray | None) -> tuple[np.ndarray, ...]:
     return (_output(name, out, out.dtype),)
 
 
-def floats_within(values, bound: float, out: np.ndarray | None = None) -> bool:
+def floats_within(values: npt.ArrayLike, bound: float, out: np.ndarray | None = None) -> bool:
     """Whether every |value| <= ``bound`` (NaN never is); copies the values into ``out``,
     converted as ``astype`` does, when given. One pass.
 
@@ -349,7 +394,7 @@ def floats_within(values, bound: float, out: np.ndarray | None = None) -> bool:
     )
 
 
-def integer_range(values, out: np.ndarray | None = None) -> tuple[int, int]:
+def integer_range(values: npt.ArrayLike, out: np.ndarray | None = None) -> tuple[int, int]:
     """(min, max) of integer values, copying them into the int64 ``out`` when given;
     (2**63 - 1, -2**63) when there are none. One pass.
 
@@ -362,8 +407,8 @@ def integer_range(values, out: np.ndarray | None = None) -> tuple[int, int]:
 
 def bind_fixed4(
     num_joints: int,
-    joints,
-    weights,
+    joints: npt.ArrayLike,
+    weights: npt.ArrayLike,
     table_offsets: np.ndarray | None = None,
     weights_out: np.ndarray | None = None,
     row_sums: np.ndarray | None = None,
@@ -399,7 +444,7 @@ def bind_fixed4(
 
 
 def bind_counts(
-    num_joints: int, joints, weights, indptr: np.ndarray
+    num_joints: int, joints: npt.ArrayLike, weights: npt.ArrayLike, indptr: np.ndarray
 ) -> tuple[str | None, int, int]:
     """``bind_fixed4``'s checks and counts, any number of columns, and in the same pass
     the CSR row pointers: indptr (N + 1,) int64, written, indptr[i + 1] the non-zero
@@ -418,9 +463,9 @@ def bind_counts(
 def bind_compact(
     num_joints: int,
     fixed: bool,
-    joints,
-    weights,
-    indptr: np.ndarray,
+    joints: npt.ArrayLike,
+    weights: npt.ArrayLike,
+    indptr: npt.ArrayLike,
     table_offsets: np.ndarray,
     weights_out: np.ndarray,
     row_sums: np.ndarray,
@@ -460,14 +505,13 @@ TRACK_INTERPOLATIONS = ("STEP", "LINEAR", "CUBICSPLINE")
 
 
 def sample_tracks(
-    tracks: np.ndarray,
-    keys: np.ndarray,
-    values: np.ndarray,
-    rest: tuple[np.ndarray, np.ndarray, np.ndarray],
-    times: np.ndarray,
-    translations: np.ndarray,
-    rotations: np.ndarray,
-    scales: np.ndarray,
+    tracks: npt.ArrayLike,
+    keys: npt.ArrayLike,
+    values: npt.ArrayLike,
+    rest: tuple[npt.ArrayLike, npt.ArrayLike, npt.ArrayLike],
+    times: npt.ArrayLike,
+    *,
+    out: tuple[np.ndarray, np.ndarray, np.ndarray],
     tolerance: float = 0.0,
 ) -> bool:
     """Sample glTF keyframe tracks at (T,) ``times`` into poses prefilled with ``rest``.
@@ -478,7 +522,7 @@ def sample_tracks(
     key times, each track's strictly increasing; values: float64, each track's keys'
     values flat, W per key (3, or 4 for rotations), 3 W per key for CUBICSPLINE (in-tangent,
     value, out-tangent). rest: (translations (J, 3), rotations (J, 4), scales (J, 3)).
-    Outputs: translations (T, J, 3), rotations (T, J, 4), scales (T, J, 3) float64; each
+    out: (translations (T, J, 3), rotations (T, J, 4), scales (T, J, 3)) float64; each
     time's rows start as ``rest`` and every track then writes its joint's row. Semantics
     are Clip's (skeleton_core/animation/clip.py). Indices and sizes are checked; key order
     is the caller's (Clip checks it once).
@@ -486,6 +530,7 @@ def sample_tracks(
     Returns whether every output value is finite and every rotation's length within
     ``tolerance`` of 1 (what ``Pose`` requires, when ``tolerance`` is no looser).
     """
+    translations, rotations, scales = out
     return _ckernels.sample_tracks(
         float(tolerance),
         _input(tracks, np.int64),
@@ -507,7 +552,7 @@ def sample_tracks(
 # unusual syntax or raises RigFormatError with the file and line.
 
 
-def parse_obj(text: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+def parse_obj(text: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, bool]:
     """Fast path for .obj bytes: returns (vertices (V, 3) float64, triangles (T, 3) int32, ok)."""
     text = _input(text, np.uint8)
     # Upper bounds ("v 0 0 0\n" is 8 bytes; a triangle needs 2 bytes per corner);
@@ -518,7 +563,7 @@ def parse_obj(text: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
     return vertices[:count_v].copy(), triangles[:count_t].copy(), ok
 
 
-def parse_table(text: np.ndarray, columns: int) -> tuple[np.ndarray, bool]:
+def parse_table(text: npt.ArrayLike, columns: int) -> tuple[np.ndarray, bool]:
     """Fast path for .attach bytes: non-blank lines of exactly ``columns`` non-negative
     numbers. Returns (rows (R, columns) float64, ok)."""
     text = _input(text, np.uint8)
@@ -528,7 +573,7 @@ def parse_table(text: np.ndarray, columns: int) -> tuple[np.ndarray, bool]:
     return rows[:count].copy(), ok
 
 
-def graph_components(indptr: np.ndarray, targets: np.ndarray) -> tuple[int, np.ndarray]:
+def graph_components(indptr: npt.ArrayLike, targets: npt.ArrayLike) -> tuple[int, np.ndarray]:
     """(count, (n,) int64 labels) of the connected components of an undirected graph
     given as CSR rows: ``indptr`` (n + 1,) and ``targets``, each edge listed in either
     direction or both. Labels number the components in the order of their lowest node.

@@ -2043,26 +2043,76 @@ fail:
 }
 
 static PyMethodDef methods[] = {
-    {"forward_kinematics", forward_kinematics, METH_VARARGS, NULL},
-    {"skin_csr", skin_csr, METH_VARARGS, NULL},
-    {"skin_fixed4", skin_fixed4, METH_VARARGS, NULL},
-    {"joint_dual_quaternions", joint_dual_quaternions, METH_VARARGS, NULL},
-    {"skin_dq_csr", skin_dq_csr, METH_VARARGS, NULL},
-    {"skin_dq_fixed4", skin_dq_fixed4, METH_VARARGS, NULL},
-    {"skin_cor_csr", skin_cor_csr, METH_VARARGS, NULL},
-    {"skin_cor_fixed4", skin_cor_fixed4, METH_VARARGS, NULL},
-    {"cor_accumulate", cor_accumulate, METH_VARARGS, NULL},
-    {"face_area_normals", face_area_normals, METH_VARARGS, NULL},
-    {"sum_and_normalize", sum_and_normalize, METH_VARARGS, NULL},
-    {"floats_within", floats_within, METH_VARARGS, NULL},
-    {"integer_range", integer_range, METH_VARARGS, NULL},
-    {"bind_fixed4", bind_fixed4, METH_VARARGS, NULL},
-    {"bind_counts", bind_counts, METH_VARARGS, NULL},
-    {"bind_compact", bind_compact, METH_VARARGS, NULL},
-    {"parse_obj", parse_obj, METH_VARARGS, NULL},
-    {"parse_table", parse_table, METH_VARARGS, NULL},
-    {"sample_tracks", sample_tracks, METH_VARARGS, NULL},
-    {"graph_components", graph_components, METH_VARARGS, NULL},
+    {"forward_kinematics", forward_kinematics, METH_VARARGS,
+        "forward_kinematics(translations, rotations, scales, parents, order, world[, "
+        "euler]): world (J, 4, 4) float64 W_j = W_parent L_j, parents before "
+        "children."},
+    {"skin_csr", skin_csr, METH_VARARGS,
+        "skin_csr(rest, indptr, table_offsets, weights, table, out[, rows]): linear "
+        "blend skinning over CSR rows of influences into out (N, 3) float32."},
+    {"skin_fixed4", skin_fixed4, METH_VARARGS,
+        "skin_fixed4(rest, table_offsets, weights, table, out[, rows]): linear blend "
+        "skinning, exactly 4 influences a vertex, into out (N, 3) float32."},
+    {"joint_dual_quaternions", joint_dual_quaternions, METH_VARARGS,
+        "joint_dual_quaternions(tolerance, matrices, out) -> bool: each (J, 4, 4) "
+        "matrix's unit dual quaternion into out (J, 8); whether all are rigid."},
+    {"skin_dq_csr", skin_dq_csr, METH_VARARGS,
+        "skin_dq_csr(rest, indptr, pair_index, table_offsets, weights, pairs, "
+        "dual_quaternions, stretch, out[, rows]): dual quaternion skinning over CSR "
+        "rows."},
+    {"skin_dq_fixed4", skin_dq_fixed4, METH_VARARGS,
+        "skin_dq_fixed4(rest, pair_index, table_offsets, weights, pairs, "
+        "dual_quaternions, stretch, out[, rows]): dual quaternion skinning, 4 "
+        "influences a vertex."},
+    {"skin_cor_csr", skin_cor_csr, METH_VARARGS,
+        "skin_cor_csr(rest, centres, indptr, pair_index, table_offsets, weights, "
+        "pairs, table, dual_quaternions, out[, rows]): centres-of-rotation skinning "
+        "over CSR rows."},
+    {"skin_cor_fixed4", skin_cor_fixed4, METH_VARARGS,
+        "skin_cor_fixed4(rest, centres, pair_index, table_offsets, weights, pairs, "
+        "table, dual_quaternions, out[, rows]): centres-of-rotation skinning, 4 "
+        "influences a vertex."},
+    {"cor_accumulate", cor_accumulate, METH_VARARGS,
+        "cor_accumulate(sigma, vertex_ab, vertices, triangle_cd, triangles, moments, "
+        "sums): one joint pair's terms of the centres' sums, added to sums (N, 4) "
+        "float64."},
+    {"face_area_normals", face_area_normals, METH_VARARGS,
+        "face_area_normals(points, faces, out[, rows]): (b - a) x (c - a) of each "
+        "face into out (F, 3) float32."},
+    {"sum_and_normalize", sum_and_normalize, METH_VARARGS,
+        "sum_and_normalize(face_normals, indptr, incident_faces, out[, rows]): each "
+        "vertex's normalised sum of its faces' normals into out (N, 3) float32."},
+    {"floats_within", floats_within, METH_VARARGS,
+        "floats_within(bound, values[, out]) -> bool: whether every |value| <= bound,"
+        " copying the values into out when given."},
+    {"integer_range", integer_range, METH_VARARGS,
+        "integer_range(values[, out]) -> (min, max): of integer values, copied into "
+        "out (int64) when given."},
+    {"bind_fixed4", bind_fixed4, METH_VARARGS,
+        "bind_fixed4(num_joints, joints, weights[, table_offsets, weights_out, "
+        "row_sums]) -> (problem, at, nnz, max_influences): influences checked and "
+        "laid out 4 a row."},
+    {"bind_counts", bind_counts, METH_VARARGS,
+        "bind_counts(num_joints, joints, weights, indptr) -> (problem, nnz, "
+        "max_influences): bind_fixed4's checks, any number of columns, and the CSR "
+        "row pointers."},
+    {"bind_compact", bind_compact, METH_VARARGS,
+        "bind_compact(num_joints, fixed, joints, weights, indptr, table_offsets, "
+        "weights_out, row_sums): sound influences laid out without their zero "
+        "weights."},
+    {"parse_obj", parse_obj, METH_VARARGS,
+        "parse_obj(text, vertices, triangles) -> (V, T, ok): the plain .obj grammar's"
+        " vertices and triangles into the given buffers."},
+    {"parse_table", parse_table, METH_VARARGS,
+        "parse_table(text, columns, rows) -> (R, ok): non-blank lines of exactly "
+        "`columns` non-negative numbers into rows (float64)."},
+    {"sample_tracks", sample_tracks, METH_VARARGS,
+        "sample_tracks(tolerance, tracks, keys, values, rest_translations, "
+        "rest_rotations, rest_scales, times, translations, rotations, scales) -> "
+        "bool: keyframe tracks sampled at times; whether all is finite and unit."},
+    {"graph_components", graph_components, METH_VARARGS,
+        "graph_components(indptr, targets, labels) -> count: the connected components"
+        " of an undirected CSR graph, labels (n,) int64."},
     {"threads", threads, METH_NOARGS, "The number of OpenMP threads a parallel loop uses."},
     {NULL, NULL, 0, NULL},
 };

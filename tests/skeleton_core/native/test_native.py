@@ -629,7 +629,7 @@ def test_sample_tracks_agrees_with_a_plain_reference():
         np.empty((count, num_joints, 3)),
     )
     valid = native.sample_tracks(
-        rows, all_keys, np.concatenate(values), rest, times, *out, tolerance=1e-6
+        rows, all_keys, np.concatenate(values), rest, times, out=out, tolerance=1e-6
     )
     assert valid
     expected = [np.broadcast_to(r, o.shape).copy() for r, o in zip(rest, out, strict=True)]
@@ -658,8 +658,9 @@ def test_sample_tracks_reports_invalid_outputs_and_refuses_bad_tracks():
     rotation = native.TRACK_PATHS.index("rotation")
     track = np.array([[1, rotation, step, 0, 1, 0]])
     keys = np.zeros(1)
-    assert native.sample_tracks(track, keys, np.array([0.0, 0, 0, 1]), rest, keys, *out, 1e-6)
-    assert not native.sample_tracks(track, keys, np.array([0.0, 0, 0, 2]), rest, keys, *out, 1e-6)
+    unit, twice = np.array([0.0, 0, 0, 1]), np.array([0.0, 0, 0, 2])
+    assert native.sample_tracks(track, keys, unit, rest, keys, out=out, tolerance=1e-6)
+    assert not native.sample_tracks(track, keys, twice, rest, keys, out=out, tolerance=1e-6)
     np.testing.assert_array_equal(out[1][0], [[0, 0, 0, 1], [0, 0, 0, 2]])
     for bad in (
         [2, rotation, step, 0, 1, 0],
@@ -671,9 +672,10 @@ def test_sample_tracks_reports_invalid_outputs_and_refuses_bad_tracks():
         [0, rotation, step, -1, 1, 0],
     ):
         with pytest.raises(ValueError, match="track 0"):
-            native.sample_tracks(np.array([bad]), keys, np.zeros(4), rest, keys, *out)
+            native.sample_tracks(np.array([bad]), keys, np.zeros(4), rest, keys, out=out)
     with pytest.raises(ValueError, match="rotations"):
-        native.sample_tracks(track, keys, np.zeros(4), rest, keys, out[0], np.empty((3, 4)), out[2])
+        wrong = (out[0], np.empty((3, 4)), out[2])
+        native.sample_tracks(track, keys, np.zeros(4), rest, keys, out=wrong)
 
 
 # --- dual quaternion and centre-of-rotation kernels ------------------------------------
@@ -699,7 +701,7 @@ def blend_arguments(count: int = 60, joints: int = 5, seed: int = 3):
     pairs = np.stack(np.divmod(np.arange(joints * joints), joints), axis=1).astype(np.uint32)
     pivots = offsets[np.arange(count), np.argmax(weights, axis=1)] // 16
     pair_index = (pivots[:, None] * joints + offsets // 16).astype(np.uint32)
-    blend = (pair_index, offsets, weights, pairs)
+    blend = native.Blend(pair_index, offsets, weights, pairs)
     return rest, blend, dq, stretch, table, centres
 
 
@@ -728,7 +730,7 @@ def test_joint_dual_quaternions_tell_rigid_matrices_and_encode_them():
 def flat(blend):
     """The fixed layout's per-influence arrays as CSR rows of 4."""
     pair_index, offsets, weights, pairs = blend
-    return pair_index.ravel(), offsets.ravel(), weights.ravel(), pairs
+    return native.Blend(pair_index.ravel(), offsets.ravel(), weights.ravel(), pairs)
 
 
 @pytest.mark.parametrize("kernel", ["dq_fixed4", "dq_csr", "cor_fixed4", "cor_csr"])
@@ -739,14 +741,17 @@ def test_blend_kernels_refuse_wrong_tables_pairs_and_rows(kernel):
     out = np.zeros((count, 3), np.float32)
 
     def call(dq=dq, stretch=None, table=table, rows=None, blend=blend):
+        blend = native.Blend(*blend)
+        dq_move = {"dual_quaternions": dq, "stretch": stretch, "out": out, "rows": rows}
+        cor_move = {"table": table, "dual_quaternions": dq, "out": out, "rows": rows}
         if kernel == "dq_fixed4":
-            native.skin_dq_fixed4(rest, *blend, dq, stretch, out, rows)
+            native.skin_dq_fixed4(rest, blend, **dq_move)
         elif kernel == "dq_csr":
-            native.skin_dq_csr(rest, indptr, *flat(blend), dq, stretch, out, rows)
+            native.skin_dq_csr(rest, indptr, flat(blend), **dq_move)
         elif kernel == "cor_fixed4":
-            native.skin_cor_fixed4(rest, centres, *blend, table, dq, out, rows)
+            native.skin_cor_fixed4(rest, centres, blend, **cor_move)
         else:
-            native.skin_cor_csr(rest, centres, indptr, *flat(blend), table, dq, out, rows)
+            native.skin_cor_csr(rest, centres, indptr, flat(blend), **cor_move)
 
     with pytest.raises(IndexError, match="row"):
         call(rows=np.array([0, count]))
