@@ -14,7 +14,8 @@ import reference as ref
 from conftest import GLTF_SAMPLES as SAMPLES
 
 from skeleton_core import RigFormatError, load_rig
-from skeleton_core.io.gltf_format import gltf_skins, triangulate
+from skeleton_core.io.gltf_format import gltf_skins
+from skeleton_core.io.gltf_primitives import triangulate
 
 FLOAT, UBYTE, USHORT, UINT, SHORT, BYTE = 5126, 5121, 5123, 5125, 5122, 5120
 

@@ -13,7 +13,7 @@ import pytest
 import reference as ref
 
 from skeleton_core import RigFormatError, load_animations, load_rig
-from skeleton_core.io import gltf_format
+from skeleton_core.io import gltf_primitives
 from skeleton_core.io.gltf_container import GltfDocument
 from skeleton_core.io.gltf_format import gltf_skins
 
@@ -138,13 +138,13 @@ def test_sets_side_by_side_are_hstacked_whatever_their_types_and_strides():
     bytes_ = rng.integers(0, 255, size=(10, 20)).astype(np.uint8)
     strided = np.ndarray((10, 4), np.uint8, buffer=bytes_, offset=1, strides=(20, 1))
     sets = [rng.integers(0, 255, (10, 4)).astype(np.uint8), strided]
-    np.testing.assert_array_equal(gltf_format._side_by_side(sets), np.hstack(sets))
+    np.testing.assert_array_equal(gltf_primitives._side_by_side(sets), np.hstack(sets))
     mixed = [sets[0], rng.integers(0, 9999, (10, 4)).astype(np.uint16)]
-    ours = gltf_format._side_by_side(mixed)
+    ours = gltf_primitives._side_by_side(mixed)
     assert ours.dtype == np.uint16
     np.testing.assert_array_equal(ours, np.hstack(mixed))
     floats = [rng.random((10, 4)).astype(np.float32) for _ in range(3)]
-    np.testing.assert_array_equal(gltf_format._side_by_side(floats), np.hstack(floats))
+    np.testing.assert_array_equal(gltf_primitives._side_by_side(floats), np.hstack(floats))
 
 
 def set_values(path: Path, key: str, row: int, column: int, value) -> Path:
