@@ -43,6 +43,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from ..animation.clip import Clip
+from ..model.mesh import MeshPart
 from ..model.pose import Pose
 from ..model.rig import Rig
 from ..model.skeleton import Skeleton
@@ -133,18 +134,7 @@ def gltf_document(
     by ``morph_weights``, with ``clip`` as its animation."""
     skeleton = rig.skeleton
     translations, rotations, scales = _pose_trs(skeleton, pose)
-    joints = np.flatnonzero(skeleton.is_joint | rig.weighted_joints)
-    if len(joints) == 0:
-        raise ValueError("the skeleton has no joints and no weights: nothing to skin")
-    if len(joints) > MAX_UNSIGNED_SHORT_JOINTS:
-        raise ValueError(
-            f"{len(joints)} joints: glTF joint indices hold at most {MAX_UNSIGNED_SHORT_JOINTS}"
-        )
-    joint_dtype = np.dtype("u1" if len(joints) <= MAX_UNSIGNED_BYTE_JOINTS else "<u2")
-    # Weight column -> position in skin.joints; -1 for the non-joint nodes.
-    skin_index = np.full(skeleton.num_joints, -1, dtype=np.int64)
-    skin_index[joints] = np.arange(len(joints))
-
+    joints = _skin_joints(rig)
     buffer = _BufferBuilder()
     nodes = [
         _node(skeleton.names[j], skeleton.children[j], translations[j], rotations[j], scales[j])
@@ -153,7 +143,6 @@ def gltf_document(
     mesh_node = len(nodes)
     name = rig.name or "skin"
     nodes.append({"name": name, "mesh": 0, "skin": 0})
-
     ibms = np.asarray(rig.inverse_bind_matrices)[joints]
     skin = {
         "name": name,
@@ -164,51 +153,7 @@ def gltf_document(
             np.swapaxes(ibms, 1, 2).reshape(-1, 16).astype("<f4")
         ),
     }
-
-    rest = rig.morphed_rest_points(morph_weights) if morph_weights else rig.rest_points
-    points = np.asarray(rest, dtype="<f4")
-    # A scratch buffer of our own: the shared default may be in use on another thread.
-    scratch = np.empty((len(rig.mesh.faces), 3), dtype=np.float32)
-    normals = rig.vertex_normals.compute(rest, face_normals=scratch)
-    normals[~np.any(normals != 0, axis=1)] = (0.0, 0.0, 1.0)  # the spec wants unit normals
-    influence_joints, influence_weights, counts = _influence_table(rig, skin_index, joint_dtype)
-
-    primitives = []
-    for part in rig.mesh.parts:
-        start, stop = part.vertex_start, part.vertex_stop
-        if stop == start:
-            continue
-        attributes = {
-            "POSITION": buffer.accessor(points[start:stop], ARRAY_BUFFER, bounds=True),
-            "NORMAL": buffer.accessor(normals[start:stop], ARRAY_BUFFER),
-        }
-        sets = max(1, -(-int(counts[start:stop].max()) // INFLUENCES_PER_SET))
-        for s in range(sets):
-            columns = slice(INFLUENCES_PER_SET * s, INFLUENCES_PER_SET * (s + 1))
-            attributes[f"JOINTS_{s}"] = buffer.accessor(
-                influence_joints[start:stop, columns], ARRAY_BUFFER
-            )
-            attributes[f"WEIGHTS_{s}"] = buffer.accessor(
-                influence_weights[start:stop, columns], ARRAY_BUFFER
-            )
-        primitive: dict = {"attributes": attributes, "extras": {"name": part.name}}
-        faces = rig.mesh.faces[part.face_start : part.face_stop] - start
-        if faces.size and (faces.min() < 0 or faces.max() >= stop - start):
-            raise ValueError(
-                f"mesh part {part.name!r}: its faces index vertices outside its own range "
-                f"{start}..{stop - 1}"
-            )
-        if len(faces):
-            primitive["indices"] = buffer.accessor(
-                faces.reshape(-1).astype("<u4"), ELEMENT_ARRAY_BUFFER
-            )
-            primitive["mode"] = TRIANGLES
-        else:  # vertices on no face: keep them, as points
-            primitive["mode"] = POINTS
-        primitives.append(primitive)
-    if not primitives:
-        raise ValueError("the mesh has no vertices")
-
+    primitives = _primitives(rig, joints, morph_weights, buffer)
     document = {
         "asset": {"version": "2.0", "generator": "Rigscope"},
         "scene": 0,
@@ -229,6 +174,80 @@ def gltf_document(
     document["bufferViews"] = buffer.views
     document["buffers"] = [{"byteLength": buffer.length}]
     return document, buffer.blob()
+
+
+def _skin_joints(rig: Rig) -> np.ndarray:
+    """The skin's joints (K,): the skeleton's joints and every node with weight, in
+    skeleton order; ValueError when there are none or more than glTF indices hold."""
+    joints = np.flatnonzero(rig.skeleton.is_joint | rig.weighted_joints)
+    if len(joints) == 0:
+        raise ValueError("the skeleton has no joints and no weights: nothing to skin")
+    if len(joints) > MAX_UNSIGNED_SHORT_JOINTS:
+        raise ValueError(
+            f"{len(joints)} joints: glTF joint indices hold at most {MAX_UNSIGNED_SHORT_JOINTS}"
+        )
+    return joints
+
+
+def _primitives(
+    rig: Rig,
+    joints: np.ndarray,
+    morph_weights: Mapping[int, np.ndarray] | None,
+    buffer: _BufferBuilder,
+) -> list[dict]:
+    """One glTF primitive a mesh part with vertices, its accessors added to ``buffer``;
+    ``joints`` (K,): the skin's joints, as ``_skin_joints`` gives them."""
+    joint_dtype = np.dtype("u1" if len(joints) <= MAX_UNSIGNED_BYTE_JOINTS else "<u2")
+    # Weight column -> position in skin.joints; -1 for the non-joint nodes.
+    skin_index = np.full(rig.skeleton.num_joints, -1, dtype=np.int64)
+    skin_index[joints] = np.arange(len(joints))
+    rest = rig.morphed_rest_points(morph_weights) if morph_weights else rig.rest_points
+    points = np.asarray(rest, dtype="<f4")
+    # A scratch buffer of our own: the shared default may be in use on another thread.
+    scratch = np.empty((len(rig.mesh.faces), 3), dtype=np.float32)
+    normals = rig.vertex_normals.compute(rest, face_normals=scratch)
+    normals[~np.any(normals != 0, axis=1)] = (0.0, 0.0, 1.0)  # the spec wants unit normals
+    influence_joints, influence_weights, counts = _influence_table(rig, skin_index, joint_dtype)
+    primitives = []
+    for part in rig.mesh.parts:
+        start, stop = part.vertex_start, part.vertex_stop
+        if stop == start:
+            continue
+        attributes = {
+            "POSITION": buffer.accessor(points[start:stop], ARRAY_BUFFER, bounds=True),
+            "NORMAL": buffer.accessor(normals[start:stop], ARRAY_BUFFER),
+        }
+        sets = max(1, -(-int(counts[start:stop].max()) // INFLUENCES_PER_SET))
+        for s in range(sets):
+            columns = slice(INFLUENCES_PER_SET * s, INFLUENCES_PER_SET * (s + 1))
+            attributes[f"JOINTS_{s}"] = buffer.accessor(
+                influence_joints[start:stop, columns], ARRAY_BUFFER
+            )
+            attributes[f"WEIGHTS_{s}"] = buffer.accessor(
+                influence_weights[start:stop, columns], ARRAY_BUFFER
+            )
+        primitive: dict = {"attributes": attributes, "extras": {"name": part.name}}
+        primitive.update(_faces(rig.mesh.faces, part, buffer))
+        primitives.append(primitive)
+    if not primitives:
+        raise ValueError("the mesh has no vertices")
+    return primitives
+
+
+def _faces(faces: np.ndarray, part: MeshPart, buffer: _BufferBuilder) -> dict:
+    """A part's "indices" and "mode": its (F, 3) ``faces`` as triangles, numbered from
+    its first vertex, or, with none, its vertices as points."""
+    start, stop = part.vertex_start, part.vertex_stop
+    faces = faces[part.face_start : part.face_stop] - start
+    if faces.size and (faces.min() < 0 or faces.max() >= stop - start):
+        raise ValueError(
+            f"mesh part {part.name!r}: its faces index vertices outside its own range "
+            f"{start}..{stop - 1}"
+        )
+    if not len(faces):  # vertices on no face: keep them, as points
+        return {"mode": POINTS}
+    indices = buffer.accessor(faces.reshape(-1).astype("<u4"), ELEMENT_ARRAY_BUFFER)
+    return {"indices": indices, "mode": TRIANGLES}
 
 
 def _animation(clip: Clip, skeleton: Skeleton, buffer: _BufferBuilder) -> dict:
