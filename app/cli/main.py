@@ -77,6 +77,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="write the posed mesh (.obj, .ply, .stl or .vtp) or the posed rig (.glb, "
         "binary glTF) and exit",
     )
+    _add_view_arguments(parser)
+    _add_clip_arguments(parser)
+    _add_skinning_arguments(parser)
+    lint.add_repair_arguments(parser)
+    return parser
+
+
+def _add_view_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--size",
         type=_size,
@@ -107,6 +115,9 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="screenshot (or --frames PNGs) with a transparent background",
     )
+
+
+def _add_clip_arguments(parser: argparse.ArgumentParser) -> None:
     clips = parser.add_argument_group(
         "animation", "play a clip off-screen: every frame from its start to its end"
     )
@@ -138,9 +149,6 @@ def build_parser() -> argparse.ArgumentParser:
         "--fps", type=_fps, default=30.0, help="frames per second of the clip (default 30)"
     )
     clips.add_argument("--quiet", action="store_true", help="no progress or report lines on stderr")
-    _add_skinning_arguments(parser)
-    lint.add_repair_arguments(parser)
-    return parser
 
 
 def _add_skinning_arguments(parser: argparse.ArgumentParser) -> None:
@@ -254,15 +262,15 @@ def _batch(args: argparse.Namespace) -> int:
             os.environ.pop("VTK_DEFAULT_OPENGL_WINDOW", None)
 
 
-def _run_batch(args: argparse.Namespace) -> int:
-    from app.render import offscreen
-
+def _check_outputs(args: argparse.Namespace, movie_suffixes: tuple[str, ...]) -> bool:
+    """Whether a clip is asked for; UsageError if the outputs asked for do not go together
+    or a file's suffix is not one it can have."""
     if args.export and Path(args.export).suffix.lower() not in EXPORT_SUFFIXES:
         raise UsageError(f"--export: use one of {', '.join(EXPORT_SUFFIXES)}")
     if args.screenshot and Path(args.screenshot).suffix.lower() != ".png":
         raise UsageError("--screenshot: the image must be a .png file")
-    if args.movie and Path(args.movie).suffix.lower() not in offscreen.MOVIE_SUFFIXES:
-        raise UsageError(f"--movie: use one of {', '.join(offscreen.MOVIE_SUFFIXES)}")
+    if args.movie and Path(args.movie).suffix.lower() not in movie_suffixes:
+        raise UsageError(f"--movie: use one of {', '.join(movie_suffixes)}")
     plays = args.movie or args.frames or args.export_frames
     has_clip = args.animation is not None or args.clip
     if plays and not has_clip:
@@ -277,6 +285,13 @@ def _run_batch(args: argparse.Namespace) -> int:
         raise UsageError("--json: writes the report; add --report")
     if args.skinning not in (None, "lbs") and Path(args.export or "").suffix.lower() == ".glb":
         raise UsageError("--skinning: a .glb holds the rig, which glTF skins by LBS")
+    return bool(has_clip)
+
+
+def _run_batch(args: argparse.Namespace) -> int:
+    from app.render import offscreen
+
+    has_clip = _check_outputs(args, offscreen.MOVIE_SUFFIXES)
     state = load_state(args)
     clip = load_clip(args, state.rig) if has_clip else None
     _prepare_skinning(args, state)
