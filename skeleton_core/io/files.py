@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import errno
 import json
+import math
 import os
 import tempfile
 from pathlib import Path
@@ -131,6 +132,18 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
         except OSError:
             pass
         raise
+
+
+def finite_float(token: str | bytes, label: str, path: str | os.PathLike, lineno: int) -> float:
+    """``token`` as a finite float; else RigFormatError at ``path``:``lineno``, "<label>
+    is not a number" or "<label> is not finite"."""
+    try:
+        value = float(token)
+    except ValueError:
+        raise RigFormatError(path, lineno, f"{label} is not a number") from None
+    if not math.isfinite(value):
+        raise RigFormatError(path, lineno, f"{label} is not finite")
+    return value
 
 
 def shown(token: bytes) -> str:

@@ -8,7 +8,6 @@ statement is ignored.
 
 from __future__ import annotations
 
-import math
 import os
 
 import numpy as np
@@ -16,7 +15,7 @@ import numpy as np
 from .. import native
 from ..errors import RigFormatError
 from ..model.mesh import Mesh
-from .files import atomic_write_text, read_bytes, shown
+from .files import atomic_write_text, finite_float, read_bytes, shown
 
 
 def read_obj(path: str | os.PathLike) -> Mesh:
@@ -74,15 +73,7 @@ def read_obj_plain(path, data: bytes) -> tuple[np.ndarray, np.ndarray]:
                 )
             coords = []
             for token in tokens[1:]:
-                try:
-                    value = float(token)
-                except ValueError:
-                    raise RigFormatError(
-                        path, lineno, f"coordinate {shown(token)} is not a number"
-                    ) from None
-                if not math.isfinite(value):
-                    raise RigFormatError(path, lineno, f"coordinate {shown(token)} is not finite")
-                coords.append(value)
+                coords.append(finite_float(token, f"coordinate {shown(token)}", path, lineno))
             vertices.append(coords[:3])
         elif keyword == b"f":
             corners = tokens[1:]

@@ -5,14 +5,13 @@
 
 from __future__ import annotations
 
-import math
 import os
 
 import numpy as np
 
 from ..errors import RigFormatError
 from ..model.skeleton import Skeleton, SkeletonError
-from .files import atomic_write_text, read_bytes
+from .files import atomic_write_text, finite_float, read_bytes
 
 
 def _split_comment(line: str) -> tuple[str, str | None]:
@@ -49,15 +48,7 @@ def read_skel(path: str | os.PathLike) -> Skeleton:
             )
         offset = []
         for axis, token in zip("xyz", fields[:3], strict=True):
-            try:
-                value = float(token)
-            except ValueError:
-                raise RigFormatError(
-                    path, lineno, f"{axis} offset {token!r} is not a number"
-                ) from None
-            if not math.isfinite(value):
-                raise RigFormatError(path, lineno, f"{axis} offset {token!r} is not finite")
-            offset.append(value)
+            offset.append(finite_float(token, f"{axis} offset {token!r}", path, lineno))
         try:
             parent = int(fields[3])
         except ValueError:
