@@ -8,20 +8,12 @@ import sys
 from pathlib import Path
 
 from app.cli import lint
+from app.cli.usage import Parser, UsageError
 from app.model.state import UP_AXES, DisplayMode
+from app.render.mesh_formats import EXPORT_SUFFIXES, FRAME_MESH_FORMATS
 
 USAGE_ERROR = 2
 CANCELLED = 130  # as a shell reports a command stopped by Ctrl+C
-FRAME_MESH_FORMATS = ("obj", "ply", "vtp")
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # one clear line, not the usage block
-        raise UsageError(message)
-
-
-class UsageError(Exception):
-    """Bad flags or a bad file: reported as one line on stderr, exit status 2."""
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -55,7 +47,7 @@ def _fps(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
+    parser = Parser(
         prog="rigscope",
         description="Look inside a skinned character: skeleton, skin and weights "
         "(6.837 rigs and glTF 2.0 files).",
@@ -86,14 +78,13 @@ def build_parser() -> argparse.ArgumentParser:
         "binary glTF) and exit",
     )
     _add_view_arguments(parser)
-    _add_animation_arguments(parser)
+    _add_clip_arguments(parser)
     _add_skinning_arguments(parser)
     lint.add_repair_arguments(parser)
     return parser
 
 
 def _add_view_arguments(parser: argparse.ArgumentParser) -> None:
-    """What is shown and how: size, display mode, joint, camera, up axis, background."""
     parser.add_argument(
         "--size",
         type=_size,
@@ -126,7 +117,7 @@ def _add_view_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _add_animation_arguments(parser: argparse.ArgumentParser) -> None:
+def _add_clip_arguments(parser: argparse.ArgumentParser) -> None:
     clips = parser.add_argument_group(
         "animation", "play a clip off-screen: every frame from its start to its end"
     )
@@ -271,35 +262,15 @@ def _batch(args: argparse.Namespace) -> int:
             os.environ.pop("VTK_DEFAULT_OPENGL_WINDOW", None)
 
 
-def _run_batch(args: argparse.Namespace) -> int:
-    _check_batch_arguments(args)
-    state = load_state(args)
-    has_clip = args.animation is not None or args.clip
-    clip = load_clip(args, state.rig) if has_clip else None
-    _prepare_skinning(args, state)
-    progress = None if args.quiet else _ProgressLine()
-    try:
-        _write_outputs(args, state, clip, progress)
-    except OSError as error:
-        raise UsageError(f"cannot write {error.filename or ''}: {error.strerror}") from None
-    except ValueError as error:
-        raise UsageError(str(error)) from None
-    finally:
-        if progress is not None:
-            progress.finish()
-    return 0
-
-
-def _check_batch_arguments(args: argparse.Namespace) -> None:
-    """Refuse, before any work, the combinations of outputs that cannot be made."""
-    from app.render import offscreen
-
-    if args.export and Path(args.export).suffix.lower() not in offscreen.EXPORT_SUFFIXES:
-        raise UsageError(f"--export: use one of {', '.join(offscreen.EXPORT_SUFFIXES)}")
+def _check_outputs(args: argparse.Namespace, movie_suffixes: tuple[str, ...]) -> bool:
+    """Whether a clip is asked for; UsageError if the outputs asked for do not go together
+    or a file's suffix is not one it can have."""
+    if args.export and Path(args.export).suffix.lower() not in EXPORT_SUFFIXES:
+        raise UsageError(f"--export: use one of {', '.join(EXPORT_SUFFIXES)}")
     if args.screenshot and Path(args.screenshot).suffix.lower() != ".png":
         raise UsageError("--screenshot: the image must be a .png file")
-    if args.movie and Path(args.movie).suffix.lower() not in offscreen.MOVIE_SUFFIXES:
-        raise UsageError(f"--movie: use one of {', '.join(offscreen.MOVIE_SUFFIXES)}")
+    if args.movie and Path(args.movie).suffix.lower() not in movie_suffixes:
+        raise UsageError(f"--movie: use one of {', '.join(movie_suffixes)}")
     plays = args.movie or args.frames or args.export_frames
     has_clip = args.animation is not None or args.clip
     if plays and not has_clip:
@@ -314,45 +285,59 @@ def _check_batch_arguments(args: argparse.Namespace) -> None:
         raise UsageError("--json: writes the report; add --report")
     if args.skinning not in (None, "lbs") and Path(args.export or "").suffix.lower() == ".glb":
         raise UsageError("--skinning: a .glb holds the rig, which glTF skins by LBS")
+    return bool(has_clip)
 
 
-def _write_outputs(args: argparse.Namespace, state, clip, progress) -> None:
-    """Every output asked for, in the order the options are documented."""
+def _run_batch(args: argparse.Namespace) -> int:
     from app.render import offscreen
 
-    if args.save_weights:
-        from skeleton_core import write_attach
+    has_clip = _check_outputs(args, offscreen.MOVIE_SUFFIXES)
+    state = load_state(args)
+    clip = load_clip(args, state.rig) if has_clip else None
+    _prepare_skinning(args, state)
+    progress = None if args.quiet else _ProgressLine()
+    try:
+        if args.save_weights:
+            from skeleton_core import write_attach
 
-        write_attach(args.save_weights, state.rig)
-    if args.export:
-        offscreen.export_posed_mesh(state, args.export, clip)
-    if args.screenshot:
-        offscreen.render_screenshot(
-            state, args.screenshot, args.size, args.transparent, view=args.view
-        )
-    if args.movie:
-        offscreen.write_movie(
-            state, clip, args.movie, args.fps, args.size, args.view, progress=progress
-        )
-    if args.frames:
-        offscreen.write_frame_images(
-            state,
-            clip,
-            args.frames,
-            args.fps,
-            args.size,
-            args.view,
-            args.transparent,
-            progress=progress,
-        )
-    if args.export_frames:
-        offscreen.export_frame_meshes(
-            state, clip, args.export_frames, args.fps, args.format, progress=progress
-        )
-    if args.report:
-        from app.cli import report
+            write_attach(args.save_weights, state.rig)
+        if args.export:
+            offscreen.export_posed_mesh(state, args.export, clip)
+        if args.screenshot:
+            offscreen.render_screenshot(
+                state, args.screenshot, args.size, args.transparent, view=args.view
+            )
+        if args.movie:
+            offscreen.write_movie(
+                state, clip, args.movie, args.fps, args.size, args.view, progress=progress
+            )
+        if args.frames:
+            offscreen.write_frame_images(
+                state,
+                clip,
+                args.frames,
+                args.fps,
+                args.size,
+                args.view,
+                args.transparent,
+                progress=progress,
+            )
+        if args.export_frames:
+            offscreen.export_frame_meshes(
+                state, clip, args.export_frames, args.fps, args.format, progress=progress
+            )
+        if args.report:
+            from app.cli import report
 
-        report.run(state, clip, args.fps, args.pose, args.json, progress=progress)
+            report.run(state, clip, args.fps, args.pose, args.json, progress=progress)
+    except OSError as error:
+        raise UsageError(f"cannot write {error.filename or ''}: {error.strerror}") from None
+    except ValueError as error:
+        raise UsageError(str(error)) from None
+    finally:
+        if progress is not None:
+            progress.finish()
+    return 0
 
 
 def load_clip(args: argparse.Namespace, rig):
