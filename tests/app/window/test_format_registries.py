@@ -7,7 +7,7 @@ import re
 
 from app.render.mesh_formats import EXPORT_SUFFIXES, MESH_FORMATS
 from app.window.exports import MESH_FILTER
-from app.window.main_window import RIG_FILTER
+from app.window.rig_opening import RIG_FILTER
 from skeleton_core.io.rig_files import RIG_LOADERS
 
 
