@@ -52,7 +52,7 @@ class RigDocument(QtCore.QObject):
                 "pose", POSE_SUFFIX, self.save_pose, self._pose_snapshot, self._restore_pose
             )
         )
-        state.rig_changed.connect(self._update_title)
+        state.events.rig.connect(self._update_title)
         self.undo_stack.indexChanged.connect(self._update_title)
         self.undo_stack.indexChanged.connect(self._keep_recovery)
 

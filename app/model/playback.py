@@ -55,7 +55,7 @@ class Playback:
         self._playing = False
         self._loop = True
         self._speed = 1.0
-        state.rig_changed.connect(self._on_rig_changed)
+        state.events.rig.connect(self._on_rig_changed)
 
     # --- clips -------------------------------------------------------------------
 

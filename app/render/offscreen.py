@@ -57,10 +57,10 @@ def render_screenshot(
     through ``camera`` (the window's, for "the view as shown"; give the window's
     width / height as ``camera_aspect`` so all it showed stays in the picture)."""
     plotter = pv.Plotter(off_screen=True, window_size=size)
+    scene = None
     try:
         configure_plotter(plotter, anti_aliasing="ssaa")
-        scene = Scene(plotter, state.rig, state.skinning_method)
-        scene.show_state(state)
+        scene = Scene(plotter, state)
         if camera is None:
             scene.view(view)
         else:
@@ -73,7 +73,14 @@ def render_screenshot(
             plotter.renderer.GradientBackgroundOff()
         plotter.screenshot(str(path), transparent_background=transparent)
     finally:
-        plotter.close()
+        _close(plotter, scene)
+
+
+def _close(plotter: pv.Plotter, scene: Scene | None) -> None:
+    """Take the scene off the state it follows, and close the plotter."""
+    if scene is not None:
+        scene.remove()
+    plotter.close()
 
 
 def _keep_visible(camera: pv.Camera, shown_aspect: float, image_aspect: float) -> None:
@@ -188,10 +195,10 @@ def render_clip(
     """
     rig = state.rig
     plotter = pv.Plotter(off_screen=True, window_size=size)
+    scene = None
     try:
         configure_plotter(plotter, anti_aliasing="ssaa")
-        scene = _ClipScene(plotter, rig, state.skinning_method)
-        scene.show_state(state)
+        scene = _ClipScene(plotter, state)
         scene.fixed_bounds = clip_bounds(rig, clip, times, scene.radius, state.skinning_method)
         scene.view(view)
         if transparent:
@@ -208,7 +215,7 @@ def render_clip(
             if progress is not None:
                 progress(k + 1, len(poses))
     finally:
-        plotter.close()
+        _close(plotter, scene)
 
 
 @contextmanager

@@ -31,7 +31,6 @@ AREA_RANGE = 1.0
 MAP_TABLE_SIZE = 256
 # The area bar is labelled with the ratios themselves, not their logarithms.
 AREA_ANNOTATIONS = ((-1.0, "0.5x"), (-0.5, "0.71x"), (0.0, "1x"), (0.5, "1.41x"), (1.0, "2x"))
-MAP_MODES = (DisplayMode.DIFFERENCE, DisplayMode.AREA_CHANGE)
 ARRAYS = {DisplayMode.DIFFERENCE: "difference", DisplayMode.AREA_CHANGE: "area_change"}
 
 
@@ -61,14 +60,13 @@ def difference_top(largest: float) -> float:
 class SkinMaps:
     """The maps of one rig's skin on ``mesh`` (its PolyData, whose points are on screen).
 
-    ``reference`` is the method the difference map measures from; ``current`` is False
-    until ``update`` has computed the shown map for the skin as it is.
+    ``current`` is False until ``update`` has computed the shown map for the skin as it
+    is (the scene clears it when the skin, a method or the mode changes).
     """
 
     def __init__(self, rig: Rig, mesh: pv.PolyData) -> None:
         self._rest_points, self._faces = rig.rest_points, rig.mesh.faces
         self.mesh = mesh
-        self.reference = "lbs"
         self.current = False
         # The rest points with a clip's morph weights, while it drives some (the scene's).
         self.morphed_rest: np.ndarray | None = None
@@ -96,15 +94,21 @@ class SkinMaps:
         return self.measures.closedness
 
     def update(
-        self, mode: DisplayMode, rig: Rig, points: np.ndarray, world: np.ndarray, method: str
+        self,
+        mode: DisplayMode,
+        rig: Rig,
+        points: np.ndarray,
+        world: np.ndarray,
+        methods: tuple[str, str],
     ) -> None:
-        """Compute ``mode``'s map for the skin at (N, 3) ``points``, posed by ``method``
-        for (J, 4, 4) ``world`` transforms, into its array; nothing if already current."""
-        if self.current or mode not in MAP_MODES:
+        """Compute ``mode``'s map for the skin at (N, 3) ``points``, posed for (J, 4, 4)
+        ``world`` transforms by the first of ``methods`` (the difference measures from
+        the second), into its array; nothing if already current."""
+        if self.current or not mode.is_map:
             return
         values = self._arrays[mode]
         if mode is DisplayMode.DIFFERENCE:
-            reference = self.reference_points(rig, points, world, method)
+            reference = self.reference_points(rig, points, world, methods)
             self.measures.difference(points, reference, out=values)
             values *= 100.0
             top = difference_top(float(values.max(initial=0.0)))
@@ -116,17 +120,18 @@ class SkinMaps:
         self.current = True
 
     def reference_points(
-        self, rig: Rig, points: np.ndarray, world: np.ndarray, method: str
+        self, rig: Rig, points: np.ndarray, world: np.ndarray, methods: tuple[str, str]
     ) -> np.ndarray:
-        """(N, 3) float32: the skin posed for ``world`` by the reference method (a copy
-        of ``points`` when that is ``method``)."""
+        """(N, 3) float32: the skin posed for ``world`` by the reference method, the
+        second of ``methods`` (a copy of ``points``, posed by the first, when the same)."""
+        method, reference = methods
         if self._reference_points is None:
             self._reference_points = np.empty_like(points)
-        if self.reference == method:
+        if reference == method:
             self._reference_points[:] = points
         else:
             matrices = rig.skinning_matrices(world)
-            deformer = rig.deformer(self.reference)
+            deformer = rig.deformer(reference)
             if self.morphed_rest is not None:  # the same method from the morphed shape
                 deformer = copy.copy(deformer)
                 deformer.rest_points = self.morphed_rest
@@ -148,11 +153,14 @@ class SkinMaps:
     def difference_format(self) -> str:
         return "%.2f" if self.difference_table.scalar_range[1] < 1.0 else "%.1f"
 
-    def label(self, mode: DisplayMode, method: str) -> tuple[str, str, int, bool, str]:
-        """(bar title, label format, number of labels, annotated, legend) for ``mode``."""
+    def label(
+        self, mode: DisplayMode, method: str, reference: str
+    ) -> tuple[str, str, int, bool, str]:
+        """(bar title, label format, number of labels, annotated, legend) for ``mode``,
+        the skin posed by ``method``, the difference measured from ``reference``."""
         shown = method_label(method)
         if mode is DisplayMode.DIFFERENCE:
-            reference = method_label(self.reference)
+            reference = method_label(reference)
             legend = f"distance from {reference} to {shown},\nin % of the model's size"
             return f"{shown} - {reference}\n% of size", self.difference_format(), 6, False, legend
         legend = f"area change under {shown}:\nblue shrinks, red stretches"

@@ -10,6 +10,8 @@ parameter) and only while the dock is shown; hidden, it waits until shown.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from PySide6 import QtGui, QtWidgets
 
@@ -19,7 +21,6 @@ from app.weights.joint_statistics_table import JointStatisticsTable
 from app.weights.repair_panel import RepairPanel
 from app.weights.weight_editing import Repaired, WeightEditing
 from app.widgets.progress import run_with_progress
-from app.widgets.vertex_overlay import VertexOverlay
 from skeleton_core.errors import Cancelled
 from skeleton_core.weights.diagnostics import Finding, diagnose, has_errors, summary_text
 from skeleton_core.weights.statistics import influences_per_vertex, joint_statistics
@@ -36,16 +37,72 @@ class DiagnosticsPanel(QtWidgets.QWidget):
         self,
         state: ViewerState,
         weights: WeightEditing,
-        overlay: VertexOverlay,
+        frame_highlighted: Callable[[], bool],
         parent: QtWidgets.QWidget | None = None,
     ) -> None:
         super().__init__(parent)
-        self.state, self.weights, self.overlay = state, weights, overlay
+        self.state, self.weights = state, weights
+        self._frame = frame_highlighted  # fits the camera to the highlighted vertices
         self.findings: list[Finding] = []
         self.highlighted: list[Finding] = []
         self._stale = True
         self._used: dict = {}  # the parameters of the last diagnosis
 
+        self._build_parameters()
+        self.rerun = QtWidgets.QPushButton("Re-run")
+        self.rerun.setObjectName("rerunDiagnosis")
+        self.frame = QtWidgets.QPushButton("Frame")
+        self.frame.setObjectName("frameFinding")
+        self.frame.setToolTip("Fit the camera to the highlighted vertices")
+        self.frame.setEnabled(False)
+        self.summary = QtWidgets.QLabel()
+        self.summary.setObjectName("diagnosisSummary")
+        self.summary.setWordWrap(True)
+        self.tree = FindingsTree()
+
+        findings_tab = self._findings_tab()
+        self.repair = RepairPanel(state, weights)
+        self.statistics = JointStatisticsTable(state)
+        self.tabs = QtWidgets.QTabWidget()
+        self.tabs.addTab(findings_tab, "Findings")
+        self.tabs.addTab(self.repair, "Repair")
+        self.tabs.addTab(self.statistics, "Joints")
+        outer = QtWidgets.QVBoxLayout(self)
+        outer.setContentsMargins(0, 0, 0, 0)
+        outer.addWidget(self.tabs)
+
+        self.rerun.clicked.connect(self.refresh)
+        self.frame.clicked.connect(self.frame_highlighted)
+        self.tree.findings_selected.connect(self.highlight)
+        for editor in (self.max_influences, self.epsilon, self.distance_factor, self.gradient):
+            editor.editingFinished.connect(self._parameters_changed)
+        weights.repaired.connect(self._show_repair)
+        state.events.rig.connect(self._rig_changed)
+        state.events.weights.connect(self.invalidate)
+        state.events.highlighted_vertices.connect(self._show_highlight)
+        self._show_highlight()
+
+    def _findings_tab(self) -> QtWidgets.QWidget:
+        """The thresholds, the summary, the findings and their buttons."""
+        findings_tab = QtWidgets.QWidget()
+        form = QtWidgets.QFormLayout()
+        form.addRow("Max influences K", self.max_influences)
+        form.addRow("Negligible below ε", self.epsilon)
+        form.addRow("Distance factor", self.distance_factor)
+        form.addRow("Gradient threshold", self.gradient)
+        buttons = QtWidgets.QHBoxLayout()
+        buttons.addWidget(self.rerun)
+        buttons.addWidget(self.frame)
+        layout = QtWidgets.QVBoxLayout(findings_tab)
+        layout.setContentsMargins(4, 4, 4, 4)
+        layout.addLayout(form)
+        layout.addWidget(self.summary)
+        layout.addWidget(self.tree, stretch=1)
+        layout.addLayout(buttons)
+        return findings_tab
+
+    def _build_parameters(self) -> None:
+        """The editors of the diagnosis' thresholds."""
         # The diagnosis' own thresholds: the Repair tab's ε and K are the tools', so
         # trying a Clean threshold does not re-diagnose (and drop the highlight).
         self.max_influences = QtWidgets.QSpinBox()
@@ -74,51 +131,6 @@ class DiagnosticsPanel(QtWidgets.QWidget):
         self.gradient.setSingleStep(0.05)
         self.gradient.setValue(0.5)
         self.gradient.setToolTip("abrupt gradient: a weight jump across an edge above this")
-        self.rerun = QtWidgets.QPushButton("Re-run")
-        self.rerun.setObjectName("rerunDiagnosis")
-        self.frame = QtWidgets.QPushButton("Frame")
-        self.frame.setObjectName("frameFinding")
-        self.frame.setToolTip("Fit the camera to the highlighted vertices")
-        self.frame.setEnabled(False)
-        self.summary = QtWidgets.QLabel()
-        self.summary.setObjectName("diagnosisSummary")
-        self.summary.setWordWrap(True)
-        self.tree = FindingsTree()
-
-        findings_tab = QtWidgets.QWidget()
-        form = QtWidgets.QFormLayout()
-        form.addRow("Max influences K", self.max_influences)
-        form.addRow("Negligible below ε", self.epsilon)
-        form.addRow("Distance factor", self.distance_factor)
-        form.addRow("Gradient threshold", self.gradient)
-        buttons = QtWidgets.QHBoxLayout()
-        buttons.addWidget(self.rerun)
-        buttons.addWidget(self.frame)
-        layout = QtWidgets.QVBoxLayout(findings_tab)
-        layout.setContentsMargins(4, 4, 4, 4)
-        layout.addLayout(form)
-        layout.addWidget(self.summary)
-        layout.addWidget(self.tree, stretch=1)
-        layout.addLayout(buttons)
-
-        self.repair = RepairPanel(state, weights, overlay)
-        self.statistics = JointStatisticsTable(state)
-        self.tabs = QtWidgets.QTabWidget()
-        self.tabs.addTab(findings_tab, "Findings")
-        self.tabs.addTab(self.repair, "Repair")
-        self.tabs.addTab(self.statistics, "Joints")
-        outer = QtWidgets.QVBoxLayout(self)
-        outer.setContentsMargins(0, 0, 0, 0)
-        outer.addWidget(self.tabs)
-
-        self.rerun.clicked.connect(self.refresh)
-        self.frame.clicked.connect(self.frame_highlighted)
-        self.tree.findings_selected.connect(self.highlight)
-        for editor in (self.max_influences, self.epsilon, self.distance_factor, self.gradient):
-            editor.editingFinished.connect(self._parameters_changed)
-        weights.repaired.connect(self._show_repair)
-        state.rig_changed.connect(self._rig_changed)
-        state.weights_changed.connect(self.invalidate)
 
     # --- when to diagnose ----------------------------------------------------------
 
@@ -207,7 +219,7 @@ class DiagnosticsPanel(QtWidgets.QWidget):
         )
 
     def _show_repair(self, repaired: Repaired) -> None:
-        # The diagnosis follows weights_changed; the histogram's "before" comes now.
+        # The diagnosis follows events.weights; the histogram's "before" comes now.
         if not self.isVisible():
             return
         self._show_histogram()
@@ -218,15 +230,14 @@ class DiagnosticsPanel(QtWidgets.QWidget):
         """Draw the vertices of ``findings`` over the skin, and select their joint (when
         they name one joint)."""
         self.highlighted = list(findings)
-        if findings:
-            self.overlay.set_vertices(np.concatenate([f.vertices for f in findings]))
-        else:
-            self.overlay.clear()
+        vertices = [f.vertices for f in findings]
+        self.state.highlighted_vertices = np.concatenate(vertices) if vertices else []
         joints = {f.joint for f in findings}
         if len(joints) == 1 and None not in joints:
             self.state.select_joint(joints.pop())
-        self.frame.setEnabled(bool(len(self.overlay.vertices)))
-        self.repair.show_highlighted()
+
+    def _show_highlight(self) -> None:
+        self.frame.setEnabled(bool(len(self.state.highlighted_vertices)))
 
     def _reselect(self, before: list[tuple]) -> None:
         """After a new diagnosis, select again what was highlighted if the same findings
@@ -253,4 +264,4 @@ class DiagnosticsPanel(QtWidgets.QWidget):
         self.tree.item_of(finding).setSelected(True)
 
     def frame_highlighted(self) -> None:
-        self.overlay.frame()
+        self._frame()

@@ -50,7 +50,7 @@ class JointStatisticsTable(QtWidgets.QTableWidget):
         )
         self.horizontalHeader().setStretchLastSection(True)
         self.itemSelectionChanged.connect(self._row_selected)
-        state.selection_changed.connect(self.show_selected)
+        state.events.selected_joint.connect(self.show_selected)
 
     def show_statistics(self, statistics: JointStatistics, names: tuple[str, ...]) -> None:
         """Fill the rows from ``statistics``; a column the user sorted by stays sorted."""

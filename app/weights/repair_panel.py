@@ -8,7 +8,6 @@ from PySide6 import QtCore, QtWidgets
 from app.model.state import ViewerState
 from app.weights.influence_plot import InfluencePlot
 from app.weights.weight_editing import WeightEditing
-from app.widgets.vertex_overlay import VertexOverlay
 
 
 class RepairPanel(QtWidgets.QWidget):
@@ -20,11 +19,10 @@ class RepairPanel(QtWidgets.QWidget):
         self,
         state: ViewerState,
         weights: WeightEditing,
-        overlay: VertexOverlay,
         parent: QtWidgets.QWidget | None = None,
     ) -> None:
         super().__init__(parent)
-        self.state, self.weights, self.overlay = state, weights, overlay
+        self.state, self.weights = state, weights
         settings = weights.settings
 
         self.only_highlighted = QtWidgets.QCheckBox()
@@ -61,12 +59,29 @@ class RepairPanel(QtWidgets.QWidget):
             buttons[name] = button
         self.buttons = buttons
 
+        self._lay_out()
+
+        self.epsilon.valueChanged.connect(lambda v: self._set("epsilon", float(v)))
+        self.max_influences.valueChanged.connect(lambda v: self._set("max_influences", int(v)))
+        self.iterations.valueChanged.connect(lambda v: self._set("iterations", int(v)))
+        self.scope.currentIndexChanged.connect(lambda i: self._set("all_joints", i == 0))
+        self.only_highlighted.toggled.connect(lambda on: self._set("only_highlighted", on))
+        settings.listeners.append(self.show_settings)
+        weights.repaired.connect(self._show_repair)
+        state.events.highlighted_vertices.connect(self.show_highlighted)
+        self.show_settings()
+        self.show_highlighted()
+        if weights.last is not None:  # built after a repair (the dock is built when shown)
+            self._show_repair(weights.last)
+
+    def _lay_out(self) -> None:
+        """Each tool's button beside its parameters; the report and histogram below."""
         self.report = QtWidgets.QLabel("No repair yet.")
         self.report.setObjectName("repairReport")
         self.report.setWordWrap(True)
         self.report.setTextInteractionFlags(QtCore.Qt.TextInteractionFlag.TextSelectableByMouse)
         self.plot = InfluencePlot(self)
-
+        buttons = self.buttons
         form = QtWidgets.QGridLayout()
         form.addWidget(self.only_highlighted, 0, 0, 1, 3)
         form.addWidget(buttons["normalize"], 1, 0)
@@ -85,18 +100,6 @@ class RepairPanel(QtWidgets.QWidget):
         layout.addLayout(form)
         layout.addWidget(self.report)
         layout.addWidget(self.plot, stretch=1)
-
-        self.epsilon.valueChanged.connect(lambda v: self._set("epsilon", float(v)))
-        self.max_influences.valueChanged.connect(lambda v: self._set("max_influences", int(v)))
-        self.iterations.valueChanged.connect(lambda v: self._set("iterations", int(v)))
-        self.scope.currentIndexChanged.connect(lambda i: self._set("all_joints", i == 0))
-        self.only_highlighted.toggled.connect(lambda on: self._set("only_highlighted", on))
-        settings.listeners.append(self.show_settings)
-        weights.repaired.connect(self._show_repair)
-        self.show_settings()
-        self.show_highlighted()
-        if weights.last is not None:  # built after a repair (the dock is built when shown)
-            self._show_repair(weights.last)
 
     def _set(self, name: str, value) -> None:
         if getattr(self.weights.settings, name) != value:
@@ -124,7 +127,7 @@ class RepairPanel(QtWidgets.QWidget):
 
     def show_highlighted(self) -> None:
         """The checkbox says how many vertices are highlighted."""
-        count = len(self.overlay.vertices)
+        count = len(self.state.highlighted_vertices)
         self.only_highlighted.setText(
             f"Only the highlighted vertices ({count:,})"
             if count

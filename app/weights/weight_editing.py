@@ -30,7 +30,6 @@ from app.document.weight_recovery import (
 )
 from app.model.state import ViewerState
 from app.widgets.parameters_dialog import ask_parameters
-from app.widgets.vertex_overlay import VertexOverlay
 from skeleton_core import Rig
 from skeleton_core.io.attach_format import write_attach
 
@@ -93,7 +92,6 @@ class WeightEditing(QtCore.QObject):
         self,
         state: ViewerState,
         document: RigDocument,
-        overlay: VertexOverlay,
         window: QtWidgets.QWidget,
         prepare_rig: Callable[..., bool] | None = None,
     ) -> None:
@@ -106,7 +104,6 @@ class WeightEditing(QtCore.QObject):
         self.state = state
         self.document = document
         self.undo_stack = document.undo_stack
-        self.overlay = overlay
         self.window = window
         self.settings = RepairSettings()
         self.weights_path: Path | None = None
@@ -114,7 +111,7 @@ class WeightEditing(QtCore.QObject):
         self._recovery_written: dict = {}  # recovery file -> the weights it holds
         # The parameter dialogs of the menu's "…" entries; tests replace it.
         self.ask: Callable[..., dict | None] = ask_parameters
-        state.rig_changed.connect(self._forget)
+        state.events.rig.connect(self._forget)
         document.add_part(
             DocumentPart(
                 WEIGHTS_PART, WEIGHTS_SUFFIX, self.save_weights, self._snapshot, self._restore
@@ -129,7 +126,7 @@ class WeightEditing(QtCore.QObject):
     def target_vertices(self) -> np.ndarray | None:
         """The vertices a repair works on: the highlighted ones when "only the
         highlighted vertices" is on and some are, else None (every vertex)."""
-        highlighted = self.overlay.vertices
+        highlighted = self.state.highlighted_vertices
         if self.settings.only_highlighted and len(highlighted):
             return highlighted
         return None
@@ -189,7 +186,7 @@ class WeightEditing(QtCore.QObject):
         rig = self.state.rig
         if rig is None:
             return None
-        if self.settings.only_highlighted and not len(self.overlay.vertices):
+        if self.settings.only_highlighted and not len(self.state.highlighted_vertices):
             # Never "every vertex" when the user asked for a few (a repair can clear them).
             self.status_message.emit(
                 "No highlighted vertices to repair: select a finding, or untick "

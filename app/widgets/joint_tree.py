@@ -61,8 +61,8 @@ class JointTree(QtWidgets.QTreeWidget):
         self.filter_box.textChanged.connect(self.set_filter)
         self._items: list[QtWidgets.QTreeWidgetItem] = []
         self.currentItemChanged.connect(self._on_current_item_changed)
-        state.rig_changed.connect(self._rebuild)
-        state.selection_changed.connect(self._show_selection)
+        state.events.rig.connect(self._rebuild)
+        state.events.selected_joint.connect(self._show_selection)
 
     def item_for_joint(self, joint: int) -> QtWidgets.QTreeWidgetItem:
         return self._items[joint]

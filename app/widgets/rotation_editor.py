@@ -67,9 +67,9 @@ class RotationEditor(QtWidgets.QWidget):
         grid.setColumnStretch(2, 1)
         self.setEnabled(False)
 
-        state.rig_changed.connect(self._refresh)
-        state.selection_changed.connect(self._refresh)
-        state.pose_changed.connect(self._refresh)
+        state.events.rig.connect(self._refresh)
+        state.events.selected_joint.connect(self._refresh)
+        state.events.pose.connect(self._refresh)
 
     def _refresh(self, *_) -> None:
         state = self.state

@@ -1,6 +1,8 @@
-"""The 3D view: a pyvistaqt QtInteractor showing the state's rig through a Scene.
+"""The 3D view: a pyvistaqt QtInteractor showing the state's rig through a Scene, and
+its highlighted vertices through a VertexHighlight.
 
-The viewport observes the ViewerState and never touches the other widgets.
+The scene and the highlight observe the ViewerState themselves; the viewport builds a
+scene for each rig, draws after each change, and never touches the other widgets.
 Geometry follows each pose change at once (in place, cheap); renders are
 coalesced on a zero-delay timer, so a burst of edits draws once.
 """
@@ -9,11 +11,13 @@ from __future__ import annotations
 
 import numpy as np
 import pyvista as pv
+from psygnal import EmissionInfo
 from PySide6 import QtCore, QtGui, QtWidgets
 from pyvistaqt import QtInteractor
 from vtkmodules.vtkRenderingCore import vtkCellPicker
 
 from app.model.state import DisplayMode, ViewerState, method_label
+from app.render.highlight import VertexHighlight
 from app.render.scene import Scene, configure_plotter
 
 CLICK_TOLERANCE_PX = 4  # a press and release this close together is a click, not a drag
@@ -57,15 +61,13 @@ class Viewport(QtWidgets.QWidget):
         layout.setContentsMargins(0, 0, 0, 0)
         layout.addWidget(self.plotter)
 
-        state.rig_changed.connect(self._on_rig_changed)
-        state.pose_changed.connect(self._on_pose_changed)
-        state.selection_changed.connect(self._on_selection_changed)
-        state.display_mode_changed.connect(self._on_display_mode_changed)
-        state.colormap_changed.connect(self._on_colormap_changed)
-        state.skinning_method_changed.connect(self._on_skinning_method_changed)
-        state.reference_method_changed.connect(self._on_reference_method_changed)
-        state.weights_changed.connect(self._on_weights_changed)
-        state.up_axis_changed.connect(self._on_up_axis_changed)
+        # The highlighted vertices drawn over the skin, in a layer of this plotter.
+        self.highlight = VertexHighlight(self.plotter, state)
+        # The scene observes the state itself; the viewport replaces it for another
+        # rig, turns the camera for another up axis, and draws after any change.
+        state.events.rig.connect(self._show_rig, priority=10)
+        state.events.up_axis.connect(self._up_axis_changed)
+        state.events.connect(self._state_changed)
 
     # --- what tests and the window read --------------------------------------
 
@@ -83,53 +85,20 @@ class Viewport(QtWidgets.QWidget):
 
     # --- state observers -----------------------------------------------------
 
-    def _on_rig_changed(self) -> None:
+    def _show_rig(self) -> None:
         if self.scene is not None:
             self.scene.remove()
-        self.scene = Scene(self.plotter, self.state.rig, self.state.skinning_method)
-        self.scene.show_state(self.state)
+        self.scene = Scene(self.plotter, self.state)
+        self.highlight.scene = self.scene
         self.scene.view("front")
         self.request_render()
 
-    def _on_pose_changed(self) -> None:
+    def _up_axis_changed(self) -> None:
         if self.scene is not None:
-            self.scene.show(self.state.shown())
-            self.request_render()
-
-    def _on_selection_changed(self, joint: int) -> None:
-        if self.scene is not None:
-            self.scene.set_selected_joint(joint)
-            self.request_render()
-
-    def _on_display_mode_changed(self, mode) -> None:
-        if self.scene is not None:
-            self.scene.set_display_mode(mode)
-            self.request_render()
-
-    def _on_colormap_changed(self, name: str) -> None:
-        if self.scene is not None:
-            self.scene.set_colormap(name)
-            self.request_render()
-
-    def _on_skinning_method_changed(self, method: str) -> None:
-        if self.scene is not None:
-            self.scene.set_method(method)
-            self.request_render()
-
-    def _on_weights_changed(self) -> None:
-        if self.scene is not None:
-            self.scene.set_weights(self.state.rig)
-            self.request_render()
-
-    def _on_up_axis_changed(self, axis: str) -> None:
-        if self.scene is not None:
-            self.scene.set_up_axis(axis)
             self.scene.view("front")  # the old angle means nothing under the new up
-            self.request_render()
 
-    def _on_reference_method_changed(self, method: str) -> None:
+    def _state_changed(self, _: EmissionInfo) -> None:
         if self.scene is not None:
-            self.scene.set_reference_method(method)
             self.request_render()
 
     # --- rendering and camera --------------------------------------------------
@@ -151,6 +120,13 @@ class Viewport(QtWidgets.QWidget):
         if self.scene is not None:
             self.scene.view(direction)
             self.request_render()
+
+    def frame_highlighted(self) -> bool:
+        """Fit the camera to the highlighted vertices; False when there are none."""
+        framed = self.highlight.frame()
+        if framed:
+            self.request_render()
+        return framed
 
     def eventFilter(self, watched: QtCore.QObject, event: QtCore.QEvent) -> bool:
         """Swallow keys (Qt's actions own them); spot clicks among the mouse events,
@@ -193,7 +169,7 @@ class Viewport(QtWidgets.QWidget):
 
     def joint_at(self, x: float, y: float) -> int | None:
         """The visible joint sphere under display position (x, y), nearest the camera."""
-        if self.scene is None or not self.scene.display_mode.shows_skeleton:
+        if self.scene is None or not self.state.display_mode.shows_skeleton:
             return None
         renderer = self.plotter.renderer
         up = np.array(renderer.camera.up)
@@ -222,7 +198,7 @@ class Viewport(QtWidgets.QWidget):
     def vertex_at(self, x: float, y: float) -> int | None:
         """The mesh vertex nearest the surface point under (x, y), if the mesh is there."""
         scene = self.scene
-        if scene is None or not scene.display_mode.shows_mesh:
+        if scene is None or not self.state.display_mode.shows_mesh:
             return None
         self._picker.InitializePickList()
         self._picker.AddPickList(scene.mesh_actor)
@@ -243,14 +219,13 @@ class Viewport(QtWidgets.QWidget):
             f"{rig.skeleton.names[j]} {w:.3f}" for j, w in rig.top_weights(vertex, count=4)
         )
         text = f"vertex {vertex}: {weights or 'no weights'}"
-        scene = self.scene
-        if scene is not None and scene.display_mode is DisplayMode.DIFFERENCE:
+        scene, mode = self.scene, self.state.display_mode
+        if scene is not None and mode is DisplayMode.DIFFERENCE:
             scene.update_maps()
             value = scene.mesh.point_data["difference"][vertex]
-            text += (
-                f"; {value:.2f}% of the model's size from {method_label(scene.reference_method)}"
-            )
-        elif scene is not None and scene.display_mode is DisplayMode.AREA_CHANGE:
+            reference = method_label(self.state.reference_method)
+            text += f"; {value:.2f}% of the model's size from {reference}"
+        elif scene is not None and mode is DisplayMode.AREA_CHANGE:
             scene.update_maps()
             value = scene.mesh.point_data["area_change"][vertex]
             text += f"; area {2.0**value:.2f}x bind (log2 {value:+.2f})"
@@ -259,4 +234,7 @@ class Viewport(QtWidgets.QWidget):
     def close_plotter(self) -> None:
         """Release the render window; the widget is unusable afterwards."""
         self._render_timer.stop()
+        self.highlight.remove()
+        if self.scene is not None:
+            self.scene.remove()
         self.plotter.close()

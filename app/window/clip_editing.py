@@ -35,7 +35,7 @@ class ClipEditing(QtCore.QObject):
         self.undo_stack = document.undo_stack
         self.window = window
         self.clip_path: Path | None = None
-        self.state.rig_changed.connect(self._forget_path)
+        self.state.events.rig.connect(self._forget_path)
         document.add_part(
             DocumentPart(KEYS_PART, "clip.json", self.save_clip, self._snapshot, self._restore)
         )

@@ -19,13 +19,11 @@ from app.document.recovery import Recovery
 from app.model import rig_source
 from app.model.playback import Playback
 from app.model.state import COLORMAPS, DisplayMode, ViewerState
-from app.render.skin_maps import MAP_MODES
 from app.resources import SAMPLE_RIG
 from app.weights.weight_editing import WeightEditing
 from app.widgets.joint_tree import JointTree
 from app.widgets.rotation_editor import RotationEditor
 from app.widgets.timeline import PlaybackClock, Timeline
-from app.widgets.vertex_overlay import VertexOverlay
 from app.widgets.viewport import Viewport
 from app.window.actions import build_menus, group_actions, help_text
 from app.window.clip_editing import ClipEditing
@@ -124,10 +122,8 @@ class MainWindow(QtWidgets.QMainWindow):
         self.exports = Exports(self.state, self.viewport, self.document, self)
         self.playback = Playback(self.state)
         self.clips = ClipEditing(self.playback, self.document, self)
-        self.highlight = VertexOverlay(self.viewport)  # a finding's vertices
-        self.weights = WeightEditing(
-            self.state, self.document, self.highlight, self, self.skinning.prepare_rig
-        )
+        self.highlight = self.viewport.highlight  # a finding's vertices
+        self.weights = WeightEditing(self.state, self.document, self, self.skinning.prepare_rig)
         # Built when first shown: it brings scipy and matplotlib, which start-up need not.
         self._diagnostics: DiagnosticsPanel | None = None
         self.diagnostics_dock = QtWidgets.QDockWidget("Diagnostics", self)
@@ -146,7 +142,7 @@ class MainWindow(QtWidgets.QMainWindow):
             {group: group_actions(self.menu_actions, group) for group in ("skinning", "reference")}
         )
         self._up_axis_actions = group_actions(self.menu_actions, "up_axis")
-        self.state.up_axis_changed.connect(self._show_up_axis)
+        self.state.events.up_axis.connect(self._show_up_axis)
         self._show_up_axis(self.state.up_axis)
         self.volume_label = VolumeReadout(self.viewport)
         self.statusBar().addPermanentWidget(self.volume_label)
@@ -158,8 +154,8 @@ class MainWindow(QtWidgets.QMainWindow):
             lambda i: self.state.set_display_mode(self.display_mode.itemData(i))
         )
         self.colormap.currentTextChanged.connect(self.state.set_colormap)
-        self.state.colormap_changed.connect(self._show_colormap)
-        self.state.colormap_changed.connect(self.preferences.set_colormap)
+        self.state.events.colormap.connect(self._show_colormap)
+        self.state.events.colormap.connect(self.preferences.set_colormap)
         self.rotation_editor.rotation_edited.connect(self.pose_editing.edit_axis)
         self.rotation_editor.editing_finished.connect(self.pose_editing.end_gesture)
         self.rotation_editor.reset_requested.connect(self.pose_editing.reset_joint)
@@ -168,9 +164,9 @@ class MainWindow(QtWidgets.QMainWindow):
         self.exports.status_message.connect(self._show_status)
         self.clips.status_message.connect(self._show_status)
         self.weights.status_message.connect(self._show_status)
-        self.state.weights_changed.connect(self._show_weights_report)
+        self.state.events.weights.connect(self._show_weights_report)
         self.document.title_changed.connect(self.setWindowTitle)
-        self.state.display_mode_changed.connect(self._show_display_mode)
+        self.state.events.display_mode.connect(self._show_display_mode)
 
         self.state.set_display_mode(self.preferences.display_mode(DisplayMode.BOTH))
         self._show_display_mode(self.state.display_mode)
@@ -187,7 +183,9 @@ class MainWindow(QtWidgets.QMainWindow):
         if self._diagnostics is None:
             from app.weights.dock import DiagnosticsPanel
 
-            self._diagnostics = DiagnosticsPanel(self.state, self.weights, self.highlight)
+            self._diagnostics = DiagnosticsPanel(
+                self.state, self.weights, self.viewport.frame_highlighted
+            )
             self.diagnostics_dock.setWidget(self._diagnostics)
         return self._diagnostics
 
@@ -388,7 +386,7 @@ class MainWindow(QtWidgets.QMainWindow):
         if self.state.display_mode is mode:
             self.state.set_display_mode(self._mode_before_weights)
         else:
-            if self.state.display_mode not in (DisplayMode.WEIGHTS, *MAP_MODES):
+            if not self.state.display_mode.has_scale:
                 self._mode_before_weights = self.state.display_mode
             self.state.set_display_mode(mode)
 
@@ -406,6 +404,5 @@ class MainWindow(QtWidgets.QMainWindow):
         self.document.leave()
         self.recovery.close()
         self.preferences.save_window(self)
-        self.highlight.remove()
         self.viewport.close_plotter()
         super().closeEvent(event)

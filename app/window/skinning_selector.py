@@ -58,8 +58,8 @@ class SkinningSelector(QtCore.QObject):
         self.method_box = self._combo("skinningMethod", self.choose_method)
         self.reference_box = self._combo("referenceMethod", self.choose_reference)
         self._menu: dict[str, dict[str, QtGui.QAction]] = {}
-        state.skinning_method_changed.connect(self._show_choices)
-        state.reference_method_changed.connect(self._show_choices)
+        state.events.skinning_method.connect(self._show_choices)
+        state.events.reference_method.connect(self._show_choices)
         self._show_choices()
 
     def _combo(self, name: str, choose) -> QtWidgets.QComboBox:

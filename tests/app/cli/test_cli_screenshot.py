@@ -17,6 +17,7 @@ from handmade_rigs import write_two_skin_gltf
 from PIL import Image
 
 from app.cli.main import main
+from app.model.state import ViewerState
 from app.render.scene import Scene
 from skeleton_core import Rig, load_rig, read_obj, write_pose
 
@@ -55,7 +56,9 @@ def front_projection(rig: Rig, size: tuple[int, int]):
     """Where each vertex lands in a front-view image of ``size`` (the batch camera)."""
     plotter = pv.Plotter(off_screen=True, window_size=size)
     try:
-        scene = Scene(plotter, rig)
+        state = ViewerState()
+        state.set_rig(rig)
+        scene = Scene(plotter, state)
         scene.view("front")
         renderer = plotter.renderer
         pixels = []

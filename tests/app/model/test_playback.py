@@ -90,7 +90,7 @@ def test_editing_a_joint_while_paused_changes_the_pose_shown(playback, figure):
 def test_signals_fire_once_per_change_and_not_for_the_same_value(playback):
     seen = []
     playback.time_changed.connect(seen.append)
-    playback.state.pose_changed.connect(lambda: seen.append("pose"))
+    playback.state.events.pose.connect(lambda: seen.append("pose"))
     playback.set_active(1)
     seen.clear()
     playback.set_time(0.25)

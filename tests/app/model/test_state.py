@@ -24,23 +24,15 @@ def rig(models_dir: Path) -> Rig:
 
 
 class Recorder:
-    """Counts every emission of the state's signals, with their arguments."""
+    """Counts every emission of the state's events, with what each carries (the new
+    value; ``weights`` carries the new rig)."""
 
     def __init__(self, state: ViewerState) -> None:
         self.calls: list[tuple[str, tuple]] = []
-        for name in (
-            "rig_changed",
-            "pose_changed",
-            "selection_changed",
-            "display_mode_changed",
-            "colormap_changed",
-            "skinning_method_changed",
-            "reference_method_changed",
-        ):
-            getattr(state, name).connect(functools.partial(self._record, name))
+        state.events.connect(self._record)
 
-    def _record(self, name: str, *args) -> None:
-        self.calls.append((name, args))
+    def _record(self, info) -> None:
+        self.calls.append((info.signal.name, info.args[:1]))
 
     def names(self) -> list[str]:
         return [name for name, _ in self.calls]
@@ -74,7 +66,7 @@ def test_set_rig_starts_in_bind_pose_with_the_roots_first_child_selected(model_b
     root = int(np.flatnonzero(rig.skeleton.parents == -1)[0])
     first_child = min(np.flatnonzero(rig.skeleton.parents == root))
     assert state.selected_joint == first_child
-    assert recorder.names() == ["rig_changed", "selection_changed"]
+    assert recorder.names() == ["rig", "selected_joint"]
     assert recorder.calls[1][1] == (first_child,)
 
 
@@ -101,7 +93,7 @@ def test_set_rotation_degrees_converts_once_to_radians(state):
     np.testing.assert_allclose(state.pose[13], [np.pi / 2, -np.pi / 4, np.pi])
     np.testing.assert_allclose(state.rotation_degrees(13), [90.0, -45.0, 180.0])
     assert np.count_nonzero(state.pose) == 3
-    assert recorder.names() == ["pose_changed"]
+    assert recorder.names() == ["pose"]
     np.testing.assert_allclose(state.pose_degrees()[13], [90.0, -45.0, 180.0])
 
 
@@ -138,7 +130,7 @@ def test_set_pose_validates_shape_and_finiteness(state, rig):
     pose = np.random.default_rng(0).uniform(-1, 1, (rig.num_joints, 3))
     state.set_pose(pose)
     np.testing.assert_array_equal(state.pose, pose)
-    assert recorder.names() == ["pose_changed"]
+    assert recorder.names() == ["pose"]
     pose[0, 0] = 9.0  # the state keeps its own copy
     assert state.pose[0, 0] != 9.0
 
@@ -147,7 +139,7 @@ def test_select_joint_checks_the_range_and_emits_the_index(state, rig):
     recorder = Recorder(state)
     state.select_joint(rig.num_joints - 1)
     assert state.selected_joint == rig.num_joints - 1
-    assert recorder.calls == [("selection_changed", (rig.num_joints - 1,))]
+    assert recorder.calls == [("selected_joint", (rig.num_joints - 1,))]
     for bad in (-1, rig.num_joints):
         with pytest.raises(IndexError):
             state.select_joint(bad)
@@ -163,8 +155,8 @@ def test_display_mode_accepts_members_and_values(state):
     with pytest.raises(ValueError):
         state.set_display_mode("nope")
     assert recorder.calls == [
-        ("display_mode_changed", (DisplayMode.WEIGHTS,)),
-        ("display_mode_changed", (DisplayMode.DOMINANT,)),
+        ("display_mode", (DisplayMode.WEIGHTS,)),
+        ("display_mode", (DisplayMode.DOMINANT,)),
     ]
 
 
@@ -199,7 +191,7 @@ def test_colormaps_are_checked(state):
     with pytest.raises(ValueError):
         state.set_colormap("jet")
     assert state.colormap == "magma"
-    assert recorder.calls == [("colormap_changed", ("magma",))]
+    assert recorder.calls == [("colormap", ("magma",))]
 
 
 def test_degree_radian_conversions_round_trip():
@@ -223,13 +215,13 @@ def test_a_second_rig_resets_pose_and_selection(state, models_dir):
 # --- the fields are evented properties ---------------------------------------------
 
 CHANGES = [  # (property, value assigned, signal, what the signal carries)
-    ("selected_joint", 7, "selection_changed", 7),
-    ("display_mode", DisplayMode.WEIGHTS, "display_mode_changed", DisplayMode.WEIGHTS),
-    ("display_mode", "dominant", "display_mode_changed", DisplayMode.DOMINANT),
-    ("colormap", "magma", "colormap_changed", "magma"),
-    ("skinning_method", "dqs", "skinning_method_changed", "dqs"),
-    ("skinning_method", "cor", "skinning_method_changed", "cor"),
-    ("reference_method", "cor", "reference_method_changed", "cor"),
+    ("selected_joint", 7, "selected_joint", 7),
+    ("display_mode", DisplayMode.WEIGHTS, "display_mode", DisplayMode.WEIGHTS),
+    ("display_mode", "dominant", "display_mode", DisplayMode.DOMINANT),
+    ("colormap", "magma", "colormap", "magma"),
+    ("skinning_method", "dqs", "skinning_method", "dqs"),
+    ("skinning_method", "cor", "skinning_method", "cor"),
+    ("reference_method", "cor", "reference_method", "cor"),
 ]
 
 
@@ -245,7 +237,7 @@ def test_assigning_a_numpy_joint_index_selects_that_joint(state):
     recorder = Recorder(state)
     state.selected_joint = np.int64(4)
     assert state.selected_joint == 4 and type(state.selected_joint) is int
-    assert recorder.calls == [("selection_changed", (4,))]
+    assert recorder.calls == [("selected_joint", (4,))]
 
 
 @pytest.mark.parametrize(
@@ -325,3 +317,104 @@ def test_skinning_methods_default_to_lbs_and_survive_another_rig(state, models_d
 def test_an_unknown_method_names_the_known_ones(state):
     with pytest.raises(ValueError, match="choose from lbs, dqs, cor"):
         state.set_skinning_method("nope")
+
+
+# --- one evented model: every field, highlighted vertices, the pose's parts ------------
+
+EVERY_FIELD = [  # (field, a value other than the default, what is stored)
+    ("selected_joint", 7, 7),
+    ("display_mode", "area-change", DisplayMode.AREA_CHANGE),
+    ("colormap", "cividis", "cividis"),
+    ("up_axis", "z", "z"),
+    ("skinning_method", "dqs", "dqs"),
+    ("reference_method", "cor", "cor"),
+]
+
+
+@pytest.mark.parametrize(("name", "value", "stored"), EVERY_FIELD)
+def test_assigning_a_field_emits_its_event_exactly_once_with_new_and_old(
+    state, name, value, stored
+):
+    old = getattr(state, name)
+    seen = []
+    getattr(state.events, name).connect(lambda new, before: seen.append((new, before)))
+    everything = Recorder(state)
+    setattr(state, name, value)
+    setattr(state, name, value)  # the same again: nothing
+    assert getattr(state, name) == stored
+    assert seen == [(stored, old)]
+    assert everything.calls == [(name, (stored,))]
+
+
+def test_the_state_declares_one_event_per_field_and_the_weights():
+    assert set(ViewerState().events) == {
+        "rig",
+        "pose",
+        "selected_joint",
+        "display_mode",
+        "colormap",
+        "up_axis",
+        "skinning_method",
+        "reference_method",
+        "highlighted_vertices",
+        "weights",
+    }
+
+
+def test_highlighted_vertices_are_sorted_unique_read_only_and_checked(state, rig):
+    recorder = Recorder(state)
+    state.highlighted_vertices = [40, 3, 40, 7]
+    vertices = state.highlighted_vertices
+    assert vertices.tolist() == [3, 7, 40] and vertices.dtype == np.int64
+    with pytest.raises(ValueError):
+        vertices[0] = 1
+    state.highlighted_vertices = np.array([7, 3, 40])  # the same set: nothing
+    assert recorder.names() == ["highlighted_vertices"]
+    for bad in ([-1], [rig.num_vertices]):
+        with pytest.raises(ValueError, match="vertices of the skin shown"):
+            state.highlighted_vertices = bad
+    assert state.highlighted_vertices.tolist() == [3, 7, 40]
+    assert recorder.names() == ["highlighted_vertices"]
+
+
+def test_another_rig_clears_the_highlighted_vertices(state, models_dir):
+    state.highlighted_vertices = [1, 2]
+    recorder = Recorder(state)
+    state.set_rig(_load(str(models_dir / "Model2")))
+    assert len(state.highlighted_vertices) == 0
+    assert recorder.names() == ["rig", "selected_joint", "highlighted_vertices"]
+
+
+def test_a_sampled_pose_and_its_morph_weights_are_one_pose_event(state, rig):
+    recorder = Recorder(state)
+    sampled = rig.skeleton.pose_from_euler(np.full((rig.num_joints, 3), 0.2))
+    state.set_base_pose(sampled)
+    assert recorder.names() == ["pose"]
+    assert state.base_pose is sampled
+    np.testing.assert_allclose(state.pose, 0.2, atol=1e-12)
+    state.set_base_pose(sampled)  # the same again: nothing
+    state.set_base_pose(None)  # dropped, the angles kept: one event
+    assert recorder.names() == ["pose", "pose"]
+    assert state.base_pose is None
+    with pytest.raises(AttributeError):
+        state.base_pose = sampled
+    with pytest.raises(AttributeError):
+        state.morph_weights = {}
+
+
+def test_other_weights_are_one_weights_event_and_no_rig_event(state, rig):
+    recorder = Recorder(state)
+    repaired = Rig(rig.skeleton, rig.mesh, rig.weights, name=rig.name)
+    state.set_weights_rig(repaired)
+    state.set_weights_rig(repaired)
+    assert state.rig is repaired
+    assert recorder.calls == [("weights", (repaired,))]
+
+
+def test_display_modes_say_whether_they_are_maps():
+    maps = {mode for mode in DisplayMode if mode.is_map}
+    assert maps == {DisplayMode.DIFFERENCE, DisplayMode.AREA_CHANGE}
+    coloured = {mode for mode in DisplayMode if mode.colours_skin}
+    assert coloured == maps | {DisplayMode.WEIGHTS, DisplayMode.DOMINANT}
+    scaled = {mode for mode in DisplayMode if mode.has_scale}
+    assert scaled == maps | {DisplayMode.WEIGHTS}

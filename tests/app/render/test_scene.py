@@ -16,7 +16,7 @@ from handmade_rigs import carrier_rig
 from vtkmodules.util.numpy_support import vtk_to_numpy
 from vtkmodules.vtkRenderingCore import vtkGlyph3DMapper
 
-from app.model.state import COLORMAPS, DisplayMode
+from app.model.state import COLORMAPS, DisplayMode, ViewerState
 from app.render.scene import VIEWS, Scene, configure_plotter, joint_radius, view_frame
 from skeleton_core import Mesh, Rig, Skeleton, load_rig
 
@@ -44,6 +44,15 @@ def plotter():
     configure_plotter(plotter)
     yield plotter
     plotter.close()
+
+
+def make_scene(plotter, rig: Rig, **fields) -> Scene:
+    """A Scene drawing a state that shows ``rig``, with ``fields`` assigned first."""
+    state = ViewerState()
+    state.set_rig(rig)
+    for name, value in fields.items():
+        setattr(state, name, value)
+    return Scene(plotter, state)
 
 
 def random_pose(rig: Rig, seed: int = 0, spread: float = 0.7) -> np.ndarray:
@@ -110,9 +119,9 @@ def to_pixel(plotter, point) -> tuple[int, int]:
 
 
 def test_mesh_points_and_normals_follow_the_pose(plotter, rig):
-    scene = Scene(plotter, rig)
+    scene = make_scene(plotter, rig)
     pose = random_pose(rig, seed=3)
-    scene.show_pose(pose)
+    scene.state.set_pose(pose)
     points = np.asarray(scene.mesh.points)
     np.testing.assert_array_equal(points, rig.skin(pose))
     # Independent of the kernel: the joint-by-joint LBS sum.
@@ -133,17 +142,17 @@ def test_mesh_points_and_normals_follow_the_pose(plotter, rig):
 
 
 def test_joint_points_are_fk_positions(plotter, rig):
-    scene = Scene(plotter, rig)
+    scene = make_scene(plotter, rig)
     np.testing.assert_allclose(scene.joints.points, rig.skeleton.rest_world_transforms[:, :3, 3])
     pose = random_pose(rig, seed=5)
-    scene.show_pose(pose)
+    scene.state.set_pose(pose)
     np.testing.assert_allclose(
         scene.joints.points, rig.skeleton.world_transforms(pose)[:, :3, 3], atol=1e-12
     )
 
 
 def test_pose_updates_rewrite_the_same_vtk_arrays(plotter, model1):
-    scene = Scene(plotter, model1)
+    scene = make_scene(plotter, model1)
     plotter.render()
     mesh, actor = scene.mesh, scene.mesh_actor
     actors_before = plotter.renderer.GetActors().GetNumberOfItems()
@@ -155,7 +164,7 @@ def test_pose_updates_rewrite_the_same_vtk_arrays(plotter, model1):
 
     for seed in range(3):
         pose = random_pose(model1, seed=seed)
-        scene.show_pose(pose)
+        scene.state.set_pose(pose)
         plotter.render()
         assert scene.mesh is mesh and scene.mesh_actor is actor
         assert actor.mapper.GetInput() is mesh
@@ -177,7 +186,7 @@ def test_pose_updates_rewrite_the_same_vtk_arrays(plotter, model1):
 
 
 def test_mesh_is_smooth_shaded(plotter, model1):
-    scene = Scene(plotter, model1)
+    scene = make_scene(plotter, model1)
     assert scene.mesh_actor.prop.interpolation.name.lower() in ("gouraud", "phong", "pbr")
     assert scene.mesh.GetPointData().GetNormals() is not None
     assert scene.mesh.GetPointData().GetNormals().GetName() == "Normals"
@@ -189,7 +198,7 @@ def test_mesh_is_smooth_shaded(plotter, model1):
 
 
 def test_one_glyph_actor_each_for_joints_and_bones(plotter, model1):
-    scene = Scene(plotter, model1)
+    scene = make_scene(plotter, model1)
     for actor, data, source_cells in (
         (scene.joints_actor, scene.joints, None),
         (scene.bones_actor, scene.bones, 6),
@@ -214,19 +223,19 @@ def test_joint_radius_is_about_2_5_percent_of_the_skeleton_diagonal(plotter, rig
     diagonal = np.linalg.norm(bind.max(axis=0) - bind.min(axis=0))
     radius = joint_radius(rig)
     assert 0.02 * diagonal <= radius <= 0.03 * diagonal
-    scene = Scene(plotter, rig)
+    scene = make_scene(plotter, rig)
     sphere = scene.joints_actor.GetMapper().GetSource(0)
     source_radius = np.linalg.norm(vtk_to_numpy(sphere.GetPoints().GetData()), axis=1).max()
     scales = np.asarray(scene.joints.point_data["scale"])
-    others = np.delete(scales, scene._selected)
+    others = np.delete(scales, scene.state.selected_joint)
     np.testing.assert_allclose(others * source_radius, radius, rtol=1e-9)
 
 
 def test_bones_run_from_parent_to_child(plotter, rig):
-    scene = Scene(plotter, rig)
+    scene = make_scene(plotter, rig)
     for seed in (None, 11):
         pose = np.zeros((rig.num_joints, 3)) if seed is None else random_pose(rig, seed)
-        scene.show_pose(pose)
+        scene.state.set_pose(pose)
         expected = expected_bones(rig, pose)
         bones = scene.bones
         assert bones.n_points == len(expected)
@@ -260,12 +269,12 @@ def test_bones_run_from_parent_to_child(plotter, rig):
 def test_bone_boxes_are_drawn_along_their_segments(plotter, model1):
     """Pixels a third and two thirds along each bone are covered by the box glyphs
     (wrong quaternion order or scale mode would draw the boxes elsewhere)."""
-    scene = Scene(plotter, model1)
+    scene = make_scene(plotter, model1)
     pose = np.zeros((model1.num_joints, 3))
     pose[13] = (0.0, 0.0, -0.8)
     pose[6] = (0.5, 0.0, 0.0)
-    scene.show_pose(pose)
-    scene.set_display_mode(DisplayMode.SKELETON)
+    scene.state.set_pose(pose)
+    scene.state.display_mode = DisplayMode.SKELETON
     scene.view("front")
     scene.joints_actor.visibility = False
     scene.bones_actor.visibility = False
@@ -308,9 +317,9 @@ def test_zero_length_bones_are_left_out_and_all_directions_work(plotter):
     ]
     parents = [-1, 0, 1, 2, 3, 4, 0]
     toy = _toy_rig(offsets, parents)
-    scene = Scene(plotter, toy)
+    scene = make_scene(plotter, toy)
     for pose in (np.zeros((7, 3)), random_pose(toy, seed=2, spread=2.0)):
-        scene.show_pose(pose)
+        scene.state.set_pose(pose)
         expected = expected_bones(toy, pose)
         assert scene.bones.n_points == len(expected) == 4
         quats = np.asarray(scene.bones.point_data["orientation"], dtype=np.float64)
@@ -324,12 +333,12 @@ def test_zero_length_bones_are_left_out_and_all_directions_work(plotter):
 def test_a_rig_whose_only_bone_has_zero_length_draws_no_bones(plotter):
     """A valid 6.837 rig: a root and one child at offset 0 0 0 (nothing to draw as a bone)."""
     toy = _toy_rig([[0.3, 0.2, 0.1], [0.0, 0.0, 0.0]], [-1, 0])
-    scene = Scene(plotter, toy)
+    scene = make_scene(plotter, toy)
     assert scene.bones.n_points == 0
     assert scene.joints.n_points == 2
     assert joint_radius(toy) > 0
     pose = np.array([[0.5, 0.5, 0.5], [0.1, 0.0, 0.0]])
-    scene.show_pose(pose)
+    scene.state.set_pose(pose)
     np.testing.assert_allclose(scene.joints.points, [[0.3, 0.2, 0.1], [0.3, 0.2, 0.1]])
     np.testing.assert_array_equal(scene.mesh.points, toy.skin(pose))
     plotter.render()
@@ -339,11 +348,11 @@ def test_a_rig_whose_only_bone_has_zero_length_draws_no_bones(plotter):
 
 
 def test_selected_joint_is_highlighted(plotter, model1):
-    scene = Scene(plotter, model1)
+    scene = make_scene(plotter, model1)
     bind = model1.skeleton.rest_world_transforms[:, :3, 3]
     x_axis = np.array([1.0, 0.0, 0.0])
     for joint in (13, 5, 16, 7):  # joints with a position of their own
-        scene.set_selected_joint(joint)
+        scene.state.selected_joint = joint
         colors = np.asarray(scene.joints.point_data["color"]).astype(int)
         scales = np.asarray(scene.joints.point_data["scale"])
         others = np.delete(np.arange(model1.num_joints), joint)
@@ -372,8 +381,8 @@ def test_selected_joint_is_highlighted(plotter, model1):
 
 @pytest.mark.parametrize("mode", list(DisplayMode))
 def test_display_mode_visibility(plotter, model1, mode):
-    scene = Scene(plotter, model1)
-    scene.set_display_mode(mode)
+    scene = make_scene(plotter, model1)
+    scene.state.display_mode = mode
     skeleton = mode in (DisplayMode.SKELETON, DisplayMode.BOTH)
     assert bool(scene.joints_actor.GetVisibility()) is skeleton
     assert bool(scene.bones_actor.GetVisibility()) is skeleton
@@ -396,11 +405,11 @@ def test_display_mode_visibility(plotter, model1, mode):
 
 
 def test_weights_mode_scalars_are_the_weight_column(plotter, rig):
-    scene = Scene(plotter, rig)
-    scene.set_display_mode(DisplayMode.WEIGHTS)
+    scene = make_scene(plotter, rig)
+    scene.state.display_mode = DisplayMode.WEIGHTS
     weights = np.asarray(rig.weights)
     for joint in (13, 5, 16):
-        scene.set_selected_joint(joint)
+        scene.state.selected_joint = joint
         plotter.render()
         scalars = scene.mesh.active_scalars
         assert scene.mesh.point_data.active_scalars_name is not None
@@ -415,20 +424,20 @@ def test_weights_mode_scalars_are_the_weight_column(plotter, rig):
 
 
 def test_weights_mode_follows_the_deformation(plotter, model1):
-    scene = Scene(plotter, model1)
-    scene.set_display_mode(DisplayMode.WEIGHTS)
-    scene.set_selected_joint(13)
+    scene = make_scene(plotter, model1)
+    scene.state.display_mode = DisplayMode.WEIGHTS
+    scene.state.selected_joint = 13
     pose = random_pose(model1, seed=8)
-    scene.show_pose(pose)
+    scene.state.set_pose(pose)
     plotter.render()
     np.testing.assert_array_equal(scene.mesh.points, model1.skin(pose))
     np.testing.assert_array_equal(scene.mesh.active_scalars, np.asarray(model1.weights)[:, 13])
 
 
 def test_weights_colours_default_to_viridis_with_grey_zeros(plotter, model1):
-    scene = Scene(plotter, model1)
-    scene.set_display_mode(DisplayMode.WEIGHTS)
-    scene.set_selected_joint(13)
+    scene = make_scene(plotter, model1)
+    scene.state.display_mode = DisplayMode.WEIGHTS
+    scene.state.selected_joint = 13
     plotter.render()  # after a real frame, so a rebuilt lookup table would show
     colors = mapped_colors(scene.mesh_actor)[:, :3]
     weights = np.asarray(model1.weights)[:, 13]
@@ -445,10 +454,10 @@ def test_weights_colours_default_to_viridis_with_grey_zeros(plotter, model1):
 
 @pytest.mark.parametrize("name", COLORMAPS)
 def test_colormap_choice_recolours_weights(plotter, model1, name):
-    scene = Scene(plotter, model1)
-    scene.set_display_mode(DisplayMode.WEIGHTS)
-    scene.set_selected_joint(13)
-    scene.set_colormap(name)
+    scene = make_scene(plotter, model1)
+    scene.state.display_mode = DisplayMode.WEIGHTS
+    scene.state.selected_joint = 13
+    scene.state.colormap = name
     plotter.render()
     table = scene.mesh_actor.mapper.GetLookupTable()
     for value in (0.25, 0.5, 0.75, 1.0):
@@ -462,9 +471,9 @@ def test_colormap_choice_recolours_weights(plotter, model1, name):
 @pytest.mark.parametrize("name", COLORMAPS)
 def test_zero_weight_colour_is_distinct_in_every_colormap(plotter, model1, name):
     """Zero weights must not be mistaken for any non-zero weight, whatever the map."""
-    scene = Scene(plotter, model1)
-    scene.set_display_mode(DisplayMode.WEIGHTS)
-    scene.set_colormap(name)
+    scene = make_scene(plotter, model1)
+    scene.state.display_mode = DisplayMode.WEIGHTS
+    scene.state.colormap = name
     table = scene.mesh_actor.mapper.GetLookupTable()
     zero = lut_rgb(table, 0.0)
     values = np.linspace(1e-4, 1.0, 2001)
@@ -481,9 +490,9 @@ def test_zero_weight_colour_is_distinct_in_every_colormap(plotter, model1, name)
 
 
 def test_dominant_colours_follow_argmax(plotter, rig):
-    scene = Scene(plotter, rig)
-    scene.set_display_mode(DisplayMode.DOMINANT)
-    scene.set_selected_joint(13)
+    scene = make_scene(plotter, rig)
+    scene.state.display_mode = DisplayMode.DOMINANT
+    scene.state.selected_joint = 13
     plotter.render()
     colors = mapped_colors(scene.mesh_actor)[:, :3]
     dominant = np.argmax(np.asarray(rig.weights), axis=1)
@@ -499,13 +508,13 @@ def test_dominant_colours_follow_argmax(plotter, rig):
 
 
 def test_dominant_selection_changes_only_the_two_regions(plotter, model1):
-    scene = Scene(plotter, model1)
-    scene.set_display_mode(DisplayMode.DOMINANT)
+    scene = make_scene(plotter, model1)
+    scene.state.display_mode = DisplayMode.DOMINANT
     dominant = np.argmax(np.asarray(model1.weights), axis=1)
-    scene.set_selected_joint(13)
+    scene.state.selected_joint = 13
     plotter.render()
     before = mapped_colors(scene.mesh_actor)[:, :3]
-    scene.set_selected_joint(16)
+    scene.state.selected_joint = 16
     plotter.render()
     after = mapped_colors(scene.mesh_actor)[:, :3]
     changed = np.any(before != after, axis=1)
@@ -514,12 +523,12 @@ def test_dominant_selection_changes_only_the_two_regions(plotter, model1):
 
 def test_dominant_selected_region_stands_out(plotter, model1):
     """Whichever joint is selected, its region is clearly unlike every washed-out region."""
-    scene = Scene(plotter, model1)
-    scene.set_display_mode(DisplayMode.DOMINANT)
+    scene = make_scene(plotter, model1)
+    scene.state.display_mode = DisplayMode.DOMINANT
     dominant = np.argmax(np.asarray(model1.weights), axis=1)
     faint = []
     for selected in np.unique(dominant):
-        scene.set_selected_joint(int(selected))
+        scene.state.selected_joint = int(selected)
         colors = mapped_colors(scene.mesh_actor)[:, :3].astype(float)
         mine = colors[dominant == selected][0]
         others = np.unique(colors[dominant != selected], axis=0)
@@ -539,7 +548,7 @@ def test_dominant_selected_region_stands_out(plotter, model1):
     [("front", (0, 0, 1), (0, 1, 0)), ("side", (1, 0, 0), (0, 1, 0)), ("top", (0, 1, 0), None)],
 )
 def test_views_look_along_axes_and_fit_the_model(plotter, model1, direction, toward, up):
-    scene = Scene(plotter, model1)
+    scene = make_scene(plotter, model1)
     scene.view(direction)
     camera = plotter.camera
     look = np.subtract(camera.position, camera.focal_point)
@@ -556,7 +565,7 @@ def test_views_look_along_axes_and_fit_the_model(plotter, model1, direction, tow
 
 
 def test_reset_view_keeps_the_angle_and_refits(plotter, model1):
-    scene = Scene(plotter, model1)
+    scene = make_scene(plotter, model1)
     scene.view("front")
     plotter.camera.azimuth = 35
     plotter.camera.zoom(6.0)
@@ -581,7 +590,7 @@ def test_z_up_views_are_the_y_up_ones_turned_a_quarter_about_x():
 def test_a_rig_taller_in_z_is_still_seen_y_up(plotter):
     """No guess from the shape: glTF is y-up by definition, so is a 6.837 rig."""
     rig = carrier_rig(False)  # the skin left standing along +z
-    scene = Scene(plotter, rig)
+    scene = make_scene(plotter, rig)
     assert np.ptp(scene.mesh.points[:, 2]) > 3 * np.ptp(scene.mesh.points[:, 1])
     assert scene.up_axis == "y"
     scene.view("front")
@@ -594,7 +603,7 @@ def test_the_front_view_stands_the_model_up(plotter, corrected, up):
     same skin left z-up in the world, with the up axis turned to z by the user, is seen
     along +y with +z up."""
     rig = carrier_rig(corrected)
-    scene = Scene(plotter, rig, up_axis="y" if corrected else "z")
+    scene = make_scene(plotter, rig, up_axis="y" if corrected else "z")
     scene.view("front")
     camera = plotter.camera
     np.testing.assert_allclose(camera.up, up, atol=1e-9)
@@ -610,15 +619,15 @@ def test_the_front_view_stands_the_model_up(plotter, corrected, up):
 
 def test_a_bad_up_axis_is_refused(plotter, model1):
     with pytest.raises(ValueError, match="up axis"):
-        Scene(plotter, model1, up_axis="x")
+        make_scene(plotter, model1, up_axis="x")
 
 
 def silhouette(plotter, scene: Scene) -> tuple[int, int]:
     """(height, width) in pixels of what differs from the empty background."""
-    for actor in (scene.mesh_actor, scene.joints_actor, scene.bones_actor):
-        actor.visibility = False
+    scene.state.display_mode = DisplayMode.MESH  # the skin alone
+    scene.mesh_actor.visibility = False
     background = snap(plotter)
-    scene.set_display_mode(DisplayMode.MESH)
+    scene.mesh_actor.visibility = True
     drawn = np.abs(snap(plotter) - background).sum(axis=2) > 30
     rows, columns = np.flatnonzero(drawn.any(axis=1)), np.flatnonzero(drawn.any(axis=0))
     return int(np.ptp(rows)) + 1, int(np.ptp(columns)) + 1
@@ -631,7 +640,7 @@ def test_a_z_long_quadruped_shows_its_profile_from_the_side(tmp_path):
     plotter = pv.Plotter(off_screen=True, window_size=(240, 240))
     try:
         configure_plotter(plotter)
-        scene = Scene(plotter, rig)
+        scene = make_scene(plotter, rig)
         scene.view("side")
         height, width = silhouette(plotter, scene)
         assert width > 1.8 * height, f"side view {width}x{height} px"
@@ -657,7 +666,7 @@ def test_scaled_armature_bones_end_at_the_joints(plotter, tmp_path):
     index = {node["name"]: k for k, node in enumerate(document["nodes"])}
     expected = np.array([globals_[index[name]][:3, 3] for name in rig.skeleton.names])
     size = np.ptp(expected, axis=0).max()
-    scene = Scene(plotter, rig)
+    scene = make_scene(plotter, rig)
     centres = np.asarray(scene.bones.points, dtype=np.float64)
     quaternions = np.asarray(scene.bones.point_data["orientation"], dtype=np.float64)
     scales = np.asarray(scene.bones.point_data["scale"], dtype=np.float64)
@@ -679,11 +688,11 @@ def test_scaled_armature_bones_end_at_the_joints(plotter, tmp_path):
 
 def test_remove_takes_every_actor_off(plotter, model1):
     before = plotter.renderer.GetViewProps().GetNumberOfItems()
-    scene = Scene(plotter, model1)
+    scene = make_scene(plotter, model1)
     assert plotter.renderer.GetViewProps().GetNumberOfItems() > before
     scene.remove()
     assert plotter.renderer.GetViewProps().GetNumberOfItems() == before
-    second = Scene(plotter, model1)
+    second = make_scene(plotter, model1)
     second.remove()
     assert plotter.renderer.GetViewProps().GetNumberOfItems() == before
 
@@ -704,15 +713,15 @@ def elbow_pose(rig: Rig, degrees: float = -120.0) -> np.ndarray:
 
 @pytest.mark.parametrize("method", ["lbs", "dqs", "cor"])
 def test_the_skin_is_posed_by_the_scenes_method(plotter, model1, method):
-    scene = Scene(plotter, model1)
+    scene = make_scene(plotter, model1)
     pose = elbow_pose(model1)
-    scene.show_pose(pose)
+    scene.state.set_pose(pose)
     version = scene.version
-    scene.set_method(method)
+    scene.state.skinning_method = method
     assert scene.method == method
     np.testing.assert_array_equal(scene.mesh.points, model1.skin(pose, method=method))
     assert scene.version == version + (method != "lbs")
-    scene.show_pose(elbow_pose(model1, -60.0))
+    scene.state.set_pose(elbow_pose(model1, -60.0))
     np.testing.assert_array_equal(
         scene.mesh.points, model1.skin(elbow_pose(model1, -60.0), method=method)
     )
@@ -722,35 +731,35 @@ def test_maps_are_brought_up_to_date_when_a_frame_starts(plotter, model1):
     from skeleton_core.deform.distortion import SkinMeasures
 
     measures = SkinMeasures(model1.rest_points, model1.mesh.faces)
-    scene = Scene(plotter, model1)
-    scene.set_display_mode(DisplayMode.AREA_CHANGE)
+    scene = make_scene(plotter, model1)
+    scene.state.display_mode = DisplayMode.AREA_CHANGE
     pose = elbow_pose(model1)
-    scene.show_pose(pose)
+    scene.state.set_pose(pose)
     assert not np.any(scene.mesh.point_data["area_change"]), "nothing before a frame"
     draw(plotter)
     expected = measures.area_change(model1.skin(pose))
     np.testing.assert_array_equal(scene.mesh.point_data["area_change"], expected)
     assert scene.mesh_actor.mapper.GetInterpolateScalarsBeforeMapping()
-    scene.set_display_mode(DisplayMode.DIFFERENCE)
-    scene.set_method("dqs")
+    scene.state.display_mode = DisplayMode.DIFFERENCE
+    scene.state.skinning_method = "dqs"
     draw(plotter)
     expected = 100 * measures.difference(model1.skin(pose, method="dqs"), model1.skin(pose))
     np.testing.assert_array_equal(scene.mesh.point_data["difference"], expected)
-    scene.set_reference_method("dqs")
+    scene.state.reference_method = "dqs"
     draw(plotter)
     assert not np.any(scene.mesh.point_data["difference"]), "a method against itself"
     with pytest.raises(ValueError, match="unknown skinning method"):
-        scene.set_reference_method("nope")
+        scene.state.reference_method = "nope"
     assert scene.reference_method == "dqs"
 
 
 def test_the_difference_colour_bar_steps_up_to_the_largest_difference(plotter, model1):
-    scene = Scene(plotter, model1)
-    scene.set_display_mode(DisplayMode.DIFFERENCE)
-    scene.set_method("dqs")
+    scene = make_scene(plotter, model1)
+    scene.state.display_mode = DisplayMode.DIFFERENCE
+    scene.state.skinning_method = "dqs"
     table = scene.mesh_actor.mapper.GetLookupTable()
     for degrees in (-10.0, -130.0):
-        scene.show_pose(elbow_pose(model1, degrees))
+        scene.state.set_pose(elbow_pose(model1, degrees))
         draw(plotter)
         largest = scene.mesh.point_data["difference"].max()
         top = table.GetRange()[1]
@@ -762,9 +771,9 @@ def test_the_difference_colour_bar_steps_up_to_the_largest_difference(plotter, m
 
 
 def test_area_change_colours_blue_shrinking_red_stretching(plotter, model1):
-    scene = Scene(plotter, model1)
-    scene.set_display_mode(DisplayMode.AREA_CHANGE)
-    scene.show_pose(elbow_pose(model1))
+    scene = make_scene(plotter, model1)
+    scene.state.display_mode = DisplayMode.AREA_CHANGE
+    scene.state.set_pose(elbow_pose(model1))
     draw(plotter)
     # The maps are interpolated before mapping (a colour texture): colour the values
     # through the table the mapper uses.
@@ -780,8 +789,8 @@ def test_area_change_colours_blue_shrinking_red_stretching(plotter, model1):
 
 
 def test_remove_stops_the_maps_frame_hook(plotter, model1, monkeypatch):
-    scene = Scene(plotter, model1)
-    scene.set_display_mode(DisplayMode.AREA_CHANGE)
+    scene = make_scene(plotter, model1)
+    scene.state.display_mode = DisplayMode.AREA_CHANGE
     calls = []
     monkeypatch.setattr(scene, "update_maps", lambda: calls.append(1))
     draw(plotter)
@@ -789,3 +798,93 @@ def test_remove_stops_the_maps_frame_hook(plotter, model1, monkeypatch):
     scene.remove()
     draw(plotter)
     assert calls == [1]
+
+
+# --- the scene keeps no copy of the state: assigning a field is enough ------------------
+
+
+def test_the_weights_table_follows_the_states_colormap(plotter, model1):
+    scene = make_scene(plotter, model1, display_mode=DisplayMode.WEIGHTS)
+    table = scene.mesh_actor.mapper.GetLookupTable()
+    for name in ("magma", "turbo", "viridis"):
+        scene.state.colormap = name
+        expected = np.round(np.array(matplotlib.colormaps[name](0.5)[:3]) * 255)
+        np.testing.assert_allclose(lut_rgb(table, 0.5), expected, atol=2)
+
+
+def test_the_actors_follow_the_states_mode_and_selection(plotter, model1):
+    scene = make_scene(plotter, model1)
+    state = scene.state
+    state.display_mode = "weights"
+    assert not scene.joints_actor.visibility and scene.mesh_actor.mapper.GetScalarVisibility()
+    for joint in (13, 16):
+        state.selected_joint = joint
+        np.testing.assert_array_equal(scene.mesh.active_scalars, model1.weight_column(joint))
+        assert model1.skeleton.names[joint] in scene.scalar_bar.GetTitle()
+    state.display_mode = DisplayMode.SKELETON
+    assert scene.joints_actor.visibility and not scene.mesh_actor.visibility
+    scales = np.asarray(scene.joints.point_data["scale"])
+    assert scales[16] == scales.max(), "the selected joint is drawn larger"
+
+
+def test_the_skin_is_the_states_posed_points_whatever_changes(plotter, model1):
+    scene = make_scene(plotter, model1)
+    state = scene.state
+    state.set_pose(elbow_pose(model1))
+    np.testing.assert_array_equal(scene.mesh.points, state.posed_points())
+    state.skinning_method = "dqs"
+    np.testing.assert_array_equal(scene.mesh.points, state.posed_points())
+    sampled = model1.skeleton.pose_from_euler(random_pose(model1, seed=4))
+    state.set_base_pose(sampled)
+    np.testing.assert_array_equal(scene.mesh.points, state.posed_points())
+    np.testing.assert_allclose(
+        scene.joints.points, state.shown().world_transforms(model1)[:, :3, 3], atol=1e-12
+    )
+
+
+def test_the_difference_map_follows_the_states_reference_method(plotter, model1):
+    scene = make_scene(plotter, model1, display_mode="difference", skinning_method="dqs")
+    state = scene.state
+    state.set_pose(elbow_pose(model1))
+    draw(plotter)
+    assert np.any(scene.mesh.point_data["difference"])
+    assert "DQS - LBS" in scene.scalar_bar.GetTitle()
+    state.reference_method = "dqs"
+    assert "DQS - DQS" in scene.scalar_bar.GetTitle()
+    draw(plotter)
+    assert not np.any(scene.mesh.point_data["difference"]), "a method against itself"
+    state.display_mode = DisplayMode.AREA_CHANGE  # the other map, computed at the next frame
+    draw(plotter)
+    measures = scene.measures
+    expected = measures.area_change(state.posed_points())
+    np.testing.assert_array_equal(scene.mesh.point_data["area_change"], expected)
+
+
+def test_the_views_take_the_states_up_axis(plotter, model1):
+    scene = make_scene(plotter, model1)
+    scene.state.up_axis = "z"
+    scene.view("front")
+    np.testing.assert_allclose(plotter.camera.up, (0, 0, 1), atol=1e-9)
+
+
+def test_other_weights_reach_the_skin_and_the_dominant_colours(plotter, model1):
+    scene = make_scene(plotter, model1, display_mode=DisplayMode.DOMINANT)
+    state = scene.state
+    state.set_pose(elbow_pose(model1))
+    weights = np.asarray(model1.weights)[:, ::-1].copy()  # the joints' columns reversed
+    other = Rig(model1.skeleton, model1.mesh, weights, name="reversed")
+    state.set_weights_rig(other)
+    np.testing.assert_array_equal(scene.mesh.point_data["dominant"], other.dominant_joints)
+    np.testing.assert_array_equal(scene.mesh.points, state.posed_points())
+
+
+def test_a_removed_scene_no_longer_follows_the_state(plotter, model1):
+    scene = make_scene(plotter, model1)
+    state = scene.state
+    listeners = {name: len(state.events[name]) for name in state.events}
+    scene.remove()
+    assert all(len(state.events[name]) < listeners[name] for name in ("pose", "colormap"))
+    points = np.array(scene.mesh.points)
+    state.set_pose(elbow_pose(model1))
+    state.colormap = "magma"
+    np.testing.assert_array_equal(scene.mesh.points, points)

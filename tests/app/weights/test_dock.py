@@ -9,8 +9,8 @@ from PySide6 import QtCore, QtWidgets
 from window_weight_rigs import STRAY_JOINT, dense, write_stray_rig
 
 from app.model.state import DisplayMode
+from app.render.highlight import HIGHLIGHT_RGB
 from app.weights import dock
-from app.widgets.vertex_overlay import HIGHLIGHT_RGB
 from skeleton_core import load_rig
 from skeleton_core.weights.diagnostics import diagnose
 
@@ -68,7 +68,7 @@ def test_selecting_an_island_highlights_exactly_its_vertices_and_selects_its_joi
     assert found.joint == STRAY_JOINT and found.vertices.tolist() == [vertex]
     panel.select_finding(found)
     overlay = window.highlight
-    assert overlay.vertices.tolist() == [vertex]
+    assert window.state.highlighted_vertices.tolist() == [vertex]
     assert window.state.selected_joint == STRAY_JOINT
     assert overlay.actor.visibility and panel.frame.isEnabled()
     window.viewport.render_now()
@@ -114,7 +114,7 @@ def test_the_overlay_is_drawn_on_top_without_hiding_the_colouring(make_window, s
     window.diagnostics.frame_highlighted()
     window.viewport.render_now()
     framed = _frame(window)
-    window.highlight.clear()
+    window.state.highlighted_vertices = []
     plain = _frame(window)
     with_overlay = _magenta(framed)
     assert 10 < with_overlay.sum() < 400, "a few pixels of highlight, not a flood"
@@ -228,7 +228,7 @@ def test_cleaning_the_highlighted_island_removes_only_it(make_window, stray):
     assert window.weights.last.changed_vertices.tolist() == [vertex]
     assert dense(window.state.rig.weights)[vertex, STRAY_JOINT] == 0.0
     assert not any(f.kind == "islands" and f.joint == STRAY_JOINT for f in panel.findings)
-    assert len(window.highlight.vertices) == 0  # that finding is gone
+    assert len(window.state.highlighted_vertices) == 0  # that finding is gone
 
 
 def test_the_diagnosis_runs_only_on_change_and_while_shown(make_window, models_dir, monkeypatch):
@@ -281,7 +281,7 @@ def test_opening_another_rig_drops_the_highlight(make_window, stray, models_dir)
     window, panel = open_dock(make_window, base)
     panel.select_finding(island(panel))
     assert window.open_rig(models_dir / "Model2")
-    assert len(window.highlight.vertices) == 0 and not window.highlight.actor.visibility
+    assert len(window.state.highlighted_vertices) == 0 and not window.highlight.actor.visibility
     expected = diagnose(load_rig(models_dir / "Model2"))
     assert [f.message for f in panel.findings] == [f.message for f in expected]
 

@@ -153,7 +153,7 @@ def test_clean_on_the_highlighted_vertices_only(make_window, models_dir, dialogs
     window = make_window(models_dir / "Model1")
     before = window.state.rig
     vertices = np.arange(100, 400)
-    window.highlight.set_vertices(vertices)
+    window.state.highlighted_vertices = vertices
     window.weights.settings.only_highlighted = True
     asked = answers(window, epsilon=0.02)
     trigger(window, "weights.choose_clean")
@@ -172,7 +172,7 @@ def test_cancelled_dialog_and_nothing_to_change_push_nothing(make_window, models
     # Rows of one weight 1.0: nothing to limit, nothing to normalise.
     whole = np.flatnonzero((dense(window.state.rig.weights) == 1.0).any(axis=1))
     assert len(whole) > 10
-    window.highlight.set_vertices(whole)
+    window.state.highlighted_vertices = whole
     window.weights.settings.only_highlighted = True
     window.weights.limit_total(20)
     assert window.undo_stack.count() == 0
@@ -408,7 +408,7 @@ def test_only_highlighted_with_nothing_highlighted_repairs_nothing(make_window, 
     window = make_window(models_dir / "Model1")
     rig = window.state.rig
     window.weights.settings.only_highlighted = True
-    window.highlight.clear()
+    window.state.highlighted_vertices = []
     assert window.weights.limit_total(4) is None
     assert window.state.rig is rig and window.undo_stack.count() == 0
     assert "No highlighted vertices" in window.statusBar().currentMessage()

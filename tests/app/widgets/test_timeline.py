@@ -223,7 +223,7 @@ def play_by(playback, wall: FakeWall, latency: float, cost: float, until: float)
         record["samples"].append((wall.seconds, playback.time, record["drawn"]))
         record["due"] = wall.seconds + latency
 
-    playback.state.pose_changed.connect(sampled)
+    playback.state.events.pose.connect(sampled)
     began = wall.seconds
     playback.set_playing(True)
     try:
@@ -237,7 +237,7 @@ def play_by(playback, wall: FakeWall, latency: float, cost: float, until: float)
             clock.tick()
     finally:
         playback.set_playing(False)
-        playback.state.pose_changed.disconnect(sampled)
+        playback.state.events.pose.disconnect(sampled)
     record.update(began=began, clock=clock)
     return record
 

@@ -163,8 +163,8 @@ class _RecordingScene(Scene):
 
     shown: ClassVar[list[np.ndarray]] = []
 
-    def show_pose(self, pose, morph_weights=None) -> None:
-        super().show_pose(pose, morph_weights)
+    def show(self, shown) -> None:
+        super().show(shown)
         _RecordingScene.shown.append(np.array(self.mesh.points))
 
 
@@ -254,7 +254,7 @@ def test_the_bones_on_a_clip_frame_run_between_the_joints_shown(clip_window):
     window = clip_window()
     joints = np.asarray(window.viewport.joints.points)
     bones = window.viewport.bones
-    pairs = window.viewport.scene._bones
+    pairs = window.viewport.scene.skeleton.boxes
     lengths = np.asarray(bones.point_data["scale"])[:, 0]
     for k, (parent, child) in enumerate(zip(pairs.parents, pairs.children, strict=True)):
         start, end = joints[parent], joints[child]

@@ -1,4 +1,4 @@
-"""Highlighted vertices drawn over the viewport: the vertices of a weight finding.
+"""The state's highlighted vertices (a weight finding's) drawn over a scene's skin.
 
 One point actor, in a renderer layered above the scene's and sharing its camera, so
 the points are drawn on top of the skin (a vertex behind it still shows). Each point
@@ -14,7 +14,8 @@ import numpy as np
 import pyvista as pv
 from vtkmodules.vtkRenderingCore import vtkRenderer
 
-from app.widgets.viewport import Viewport
+from app.model.state import ViewerState
+from app.render.scene import Scene
 
 HIGHLIGHT_RGB = (1.0, 0.17, 0.84)  # magenta: far from viridis' and the joints' hues
 RIM_RGB = (0.12, 0.0, 0.12)  # a dark rim: the ring stands out on light colours too
@@ -31,18 +32,18 @@ FRAME_MARGIN = 1.6  # the framed box is this much larger than the vertices' box
 FRAME_MIN_RADII = 6.0  # and at least this many joint radii across, for context
 
 
-class VertexOverlay:
-    """The highlighted vertices of the viewport's skin. ``vertices`` is (K,) int64,
-    read-only, empty when nothing is highlighted; ``set_vertices`` replaces them.
+class VertexHighlight:
+    """The state's ``highlighted_vertices`` on ``plotter``, over the skin of ``scene``
+    (the scene drawing the state there, set by its owner as it replaces it).
 
+    It keeps no copy of which vertices: it observes the state's field and reads it.
     ``points`` is the PolyData drawn: the same one on every change, written in place
     when the count stays (a new one of the new count otherwise, on the same actor).
     """
 
-    def __init__(self, viewport: Viewport) -> None:
-        self.viewport = viewport
-        self._vertices = np.zeros(0, dtype=np.int64)
-        self._vertices.flags.writeable = False
+    def __init__(self, plotter: pv.BasePlotter, state: ViewerState) -> None:
+        self.plotter, self.state = plotter, state
+        self.scene: Scene | None = None
         self._synced: tuple[object, int] | None = None  # (scene, version) copied from
         self.points = pv.PolyData()
         self.actor = pv.Actor(mapper=pv.DataSetMapper(self.points))
@@ -57,7 +58,6 @@ class VertexOverlay:
         )
         self.actor.visibility = False
 
-        plotter = viewport.plotter
         self.renderer = vtkRenderer()
         render_window = plotter.ren_win
         self.renderer.SetLayer(render_window.GetNumberOfLayers())
@@ -67,38 +67,26 @@ class VertexOverlay:
         self.renderer.AddActor(self.actor)
         render_window.AddRenderer(self.renderer)
         self._observer = render_window.AddObserver("StartEvent", lambda *_: self.sync())
-        viewport.state.rig_changed.connect(self.clear)
+        state.events.highlighted_vertices.connect(self._vertices_changed)
 
     @property
     def vertices(self) -> np.ndarray:
-        return self._vertices
+        """(K,) int64, read-only: the state's highlighted vertices."""
+        return self.state.highlighted_vertices
 
-    def set_vertices(self, vertices) -> None:
-        """Highlight (K,) vertex indices of the shown skin (empty: none) and redraw."""
-        scene = self.viewport.scene
-        vertices = np.unique(np.asarray(vertices, dtype=np.int64).ravel())
-        if len(vertices) and (
-            scene is None or vertices[0] < 0 or vertices[-1] >= scene.rig.num_vertices
-        ):
-            raise ValueError("highlighted vertices must be vertices of the skin shown")
-        vertices.flags.writeable = False
-        self._vertices = vertices
+    def _vertices_changed(self) -> None:
         self._synced = None
-        self.actor.visibility = bool(len(vertices))
-        self.viewport.request_render()
-
-    def clear(self) -> None:
-        self.set_vertices(np.zeros(0, dtype=np.int64))
+        self.actor.visibility = bool(len(self.vertices))
 
     def sync(self) -> None:
         """Copy the highlighted vertices' positions from the skin on screen, if it moved
         since the last copy (called at the start of every frame)."""
-        scene = self.viewport.scene
-        if scene is None or not len(self._vertices):
+        scene, vertices = self.scene, self.vertices
+        if scene is None or not len(vertices):
             return
         if self._synced == (scene, scene.version):
             return
-        positions = np.asarray(scene.mesh.points)[self._vertices]
+        positions = np.asarray(scene.mesh.points)[vertices]
         if self.points.n_points == len(positions):
             self.points.points[:] = positions
             self.points.GetPoints().Modified()
@@ -115,23 +103,25 @@ class VertexOverlay:
         return np.asarray(self.points.points).reshape(-1, 3)
 
     def frame(self) -> bool:
-        """Fit the camera to the highlighted vertices, keeping its direction. False when
-        nothing is highlighted."""
-        scene = self.viewport.scene
-        if scene is None or not len(self._vertices):
+        """Fit the camera to the highlighted vertices, keeping its direction (the next
+        frame shows it). False when nothing is highlighted."""
+        scene = self.scene
+        if scene is None or not len(self.vertices):
             return False
         points = self.current_points()
         low, high = points.min(axis=0), points.max(axis=0)
         center = (low + high) / 2
         half = np.maximum((high - low) / 2 * FRAME_MARGIN, FRAME_MIN_RADII * scene.radius)
         bounds = np.column_stack([center - half, center + half]).ravel()
-        self.viewport.plotter.renderer.reset_camera(render=False, bounds=tuple(bounds))
-        self.viewport.request_render()
+        self.plotter.renderer.reset_camera(render=False, bounds=tuple(bounds))
         return True
 
     def remove(self) -> None:
-        """Take the layer off the render window (before the plotter closes)."""
-        render_window = self.viewport.plotter.ren_win
-        if render_window is not None:
+        """Take the layer off the render window (before the plotter closes) and off the
+        state; once is enough."""
+        self.state.events.highlighted_vertices.disconnect(self._vertices_changed)
+        render_window = self.plotter.ren_win
+        if render_window is not None and self._observer is not None:
             render_window.RemoveObserver(self._observer)
             render_window.RemoveRenderer(self.renderer)
+        self._observer = None
