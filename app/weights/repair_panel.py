@@ -8,7 +8,6 @@ from PySide6 import QtCore, QtWidgets
 from app.model.state import ViewerState
 from app.weights.influence_plot import InfluencePlot
 from app.weights.weight_editing import WeightEditing
-from app.widgets.vertex_overlay import VertexOverlay
 from skeleton_core.weights import REPAIRS, Parameter
 
 # The editors' object names (tests and style sheets find them by these).
@@ -29,11 +28,10 @@ class RepairPanel(QtWidgets.QWidget):
         self,
         state: ViewerState,
         weights: WeightEditing,
-        overlay: VertexOverlay,
         parent: QtWidgets.QWidget | None = None,
     ) -> None:
         super().__init__(parent)
-        self.state, self.weights, self.overlay = state, weights, overlay
+        self.state, self.weights = state, weights
         settings = weights.settings
 
         self.only_highlighted = QtWidgets.QCheckBox()
@@ -72,6 +70,7 @@ class RepairPanel(QtWidgets.QWidget):
         self.only_highlighted.toggled.connect(lambda on: self._set("only_highlighted", on))
         settings.listeners.append(self.show_settings)
         weights.repaired.connect(self._show_repair)
+        state.events.highlighted_vertices.connect(self.show_highlighted)
         self.show_settings()
         self.show_highlighted()
         if weights.last is not None:  # built after a repair (the dock is built when shown)
@@ -119,7 +118,7 @@ class RepairPanel(QtWidgets.QWidget):
 
     def show_highlighted(self) -> None:
         """The checkbox says how many vertices are highlighted."""
-        count = len(self.overlay.vertices)
+        count = len(self.state.highlighted_vertices)
         self.only_highlighted.setText(
             f"Only the highlighted vertices ({count:,})"
             if count
