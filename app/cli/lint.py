@@ -14,7 +14,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from app.cli.usage import Parser, UsageError
+from app.cli.usage import Parser, UsageError, number
 from skeleton_core.weights import REPAIRS
 
 # Exit statuses of ``rigscope lint``: a build script gates on 1.
@@ -22,24 +22,18 @@ CLEAN, ERRORS, USAGE_ERROR = 0, 1, 2
 CANCELLED = 130  # as a shell reports a command stopped by Ctrl+C
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"a whole number is needed, not {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, not {value}")
-    return value
-
-
-def _epsilon(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"a number is needed, not {text!r}") from None
-    if not 0 <= value < 1:
-        raise argparse.ArgumentTypeError(f"a weight threshold lies in [0, 1), not {text}")
-    return value
+_positive_int = number(
+    int,
+    lambda v: v >= 1,
+    "a whole number is needed, not {text!r}",
+    "must be at least 1, not {value}",
+)
+_epsilon = number(
+    float,
+    lambda v: 0 <= v < 1,
+    "a number is needed, not {text!r}",
+    "a weight threshold lies in [0, 1), not {text}",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import argparse
-from typing import NoReturn
+from collections.abc import Callable
+from typing import NoReturn, TypeVar
+
+Number = TypeVar("Number", int, float)
 
 
 class UsageError(Exception):
@@ -15,3 +18,24 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         raise UsageError(message)
+
+
+def number(
+    convert: Callable[[str], Number],
+    accept: Callable[[Number], bool],
+    not_a_number: str,
+    refused: str,
+) -> Callable[[str], Number]:
+    """An argparse ``type``: ``convert(text)`` if ``accept`` takes it. The messages may
+    name ``{text}`` (as typed) and, for ``refused``, ``{value}`` (as converted)."""
+
+    def parse(text: str) -> Number:
+        try:
+            value = convert(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(not_a_number.format(text=text)) from None
+        if not accept(value):
+            raise argparse.ArgumentTypeError(refused.format(text=text, value=value))
+        return value
+
+    return parse
