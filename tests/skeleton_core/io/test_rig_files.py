@@ -22,11 +22,11 @@ def test_a_registered_suffix_is_loaded_by_its_entry(monkeypatch, tmp_path, model
     assert calls == [(path, 2)]
 
 
-def test_the_loaders_hold_the_6837_and_gltf_suffixes():
-    assert set(rig_files.RIG_LOADERS) == {".skel", ".obj", ".attach", ".gltf", ".glb"}
+def test_the_loaders_hold_the_6837_gltf_and_fbx_suffixes():
+    assert set(rig_files.RIG_LOADERS) == {".skel", ".obj", ".attach", ".gltf", ".glb", ".fbx"}
 
 
 def test_an_unregistered_suffix_is_read_as_a_6837_base_path(tmp_path):
     # as before the registry: no loader of its own, so the 6.837 rig's siblings are sought
-    with pytest.raises(RigFormatError, match=r"rig\.fbx\.skel.*a 6\.837 rig is"):
-        load_rig(tmp_path / "rig.fbx")
+    with pytest.raises(RigFormatError, match=r"rig\.dae\.skel.*a 6\.837 rig is"):
+        load_rig(tmp_path / "rig.dae")

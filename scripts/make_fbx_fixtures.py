@@ -1,0 +1,197 @@
+"""Write the FBX test fixtures of tests/data/fbx/ with Blender (bpy, not a project dependency).
+
+Run with a Python that has ``bpy`` (``pip install bpy==5.0.1`` into its own venv):
+
+    /var/tmp/bpyvenv/bin/python scripts/make_fbx_fixtures.py tests/data/fbx
+
+Each fixture ``NAME.fbx`` gets ``NAME.npz`` beside it, all from Blender:
+``C`` (4, 4), Blender world -> FBX file coordinates (the exporter's axis conversion;
+units are kept: ``FBX_SCALE_UNITS``); for each mesh object ``rest/<object>`` and
+``posed/<object>`` (n, 3), its evaluated (deformed) vertices in Blender world space; for
+each bone ``bone_rest/<bone>`` and ``bone_posed/<bone>`` (4, 4), its world matrix.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import bpy
+import numpy as np
+from bpy_extras.io_utils import axis_conversion
+from mathutils import Euler, Matrix
+
+AXIS_FORWARD, AXIS_UP = "-Z", "Y"
+
+
+def reset() -> None:
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+
+
+def armature(name: str, bones: list[tuple[str, tuple, tuple, str | None]]):
+    """An armature object with bones (name, head, tail, parent) in armature space."""
+    data = bpy.data.armatures.new(name)
+    obj = bpy.data.objects.new(name, data)
+    bpy.context.scene.collection.objects.link(obj)
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.mode_set(mode="EDIT")
+    for bone_name, head, tail, parent in bones:
+        bone = data.edit_bones.new(bone_name)
+        bone.head, bone.tail = head, tail
+        if parent is not None:
+            bone.parent = data.edit_bones[parent]
+            bone.use_connect = True
+    bpy.ops.object.mode_set(mode="OBJECT")
+    return obj
+
+
+def ribbon(name: str, axis_range: tuple[float, float], width: float, rows: int, up: int):
+    """A strip of quads along coordinate ``up`` (1: y, 2: z), ``width`` wide in x."""
+    lo, hi = axis_range
+    verts, faces = [], []
+    for r in range(rows + 1):
+        h = lo + (hi - lo) * r / rows
+        for x in (-width / 2, width / 2):
+            point = [x, 0.0, 0.0]
+            point[up] = h
+            point[3 - up] = 0.05 * width * math.sin(3 * r)  # not flat: a 3D test
+            verts.append(point)
+        if r:
+            a = 2 * (r - 1)
+            faces.append((a, a + 1, a + 3, a + 2))
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(verts, [], faces)
+    obj = bpy.data.objects.new(name, mesh)
+    bpy.context.scene.collection.objects.link(obj)
+    return obj
+
+
+def skin(obj, arm, bone_spans: list[tuple[str, float, float]], up: int) -> None:
+    """Hat-function weights of each bone over its span along coordinate ``up``."""
+    obj.parent = arm
+    modifier = obj.modifiers.new("Armature", "ARMATURE")
+    modifier.object = arm
+    heights = np.array([v.co[up] for v in obj.data.vertices])
+    raw = []
+    for _name, lo, hi in bone_spans:
+        centre, half = (lo + hi) / 2, (hi - lo)
+        raw.append(np.maximum(0.0, 1.0 - np.abs(heights - centre) / half))
+    raw = np.array(raw)
+    raw /= raw.sum(axis=0)
+    for (name, _lo, _hi), column in zip(bone_spans, raw, strict=True):
+        group = obj.vertex_groups.new(name=name)
+        for v, w in enumerate(column):
+            if w > 0:
+                group.add([v], float(w), "REPLACE")
+
+
+def cube(name: str, size: float):
+    mesh = bpy.data.meshes.new(name)
+    s = size / 2
+    verts = [(x, y, z) for x in (-s, s) for y in (-s, s) for z in (-s, s)]
+    faces = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    mesh.from_pydata(verts, [], faces)
+    obj = bpy.data.objects.new(name, mesh)
+    bpy.context.scene.collection.objects.link(obj)
+    return obj
+
+
+def snapshot(arm) -> tuple[dict, dict]:
+    """Every mesh object's evaluated world vertices, every bone's world matrix."""
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    points = {}
+    for obj in bpy.context.scene.objects:
+        if obj.type != "MESH":
+            continue
+        evaluated = obj.evaluated_get(depsgraph)
+        mesh = evaluated.to_mesh()
+        world = np.array(evaluated.matrix_world)
+        local = np.array([v.co[:] for v in mesh.vertices])
+        points[obj.name] = local @ world[:3, :3].T + world[:3, 3]
+        evaluated.to_mesh_clear()
+    bones = {
+        b.name: np.array(arm.matrix_world @ b.matrix)
+        for b in arm.evaluated_get(depsgraph).pose.bones
+    }
+    return points, bones
+
+
+def export(arm, rotations: dict[str, tuple[float, float, float]], path: Path) -> None:
+    """Write ``path`` (.fbx, at rest) and its .npz (rest and posed by ``rotations``)."""
+    bpy.context.view_layer.update()
+    rest_points, rest_bones = snapshot(arm)
+    bpy.ops.export_scene.fbx(
+        filepath=str(path),
+        axis_forward=AXIS_FORWARD,
+        axis_up=AXIS_UP,
+        apply_scale_options="FBX_SCALE_UNITS",
+        bake_anim=False,
+        add_leaf_bones=False,
+        use_armature_deform_only=False,
+    )
+    for name, angles in rotations.items():
+        bone = arm.pose.bones[name]
+        bone.rotation_mode = "XYZ"
+        bone.rotation_euler = Euler(angles, "XYZ")
+    bpy.context.view_layer.update()
+    posed_points, posed_bones = snapshot(arm)
+    arrays = {"C": np.array(axis_conversion(to_forward=AXIS_FORWARD, to_up=AXIS_UP).to_4x4())}
+    for prefix, values in (
+        ("rest", rest_points),
+        ("posed", posed_points),
+        ("bone_rest", rest_bones),
+        ("bone_posed", posed_bones),
+    ):
+        arrays.update({f"{prefix}/{k}": v for k, v in values.items()})
+    np.savez_compressed(path.with_suffix(".npz"), **arrays)
+
+
+CHAIN = [("b0", (0, 0, 0), (0, 0, 1), None), ("b1", (0, 0, 1), (0, 0, 2), "b0")]
+CHAIN.append(("b2", (0, 0, 2), (0, 0, 3), "b1"))
+SPANS = [("b0", 0.0, 1.0), ("b1", 1.0, 2.0), ("b2", 2.0, 3.0)]
+POSE = {"b0": (0.2, 0.0, 0.1), "b1": (0.6, 0.1, 0.0), "b2": (-0.4, 0.0, 0.3)}
+
+
+def chain(out: Path) -> None:
+    reset()
+    arm = armature("Rig", CHAIN)
+    skin(ribbon("Ribbon", (0.0, 3.0), 0.2, 12, 2), arm, SPANS, 2)
+    export(arm, POSE, out / "chain.fbx")
+
+
+def mixamo(out: Path) -> None:
+    """Mixamo's layout: an "Armature" object scaled 0.01 and turned 90 degrees about x,
+    bones and mesh in centimetres under it (the mesh is 0.8 m tall in the world)."""
+    reset()
+    bones = [("Hips", (0, 90, 0), (0, 110, 0), None), ("Spine", (0, 110, 0), (0, 140, 0), "Hips")]
+    bones.append(("Head", (0, 140, 0), (0, 170, 0), "Spine"))
+    arm = armature("Armature", bones)
+    arm.scale = (0.01, 0.01, 0.01)
+    arm.rotation_euler = (math.pi / 2, 0, 0)
+    spans = [("Hips", 90.0, 110.0), ("Spine", 110.0, 140.0), ("Head", 140.0, 170.0)]
+    skin(ribbon("Body", (90.0, 170.0), 20.0, 16, 1), arm, spans, 1)
+    export(
+        arm,
+        {"Hips": (0.1, 0.2, 0.0), "Spine": (0.5, 0.0, 0.2), "Head": (0.0, 0.4, -0.3)},
+        out / "mixamo.fbx",
+    )
+
+
+def prop(out: Path) -> None:
+    """The chain holding a rigid cube parented to its last bone."""
+    reset()
+    arm = armature("Rig", CHAIN)
+    skin(ribbon("Ribbon", (0.0, 3.0), 0.2, 12, 2), arm, SPANS, 2)
+    box = cube("Prop", 0.2)
+    box.parent, box.parent_type, box.parent_bone = arm, "BONE", "b2"
+    bpy.context.view_layer.update()
+    box.matrix_world = Matrix.Translation((0.3, 0.0, 2.5))
+    export(arm, POSE, out / "prop.fbx")
+
+
+if __name__ == "__main__":
+    folder = Path(sys.argv[1] if len(sys.argv) > 1 else "tests/data/fbx")
+    folder.mkdir(parents=True, exist_ok=True)
+    for make in (chain, mixamo, prop):
+        make(folder)

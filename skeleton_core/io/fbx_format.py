@@ -1,0 +1,345 @@
+"""Skinned FBX rigs (.fbx, binary or ASCII) as Rigs, read with the ufbx loader.
+
+- The skeleton holds the skin clusters' bone nodes (in the order the file lists its
+  clusters), the rigid meshes' nodes, then every ancestor up to the scene root (ufbx's
+  root node itself, an identity, is left out; several top nodes get one node of ours
+  above them, "scene"). All but the bones are ``is_joint = False``; a rigid mesh's
+  node carries its part's weight, as in glTF.
+- Rest pose: a bone's bind matrix (its cluster's ``bind_to_world``, else the file's
+  bind pose), else its parent's rest times its default local transform. The file's
+  units and axes are kept: a Mixamo armature scaled 0.01 stays so.
+- Skinning is ufbx's: ``world = sum_j w_j W_j geometry_to_bone_j v`` for geometry
+  points v. The mesh's points are its bind-time world points ``G v`` (G: its first
+  cluster's ``geometry_to_world``, which includes the node's geometry transform), so
+  ``IBM_j = geometry_to_bone_j inv(G)``. A rigid mesh is ``W_node geometry_to_node v``.
+- ufbx's Python objects may not outlive their scene, nor be dropped while a parent
+  wrapper is asked for again (0.0.5 reuses freed ones): every value is copied into
+  numpy while the scene is open, every wrapper touched is kept until it closes, and
+  none leaves ``_extract``.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse
+
+from ..errors import RigFormatError
+from ..model.mesh import Mesh, MeshPart
+from ..model.rig import Rig
+from ..model.skeleton import Skeleton
+from ..model.transforms import matrix_to_quaternion
+from .files import UnreadableFile
+from .gltf_scene import _unique
+
+FBX_SUFFIXES = (".fbx",)
+
+
+@dataclass
+class FbxNode:
+    """One file node: its name, parent (index into the file's nodes, -1: none) and
+    (4, 4) default transforms; ``geometry`` (4, 4): geometry to node."""
+
+    name: str
+    parent: int
+    to_parent: np.ndarray
+    to_world: np.ndarray
+    geometry: np.ndarray
+
+
+@dataclass
+class FbxCluster:
+    """One skin cluster: its bone's node index, (k,) vertices and weights, (4, 4)
+    geometry_to_bone, bind_to_world and geometry_to_world."""
+
+    bone: int
+    vertices: np.ndarray
+    weights: np.ndarray
+    geometry_to_bone: np.ndarray
+    bind_to_world: np.ndarray
+    geometry_to_world: np.ndarray
+
+
+@dataclass
+class FbxMesh:
+    """One mesh node: (n, 3) geometry points, (T, 3) triangles, its clusters (none:
+    rigid)."""
+
+    node: int
+    points: np.ndarray
+    triangles: np.ndarray
+    clusters: list[FbxCluster]
+
+
+@dataclass
+class FbxScene:
+    """Everything the rig needs of a file, as plain numpy values."""
+
+    nodes: list[FbxNode] = field(default_factory=list)
+    meshes: list[FbxMesh] = field(default_factory=list)
+    bind_pose: dict[int, np.ndarray] = field(default_factory=dict)  # node -> (4, 4) world
+
+
+def read_fbx(path: str | os.PathLike, skin: int | None = None) -> Rig:
+    """The rig of every mesh of an FBX file, skinned or rigid (see the module's notes);
+    ``skin`` can only be None or 0. Raises RigFormatError."""
+    if skin not in (None, 0):
+        raise RigFormatError(path, None, f"an FBX file is read as one rig, not skin {skin}")
+    path = Path(path)
+    if not path.is_file():
+        raise UnreadableFile(path, "a folder, not a file" if path.is_dir() else "no such file")
+    scene = _extract(path)
+    if not scene.meshes:
+        raise RigFormatError(path, None, "the file has no mesh: there is nothing to show")
+    try:
+        return _Builder(scene).rig(path.stem)
+    except ValueError as error:  # values the float32 kernels or the skeleton refuse
+        raise RigFormatError(path, None, str(error)) from None
+
+
+def _matrix(m) -> np.ndarray:
+    """A ufbx Matrix (four column Vec3s) as a (4, 4) float64 array."""
+    out = np.eye(4)
+    out[:3, :4] = np.array(m, dtype=np.float64).T
+    return out
+
+
+def _extract(path: Path) -> FbxScene:
+    """The file's nodes, meshes and bind pose, copied out of ufbx; the scene is freed
+    before returning, with every wrapper taken from it."""
+    import ufbx  # lazily: only FBX files need the native loader
+
+    try:
+        scene = ufbx.load_file(os.fspath(path))
+    except ufbx.UfbxError as error:
+        raise RigFormatError(path, None, f"not a readable FBX file ({error})") from None
+    keep: list = []  # every wrapper, alive until the scene is freed (see the notes)
+    try:
+        return _copy_scene(scene, keep)
+    except (ufbx.UfbxError, ufbx.UseAfterFreeError, ValueError, IndexError) as error:
+        raise RigFormatError(path, None, f"not a readable FBX file ({error})") from None
+    finally:
+        scene.free()
+        keep.clear()
+
+
+def _copy_scene(scene, keep: list) -> FbxScene:
+    out = FbxScene()
+    nodes = list(scene.nodes)
+    keep.extend(nodes)
+    index = {node.typed_id: k for k, node in enumerate(nodes)}
+    for node in nodes:
+        parent = node.parent
+        keep.append(parent)
+        out.nodes.append(
+            FbxNode(
+                node.name,
+                -1 if parent is None else index[parent.typed_id],
+                _matrix(node.node_to_parent),
+                _matrix(node.node_to_world),
+                _matrix(node.geometry_to_node),
+            )
+        )
+    for pose in list(scene.poses):
+        keep.append(pose)
+        if not pose.is_bind_pose:
+            continue
+        for bone_pose in list(pose.bone_poses):
+            bone = bone_pose.bone_node
+            keep.extend((bone_pose, bone))
+            out.bind_pose.setdefault(index[bone.typed_id], _matrix(bone_pose.bone_to_world))
+    for k, node in enumerate(nodes):
+        mesh = node.mesh
+        keep.append(mesh)
+        if mesh is not None:
+            out.meshes.append(_copy_mesh(k, mesh, index, keep))
+    return out
+
+
+def _copy_mesh(node: int, mesh, index: dict[int, int], keep: list) -> FbxMesh:
+    points = np.array(list(mesh.vertices), dtype=np.float64).reshape(-1, 3)
+    corners = np.array(list(mesh.vertex_indices), dtype=np.int64)
+    faces = np.array(list(mesh.faces), dtype=np.int64).reshape(-1, 2)
+    clusters = []
+    deformers = list(mesh.skin_deformers)
+    keep.extend(deformers)
+    for deformer in deformers:
+        found = list(deformer.clusters)
+        keep.extend(found)
+        for cluster in found:
+            bone = cluster.bone_node
+            keep.append(bone)
+            if bone is None:
+                continue  # a cluster without a bone moves nothing
+            clusters.append(
+                FbxCluster(
+                    index[bone.typed_id],
+                    np.array(list(cluster.vertices), dtype=np.int64),
+                    np.array(list(cluster.weights), dtype=np.float64),
+                    _matrix(cluster.geometry_to_bone),
+                    _matrix(cluster.bind_to_world),
+                    _matrix(cluster.geometry_to_world),
+                )
+            )
+    return FbxMesh(node, points, _triangles(corners, faces, len(points)), clusters)
+
+
+def _triangles(corners: np.ndarray, faces: np.ndarray, count: int) -> np.ndarray:
+    """(T, 3) fan triangles of polygons ``faces`` (F, 2) (first corner, corner count)
+    over ``corners`` (vertex of each corner); points and lines give none."""
+    faces = faces[faces[:, 1] >= 3]
+    fans = faces[:, 1] - 2
+    first = np.repeat(faces[:, 0], fans)
+    step = np.arange(len(first)) - np.repeat(np.cumsum(fans) - fans, fans) + 1
+    triangles = corners[np.stack([first, first + step, first + step + 1], axis=1)]
+    if triangles.size and (triangles.min() < 0 or triangles.max() >= count):
+        raise ValueError("a face names a vertex the mesh does not have")
+    return triangles.reshape(-1, 3)
+
+
+def _decompose(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Translation, (x, y, z, w) rotation and scale of a (4, 4) TRS matrix (shear,
+    which FBX's scale inheritance can make, is dropped: the rotation is the nearest)."""
+    linear = matrix[:3, :3]
+    scale = np.linalg.norm(linear, axis=0)
+    if np.linalg.det(linear) < 0:
+        scale[0] = -scale[0]
+    if not np.all(scale != 0):
+        raise ValueError("a node has a zero scale")
+    u, _, vt = np.linalg.svd(linear / scale)
+    return matrix[:3, 3].copy(), matrix_to_quaternion((u @ vt)[None])[0], scale
+
+
+class _Builder:
+    """The Rig of an FbxScene: skeleton nodes, their rest, the mesh and its weights."""
+
+    def __init__(self, scene: FbxScene) -> None:
+        self.scene = scene
+        self.order: list[int] = []  # file nodes of the skeleton
+        self.position: dict[int, int] = {}
+        self.joints: set[int] = set()
+        self._set_ibms: set[int] = set()  # skeleton columns whose IBM a cluster gave
+
+    def _add(self, node: int) -> None:
+        if node not in self.position:
+            self.position[node] = len(self.order)
+            self.order.append(node)
+
+    def _collect(self) -> None:
+        nodes = self.scene.nodes
+        for mesh in self.scene.meshes:
+            for cluster in mesh.clusters:
+                self._add(cluster.bone)
+        self.joints = set(self.order)
+        for mesh in self.scene.meshes:
+            if not mesh.clusters:
+                self._add(mesh.node)
+        for node in list(self.order):
+            parent = nodes[node].parent
+            while parent != -1 and nodes[parent].parent != -1 and parent not in self.position:
+                self._add(parent)
+                parent = nodes[parent].parent
+
+    def _rest_world(self) -> np.ndarray:
+        """(J, 4, 4) rest world transforms of the skeleton's nodes, parents first."""
+        nodes, bind = self.scene.nodes, dict(self.scene.bind_pose)
+        for mesh in reversed(self.scene.meshes):  # the first cluster of a bone wins
+            for cluster in reversed(mesh.clusters):
+                bind[cluster.bone] = cluster.bind_to_world
+        world: dict[int, np.ndarray] = {}
+
+        def rest(node: int) -> np.ndarray:
+            if node not in world:
+                parent = nodes[node].parent
+                if node in bind:
+                    world[node] = bind[node]
+                elif parent == -1 or nodes[parent].parent == -1:
+                    world[node] = nodes[node].to_world
+                else:
+                    world[node] = rest(parent) @ nodes[node].to_parent
+            return world[node]
+
+        return np.stack([rest(node) for node in self.order])
+
+    def _skeleton(self, world: np.ndarray) -> Skeleton:
+        nodes = self.scene.nodes
+        parents = [self.position.get(nodes[n].parent, -1) for n in self.order]
+        names = [nodes[n].name or f"node {n}" for n in self.order]
+        is_joint = [n in self.joints for n in self.order]
+        if parents.count(-1) > 1:  # a static mesh beside the armature: one root above
+            parents = [len(parents) if p == -1 else p for p in parents] + [-1]
+            names.append("scene")
+            is_joint.append(False)
+            world = np.concatenate([world, np.eye(4)[None]])
+        local = [
+            w if p == -1 else np.linalg.solve(world[p], w)
+            for w, p in zip(world, parents, strict=True)
+        ]
+        trs = [_decompose(m) for m in local]
+        return Skeleton(
+            np.array([t for t, _, _ in trs]),
+            parents,
+            _unique(names),
+            rest_rotations=np.array([q for _, q, _ in trs]),
+            rest_scales=np.array([s for _, _, s in trs]),
+            is_joint=is_joint,
+        )
+
+    def rig(self, name: str) -> Rig:
+        self._collect()
+        world = self._rest_world()
+        skeleton = self._skeleton(world)
+        ibms = np.linalg.inv(skeleton.rest_world_transforms)
+        points, faces, parts, rows, columns, values = [], [], [], [], [], []
+        start = face_start = 0
+        for mesh in self.scene.meshes:
+            moved = self._bind_mesh(mesh, world, ibms, rows, columns, values, start)
+            points.append(moved)
+            faces.append(mesh.triangles + start)
+            count, triangles = len(moved), len(mesh.triangles)
+            node_name = self.scene.nodes[mesh.node].name or f"node {mesh.node}"
+            parts.append(
+                MeshPart(node_name, start, start + count, face_start, face_start + triangles)
+            )
+            start, face_start = start + count, face_start + triangles
+        weights = scipy.sparse.csr_matrix(
+            (np.concatenate(values), (np.concatenate(rows), np.concatenate(columns))),
+            shape=(start, skeleton.num_joints),
+        )
+        mesh = Mesh(np.concatenate(points), np.concatenate(faces), parts, copy=False)
+        return Rig(skeleton, mesh, weights, name, inverse_bind_matrices=ibms)
+
+    def _bind_mesh(self, mesh: FbxMesh, world, ibms, rows, columns, values, start: int):
+        """The mesh's rest points; appends its weights (rows offset by ``start``) and
+        sets its bones' IBMs (the first mesh's, for a bone several weight)."""
+        geometry = mesh.points
+        if not mesh.clusters:
+            column = self.position[mesh.node]
+            to_world = world[column] @ self.scene.nodes[mesh.node].geometry
+            rows.append(start + np.arange(len(geometry)))
+            columns.append(np.full(len(geometry), column))
+            values.append(np.ones(len(geometry)))
+            return geometry @ to_world[:3, :3].T + to_world[:3, 3]
+        to_world = mesh.clusters[0].geometry_to_world
+        from_world = np.linalg.inv(to_world)
+        for cluster in mesh.clusters:
+            column = self.position[cluster.bone]
+            if column not in self._set_ibms:
+                ibms[column] = cluster.geometry_to_bone @ from_world
+                self._set_ibms.add(column)
+            if len(cluster.vertices) != len(cluster.weights) or (
+                len(cluster.vertices) and cluster.vertices.max() >= len(geometry)
+            ):
+                bone = self.scene.nodes[cluster.bone].name
+                raise ValueError(f"the skin cluster of {bone!r} names a vertex the mesh lacks")
+            rows.append(start + cluster.vertices)
+            columns.append(np.full(len(cluster.vertices), column))
+            values.append(cluster.weights)
+        return geometry @ to_world[:3, :3].T + to_world[:3, 3]
+
+
+# This module's entries of the rig loaders (``rig_files.RIG_LOADERS``), by suffix.
+RIG_LOADERS = dict.fromkeys(FBX_SUFFIXES, read_fbx)

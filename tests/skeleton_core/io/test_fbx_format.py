@@ -1,0 +1,181 @@
+"""FBX rigs against Blender's own deformation of the meshes it exported.
+
+tests/data/fbx/NAME.fbx were written by scripts/make_fbx_fixtures.py (Blender 5.0.1),
+with NAME.npz beside them: Blender's evaluated (armature-deformed) world vertices of
+each mesh object at rest and posed, its bones' world matrices at rest and posed, and
+C, the exporter's map of Blender world space to the file's coordinates.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from skeleton_core import Pose, RigFormatError, load_rig
+
+DATA = Path(__file__).parents[2] / "data" / "fbx"
+FIXTURES = ("chain", "mixamo", "prop")
+TOLERANCE = 2e-5  # of the bounding box's diagonal
+
+
+def blender(name: str) -> dict[str, np.ndarray]:
+    with np.load(DATA / f"{name}.npz") as arrays:
+        return dict(arrays)
+
+
+def in_file_space(points: np.ndarray, c: np.ndarray) -> np.ndarray:
+    return points @ c[:3, :3].T + c[:3, 3]
+
+
+def blender_points(rig, ref: dict, state: str) -> np.ndarray:
+    """Blender's deformed points of the rig's mesh parts (named after their objects),
+    in the rig's vertex order and the file's coordinates."""
+    points = np.concatenate([ref[f"{state}/{part.name}"] for part in rig.mesh.parts])
+    return in_file_space(points, ref["C"])
+
+
+def blender_pose(rig, ref: dict) -> Pose:
+    """The pose Blender's posed bones give: each node moved in the file's world space
+    as the nearest Blender bone at or above it moved, W' = C Bp inv(Br) inv(C) W, and
+    split into local TRS."""
+    skeleton, c = rig.skeleton, ref["C"]
+    rest = skeleton.rest_world_transforms
+    posed = rest.copy()
+    for k in skeleton.order:
+        node = int(k)
+        while node != -1 and f"bone_rest/{skeleton.names[node]}" not in ref:
+            node = int(skeleton.parents[node])
+        if node != -1:
+            name = skeleton.names[node]
+            move = c @ ref[f"bone_posed/{name}"] @ np.linalg.inv(ref[f"bone_rest/{name}"])
+            posed[k] = move @ np.linalg.inv(c) @ rest[k]
+    local = [
+        w if p == -1 else np.linalg.solve(posed[p], w)
+        for w, p in zip(posed, skeleton.parents, strict=True)
+    ]
+    scales = np.array([np.linalg.norm(m[:3, :3], axis=0) for m in local])
+    rotations = Rotation.from_matrix(np.array([m[:3, :3] for m in local]) / scales[:, None, :])
+    translations = np.array([m[:3, 3] for m in local])
+    pose = Pose(rotations.as_quat(), translations, scales)
+    # Blender's float32 matrices are orthonormal to ~1e-7
+    np.testing.assert_allclose(skeleton.world_transforms(pose), posed, atol=1e-6)
+    return pose
+
+
+def relative_error(ours: np.ndarray, expected: np.ndarray) -> float:
+    diagonal = np.linalg.norm(np.ptp(expected, axis=0))
+    return float(np.abs(ours - expected).max() / diagonal)
+
+
+@pytest.mark.parametrize("name", FIXTURES)
+def test_the_rest_skin_is_blenders_mesh(name):
+    rig, ref = load_rig(DATA / f"{name}.fbx"), blender(name)
+    expected = blender_points(rig, ref, "rest")
+    assert relative_error(rig.skin(rig.skeleton.rest_pose()), expected) <= TOLERANCE
+
+
+@pytest.mark.parametrize("name", FIXTURES)
+def test_a_posed_skin_is_blenders_deformed_mesh(name):
+    rig, ref = load_rig(DATA / f"{name}.fbx"), blender(name)
+    expected = blender_points(rig, ref, "posed")
+    rest = blender_points(rig, ref, "rest")
+    assert np.abs(expected - rest).max() > 0.05 * np.linalg.norm(np.ptp(rest, axis=0))
+    assert relative_error(rig.skin(blender_pose(rig, ref)), expected) <= TOLERANCE
+
+
+def test_the_bones_and_their_ancestors_make_the_skeleton():
+    rig = load_rig(DATA / "prop.fbx")
+    names = rig.skeleton.names
+    assert set(names) == {"b0", "b1", "b2", "Prop", "Rig"}
+    joints = {n for n, j in zip(names, rig.skeleton.is_joint, strict=True) if j}
+    assert joints == {"b0", "b1", "b2"}
+    parent = {
+        n: names[p] if p != -1 else None for n, p in zip(names, rig.skeleton.parents, strict=True)
+    }
+    assert parent == {"b0": "Rig", "b1": "b0", "b2": "b1", "Prop": "b2", "Rig": None}
+    prop = next(part for part in rig.mesh.parts if part.name == "Prop")
+    weights = rig.weights.toarray()[prop.vertex_start : prop.vertex_stop]
+    np.testing.assert_array_equal(weights[:, names.index("Prop")], 1.0)  # rigid, on its node
+
+
+def test_a_centimetre_armature_scaled_001_has_bones_of_the_meshs_size():
+    rig, ref = load_rig(DATA / "mixamo.fbx"), blender("mixamo")
+    world = rig.skeleton.rest_world_transforms[:, :3, 3]
+    names = rig.skeleton.names
+    heads = {n[len("bone_rest/") :]: m[:3, 3] for n, m in ref.items() if n.startswith("bone_rest/")}
+    size = np.linalg.norm(np.ptp(blender_points(rig, ref, "rest"), axis=0))
+    for child, parent in (("Spine", "Hips"), ("Head", "Spine")):
+        ours = np.linalg.norm(world[names.index(child)] - world[names.index(parent)])
+        theirs = np.linalg.norm(heads[child] - heads[parent])  # metres in Blender's world
+        assert ours == pytest.approx(theirs, rel=1e-6)
+        assert 0.1 * size < ours < size
+    armature = names.index("Armature")
+    np.testing.assert_allclose(rig.skeleton.rest_scales[armature], 0.01, rtol=1e-6)
+
+
+def test_several_files_load_one_after_another():
+    for name in (*FIXTURES, "chain", "mixamo"):
+        rig = load_rig(DATA / f"{name}.fbx")
+        ref = blender(name)
+        assert rig.num_vertices == sum(len(ref[f"rest/{p.name}"]) for p in rig.mesh.parts)
+
+
+def test_a_process_that_loads_an_fbx_exits_cleanly():
+    root = Path(__file__).parents[3]
+    script = (
+        "import sys; from skeleton_core import load_rig; rig = load_rig(sys.argv[1]); print(rig)"
+    )
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")]),
+    }
+    done = subprocess.run(
+        [sys.executable, "-c", script, str(DATA / "prop.fbx")],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "5 joints" in done.stdout
+
+
+@pytest.mark.parametrize("fraction", [0.0, 0.01, 0.3, 0.6, 0.95])
+def test_a_truncated_file_is_a_format_error(tmp_path, fraction):
+    data = (DATA / "chain.fbx").read_bytes()
+    path = tmp_path / "cut.fbx"
+    path.write_bytes(data[: int(len(data) * fraction)])
+    with pytest.raises(RigFormatError) as error:
+        load_rig(path)
+    assert error.value.path == os.fspath(path) and error.value.line is None
+
+
+def test_garbage_and_missing_files_are_format_errors(tmp_path):
+    path = tmp_path / "noise.fbx"
+    path.write_bytes(np.random.default_rng(0).bytes(5000))
+    with pytest.raises(RigFormatError):
+        load_rig(path)
+    with pytest.raises(RigFormatError, match="no such file"):
+        load_rig(tmp_path / "absent.fbx")
+
+
+def test_corrupt_bytes_give_a_rig_or_a_format_error(tmp_path):
+    data = bytearray((DATA / "prop.fbx").read_bytes())
+    rng = np.random.default_rng(1)
+    for trial in range(20):
+        spoiled = bytearray(data)
+        for at in rng.integers(0, len(data), 8):
+            spoiled[at] = int(rng.integers(0, 256))
+        path = tmp_path / f"spoiled{trial}.fbx"
+        path.write_bytes(bytes(spoiled))
+        try:
+            rig = load_rig(path)
+        except RigFormatError:
+            continue
+        assert rig.num_vertices > 0
