@@ -67,8 +67,9 @@ def ribbon(name: str, axis_range: tuple[float, float], width: float, rows: int, 
     return obj
 
 
-def skin(obj, arm, bone_spans: list[tuple[str, float, float]], up: int) -> None:
-    """Hat-function weights of each bone over its span along coordinate ``up``."""
+def skin(obj, arm, bone_spans: list[tuple[str, float, float]], up: int, bare: float = math.inf):
+    """Hat-function weights of each bone over its span along coordinate ``up``; points
+    above ``bare`` get none (the armature modifier leaves them with the object)."""
     obj.parent = arm
     modifier = obj.modifiers.new("Armature", "ARMATURE")
     modifier.object = arm
@@ -82,7 +83,7 @@ def skin(obj, arm, bone_spans: list[tuple[str, float, float]], up: int) -> None:
     for (name, _lo, _hi), column in zip(bone_spans, raw, strict=True):
         group = obj.vertex_groups.new(name=name)
         for v, w in enumerate(column):
-            if w > 0:
+            if w > 0 and heights[v] <= bare:
                 group.add([v], float(w), "REPLACE")
 
 
@@ -179,10 +180,11 @@ def mixamo(out: Path) -> None:
 
 
 def prop(out: Path) -> None:
-    """The chain holding a rigid cube parented to its last bone."""
+    """The chain holding a rigid cube parented to its last bone; the ribbon's top row
+    has no weights."""
     reset()
     arm = armature("Rig", CHAIN)
-    skin(ribbon("Ribbon", (0.0, 3.0), 0.2, 12, 2), arm, SPANS, 2)
+    skin(ribbon("Ribbon", (0.0, 3.0), 0.2, 12, 2), arm, SPANS, 2, bare=2.9)
     box = cube("Prop", 0.2)
     box.parent, box.parent_type, box.parent_bone = arm, "BONE", "b2"
     bpy.context.view_layer.update()

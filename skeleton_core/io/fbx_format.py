@@ -73,6 +73,17 @@ class FbxMesh:
     triangles: np.ndarray
     clusters: list[FbxCluster]
 
+    def unweighted(self) -> np.ndarray:
+        """(n,) bool: the points no cluster weights, which stay with the mesh's node (as
+        ufbx and Blender leave them); all of a rigid mesh's."""
+        weighted = np.zeros(len(self.points), bool)
+        for cluster in self.clusters:
+            vertices, weights = cluster.vertices, cluster.weights
+            if len(vertices) == len(weights):  # else the rig refuses the cluster
+                named = (vertices >= 0) & (vertices < len(weighted)) & (weights != 0)
+                weighted[vertices[named]] = True
+        return ~weighted
+
 
 @dataclass
 class FbxScene:
@@ -235,7 +246,7 @@ class _Builder:
                 self._add(cluster.bone)
         self.joints = set(self.order)
         for mesh in self.scene.meshes:
-            if not mesh.clusters:
+            if mesh.unweighted().any():
                 self._add(mesh.node)
         for node in list(self.order):
             parent = nodes[node].parent
@@ -325,6 +336,11 @@ class _Builder:
             return geometry @ to_world[:3, :3].T + to_world[:3, 3]
         to_world = mesh.clusters[0].geometry_to_world
         from_world = np.linalg.inv(to_world)
+        unweighted = np.flatnonzero(mesh.unweighted())
+        if len(unweighted):  # on the mesh's node, whose IBM is its rest's inverse
+            rows.append(start + unweighted)
+            columns.append(np.full(len(unweighted), self.position[mesh.node]))
+            values.append(np.ones(len(unweighted)))
         for cluster in mesh.clusters:
             column = self.position[cluster.bone]
             if column not in self._set_ibms:

@@ -92,16 +92,25 @@ def test_a_posed_skin_is_blenders_deformed_mesh(name):
 def test_the_bones_and_their_ancestors_make_the_skeleton():
     rig = load_rig(DATA / "prop.fbx")
     names = rig.skeleton.names
-    assert set(names) == {"b0", "b1", "b2", "Prop", "Rig"}
     joints = {n for n, j in zip(names, rig.skeleton.is_joint, strict=True) if j}
     assert joints == {"b0", "b1", "b2"}
     parent = {
         n: names[p] if p != -1 else None for n, p in zip(names, rig.skeleton.parents, strict=True)
     }
-    assert parent == {"b0": "Rig", "b1": "b0", "b2": "b1", "Prop": "b2", "Rig": None}
-    prop = next(part for part in rig.mesh.parts if part.name == "Prop")
-    weights = rig.weights.toarray()[prop.vertex_start : prop.vertex_stop]
-    np.testing.assert_array_equal(weights[:, names.index("Prop")], 1.0)  # rigid, on its node
+    # The ribbon's node holds its unweighted top row; Blender writes it beside the
+    # armature's node, so one node of ours joins the two roots.
+    expected = {"b0": "Rig", "b1": "b0", "b2": "b1", "Prop": "b2", "Rig": "scene"}
+    assert parent == {**expected, "Ribbon": "scene", "scene": None}
+    weights = rig.weights.toarray()
+    for part in rig.mesh.parts:
+        rows = weights[part.vertex_start : part.vertex_stop]
+        if part.name == "Prop":
+            np.testing.assert_array_equal(rows[:, names.index("Prop")], 1.0)  # rigid
+        else:  # the ribbon's points above z = 2.9 (the file's y) have no cluster weight
+            top = rig.mesh.vertices[part.vertex_start : part.vertex_stop, 1] > 2.9
+            assert top.sum() == 2
+            np.testing.assert_array_equal(rows[top, names.index("Ribbon")], 1.0)
+            assert not rows[~top, names.index("Ribbon")].any()
 
 
 def test_a_centimetre_armature_scaled_001_has_bones_of_the_meshs_size():
@@ -143,7 +152,7 @@ def test_a_process_that_loads_an_fbx_exits_cleanly():
         timeout=120,
     )
     assert done.returncode == 0, done.stderr
-    assert "5 joints" in done.stdout
+    assert "Rig('prop', 7 joints" in done.stdout
 
 
 @pytest.mark.parametrize("fraction", [0.0, 0.01, 0.3, 0.6, 0.95])
