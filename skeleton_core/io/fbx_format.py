@@ -25,7 +25,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import scipy.sparse
 
 from ..errors import RigFormatError
 from ..model.mesh import Mesh, MeshPart
@@ -316,6 +315,8 @@ class _Builder:
                 MeshPart(node_name, start, start + count, face_start, face_start + triangles)
             )
             start, face_start = start + count, face_start + triangles
+        import scipy.sparse  # here, not at import: start-up does without it
+
         weights = scipy.sparse.csr_matrix(
             (np.concatenate(values), (np.concatenate(rows), np.concatenate(columns))),
             shape=(start, skeleton.num_joints),
