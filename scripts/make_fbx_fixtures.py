@@ -9,6 +9,12 @@ Each fixture ``NAME.fbx`` gets ``NAME.npz`` beside it, all from Blender:
 units are kept: ``FBX_SCALE_UNITS``); for each mesh object ``rest/<object>`` and
 ``posed/<object>`` (n, 3), its evaluated (deformed) vertices in Blender world space; for
 each bone ``bone_rest/<bone>`` and ``bone_posed/<bone>`` (4, 4), its world matrix.
+
+A fixture with an action (chain, mixamo) is exported with it baked as one anim stack
+(Blender writes a linear key per frame of its Bezier curves): ``fps``, ``frames``
+(F,) the sampled frames (the first is the stack's start; one lies between the action's
+own keys, on a Bezier segment), and ``anim/<k>/<object>`` (n, 3), the evaluated world
+vertices at ``frames[k]``.
 """
 
 from __future__ import annotations
@@ -118,26 +124,71 @@ def snapshot(arm) -> tuple[dict, dict]:
     return points, bones
 
 
-def export(arm, rotations: dict[str, tuple[float, float, float]], path: Path) -> None:
-    """Write ``path`` (.fbx, at rest) and its .npz (rest and posed by ``rotations``)."""
+# An action: bone -> path -> [(frame, value)], Bezier keys (Blender's default). Its
+# first frame is the rest pose, so the file's default transforms are the rest's.
+Action = dict[str, dict[str, list[tuple[int, tuple[float, float, float]]]]]
+
+
+def animate(arm, action: Action) -> tuple[int, int]:
+    """Key ``action`` on the armature's pose bones; the scene's frame range it spans."""
+    frames = []
+    for name, paths in action.items():
+        bone = arm.pose.bones[name]
+        bone.rotation_mode = "XYZ"
+        for path, keys in paths.items():
+            for frame, value in keys:
+                setattr(bone, path, value)
+                bone.keyframe_insert(path, frame=frame)
+                frames.append(frame)
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = min(frames), max(frames)
+    scene.frame_set(scene.frame_start)
+    return scene.frame_start, scene.frame_end
+
+
+def export(
+    arm,
+    rotations: dict[str, tuple[float, float, float]],
+    path: Path,
+    action: Action | None = None,
+    frames: tuple[int, ...] = (),
+) -> None:
+    """Write ``path`` (.fbx, at rest, with ``action`` baked if given) and its .npz (rest,
+    posed by ``rotations``, and the action's points at ``frames``)."""
     bpy.context.view_layer.update()
     rest_points, rest_bones = snapshot(arm)
-    bpy.ops.export_scene.fbx(
-        filepath=str(path),
-        axis_forward=AXIS_FORWARD,
-        axis_up=AXIS_UP,
-        apply_scale_options="FBX_SCALE_UNITS",
-        bake_anim=False,
-        add_leaf_bones=False,
-        use_armature_deform_only=False,
-    )
     for name, angles in rotations.items():
         bone = arm.pose.bones[name]
         bone.rotation_mode = "XYZ"
         bone.rotation_euler = Euler(angles, "XYZ")
     bpy.context.view_layer.update()
     posed_points, posed_bones = snapshot(arm)
+    for bone in arm.pose.bones:  # back to rest before the file is written
+        bone.rotation_euler = Euler((0, 0, 0), "XYZ")
     arrays = {"C": np.array(axis_conversion(to_forward=AXIS_FORWARD, to_up=AXIS_UP).to_4x4())}
+    if action:
+        animate(arm, action)
+    bpy.context.view_layer.update()
+    bpy.ops.export_scene.fbx(
+        filepath=str(path),
+        axis_forward=AXIS_FORWARD,
+        axis_up=AXIS_UP,
+        apply_scale_options="FBX_SCALE_UNITS",
+        bake_anim=bool(action),
+        bake_anim_use_nla_strips=False,
+        bake_anim_use_all_actions=False,
+        bake_anim_step=1.0,
+        bake_anim_simplify_factor=0.0,
+        add_leaf_bones=False,
+        use_armature_deform_only=False,
+    )
+    if action:
+        scene = bpy.context.scene
+        arrays["fps"] = np.array(scene.render.fps / scene.render.fps_base)
+        arrays["frames"] = np.array(frames, dtype=np.float64)
+        for k, frame in enumerate(frames):
+            scene.frame_set(frame)
+            arrays.update({f"anim/{k}/{o}": v for o, v in snapshot(arm)[0].items()})
     for prefix, values in (
         ("rest", rest_points),
         ("posed", posed_points),
@@ -152,13 +203,25 @@ CHAIN = [("b0", (0, 0, 0), (0, 0, 1), None), ("b1", (0, 0, 1), (0, 0, 2), "b0")]
 CHAIN.append(("b2", (0, 0, 2), (0, 0, 3), "b1"))
 SPANS = [("b0", 0.0, 1.0), ("b1", 1.0, 2.0), ("b2", 2.0, 3.0)]
 POSE = {"b0": (0.2, 0.0, 0.1), "b1": (0.6, 0.1, 0.0), "b2": (-0.4, 0.0, 0.3)}
+ZERO = (0.0, 0.0, 0.0)
+# b0 moves and turns, b1 turns through three keys, b2 grows (uniformly: a leaf).
+CHAIN_ACTION: Action = {
+    "b0": {
+        "location": [(1, ZERO), (16, (0.0, 0.3, 0.1))],
+        "rotation_euler": [(1, ZERO), (9, (0.2, 0.0, 0.3))],
+    },
+    "b1": {"rotation_euler": [(1, ZERO), (6, (0.7, 0.1, 0.0)), (16, (-0.4, 0.3, 0.2))]},
+    "b2": {"scale": [(1, (1.0, 1.0, 1.0)), (16, (1.3, 1.3, 1.3))]},
+}
+# Frames to compare: the start, two between keys on Bezier segments, the end.
+CHAIN_FRAMES = (1, 4, 11, 16)
 
 
 def chain(out: Path) -> None:
     reset()
     arm = armature("Rig", CHAIN)
     skin(ribbon("Ribbon", (0.0, 3.0), 0.2, 12, 2), arm, SPANS, 2)
-    export(arm, POSE, out / "chain.fbx")
+    export(arm, POSE, out / "chain.fbx", CHAIN_ACTION, CHAIN_FRAMES)
 
 
 def mixamo(out: Path) -> None:
@@ -172,10 +235,16 @@ def mixamo(out: Path) -> None:
     arm.rotation_euler = (math.pi / 2, 0, 0)
     spans = [("Hips", 90.0, 110.0), ("Spine", 110.0, 140.0), ("Head", 140.0, 170.0)]
     skin(ribbon("Body", (90.0, 170.0), 20.0, 16, 1), arm, spans, 1)
+    action: Action = {
+        "Hips": {"location": [(1, ZERO), (12, (0.0, 5.0, 10.0))]},
+        "Spine": {"rotation_euler": [(1, ZERO), (7, (0.4, 0.0, 0.3)), (12, (0.1, -0.3, 0.0))]},
+    }
     export(
         arm,
         {"Hips": (0.1, 0.2, 0.0), "Spine": (0.5, 0.0, 0.2), "Head": (0.0, 0.4, -0.3)},
         out / "mixamo.fbx",
+        action,
+        (1, 3, 9, 12),
     )
 
 

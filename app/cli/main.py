@@ -342,8 +342,8 @@ def _run_batch(args: argparse.Namespace) -> int:
 
 def load_clip(args: argparse.Namespace, rig):
     """The Clip ``--animation`` or ``--clip`` names, for ``rig``. Raises UsageError."""
-    from app.model import rig_source
     from skeleton_core import RigFormatError, load_animations, read_clip
+    from skeleton_core.io import holds_animations
 
     model = Path(args.model) if args.model else None
     if args.clip:
@@ -354,9 +354,9 @@ def load_clip(args: argparse.Namespace, rig):
         if len(keys) == 0:
             raise UsageError(f"--clip: {Path(args.clip).name} has no keys")
         return keys.to_clip(rig.skeleton)
-    if model is None or not rig_source.is_gltf(model):
+    if model is None or not holds_animations(model):
         raise UsageError(
-            "--animation: only a glTF file holds animations; give a rig's keys with --clip"
+            "--animation: only a glTF or FBX file holds animations; give a rig's keys with --clip"
         )
     try:
         clips = load_animations(model, rig)

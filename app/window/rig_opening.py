@@ -15,6 +15,7 @@ from app.model.state import ViewerState
 from app.window.preferences import Preferences
 from app.window.skinning_selector import SkinningSelector
 from skeleton_core import RigFormatError, load_animations
+from skeleton_core.io import holds_animations
 
 RIG_FILTER = (
     "Rigs (*.skel *.obj *.attach *.gltf *.glb *.fbx);;6.837 rigs (*.skel *.obj *.attach);;"
@@ -123,9 +124,9 @@ class RigOpening(QtCore.QObject):
         return True
 
     def _load_animations(self, path: str | os.PathLike, rig) -> str:
-        """Put a glTF rig's animations in the clip selector; what to add to the status
-        line (a bad animation is reported there and the rig stays open)."""
-        if not rig_source.is_gltf(path):
+        """Put a glTF or FBX rig's animations in the clip selector; what to add to the
+        status line (a bad animation is reported there and the rig stays open)."""
+        if not holds_animations(path):
             return ""
         try:
             clips = load_animations(path, rig)

@@ -1,8 +1,8 @@
-"""File formats: the 6.837 rig files (.skel, .obj, .attach), glTF 2.0, and pose files."""
+"""File formats: the 6.837 rig files (.skel, .obj, .attach), glTF 2.0, FBX, and pose files."""
 
+from .animation_files import ANIMATION_LOADERS, holds_animations, load_animations
 from .attach_format import read_attach, write_attach
 from .clip_file import read_clip, write_clip
-from .gltf_animation import load_animations
 from .gltf_export import write_glb
 from .gltf_format import GLTF_SUFFIXES, GltfSkin, gltf_skins, is_gltf, read_gltf
 from .obj_format import read_obj, write_obj
@@ -11,10 +11,12 @@ from .rig_files import RIG_SUFFIXES, load_rig, rig_paths
 from .skel_format import read_skel, write_skel
 
 __all__ = [
+    "ANIMATION_LOADERS",
     "GLTF_SUFFIXES",
     "RIG_SUFFIXES",
     "GltfSkin",
     "gltf_skins",
+    "holds_animations",
     "is_gltf",
     "load_animations",
     "load_rig",

@@ -12,6 +12,8 @@
   points v. The mesh's points are its bind-time world points ``G v`` (G: its first
   cluster's ``geometry_to_world``, which includes the node's geometry transform), so
   ``IBM_j = geometry_to_bone_j inv(G)``. A rigid mesh is ``W_node geometry_to_node v``.
+- ``rig.source_nodes`` holds each skeleton node's index in ufbx's ``scene.nodes``
+  (-1: "scene"), by which ``fbx_animation`` finds the nodes its stacks move.
 - ufbx's Python objects may not outlive their scene, nor be dropped while a parent
   wrapper is asked for again (0.0.5 reuses freed ones): every value is copied into
   numpy while the scene is open, every wrapper touched is kept until it closes, and
@@ -21,8 +23,10 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, TypeVar
 
 import numpy as np
 import scipy.sparse
@@ -36,6 +40,7 @@ from .files import UnreadableFile
 from .gltf_scene import _unique
 
 FBX_SUFFIXES = (".fbx",)
+T = TypeVar("T")
 
 
 @dataclass
@@ -119,8 +124,14 @@ def _matrix(m) -> np.ndarray:
 
 
 def _extract(path: Path) -> FbxScene:
-    """The file's nodes, meshes and bind pose, copied out of ufbx; the scene is freed
-    before returning, with every wrapper taken from it."""
+    """The file's nodes, meshes and bind pose, copied out of ufbx."""
+    return read_scene(path, _copy_scene)
+
+
+def read_scene(path: Path, copy: Callable[[Any, list], T]) -> T:
+    """``copy(scene, keep)`` of the ufbx scene of ``path``: ``copy`` returns plain
+    (numpy) values and appends every wrapper it touches to ``keep``; the scene is freed
+    before returning, with every wrapper taken from it. Raises RigFormatError."""
     import ufbx  # lazily: only FBX files need the native loader
 
     try:
@@ -129,7 +140,7 @@ def _extract(path: Path) -> FbxScene:
         raise RigFormatError(path, None, f"not a readable FBX file ({error})") from None
     keep: list = []  # every wrapper, alive until the scene is freed (see the notes)
     try:
-        return _copy_scene(scene, keep)
+        return copy(scene, keep)
     except (ufbx.UfbxError, ufbx.UseAfterFreeError, ValueError, IndexError) as error:
         raise RigFormatError(path, None, f"not a readable FBX file ({error})") from None
     finally:
@@ -321,7 +332,10 @@ class _Builder:
             shape=(start, skeleton.num_joints),
         )
         mesh = Mesh(np.concatenate(points), np.concatenate(faces), parts, copy=False)
-        return Rig(skeleton, mesh, weights, name, inverse_bind_matrices=ibms)
+        rig = Rig(skeleton, mesh, weights, name, inverse_bind_matrices=ibms)
+        # The file node of each skeleton node (-1: "scene", ours), for its animations.
+        rig.source_nodes = (*self.order, *[-1] * (skeleton.num_joints - len(self.order)))
+        return rig
 
     def _bind_mesh(self, mesh: FbxMesh, world, ibms, rows, columns, values, start: int):
         """The mesh's rest points; appends its weights (rows offset by ``start``) and

@@ -99,7 +99,7 @@ class Rig:
         self.rest_points = rest_points
         self.inverse_bind_matrices = _inverse_bind_matrices(skeleton, inverse_bind_matrices)
         self._deformers: dict[str, Deformer] = {}
-        # For a rig read from glTF, the file's node index of each skeleton joint (the
+        # For a rig read from glTF or FBX, the file's node index of each skeleton joint (the
         # reader sets it; animations of the same file find their joints through it).
         self.source_nodes: tuple[int, ...] | None = None
         # A glTF rig's morph targets, their default weights already in rest_points.

@@ -219,7 +219,7 @@ def test_a_clip_that_is_not_there_is_one_line_naming_the_clips(capsys, gltf_dir,
     ("args", "message"),
     [
         (["--movie", "{tmp}/x.gif"], "need --animation or --clip"),
-        (["--animation", "0", "--movie", "{tmp}/x.gif"], "only a glTF file holds animations"),
+        (["--animation", "0", "--movie", "{tmp}/x.gif"], "only a glTF or FBX file holds"),
         (["--clip", "{keys}", "--movie", "{tmp}/x.avi"], "--movie: use one of .gif, .mp4"),
         (["--clip", "{keys}", "--export", "{tmp}/x.obj"], "only a .glb holds the clip"),
         (["--clip", "{tmp}/missing.json", "--movie", "{tmp}/x.gif"], "--clip: "),

@@ -15,22 +15,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fbx_reference import DATA, FIXTURES, TOLERANCE, blender, in_file_space, relative_error
 from scipy.spatial.transform import Rotation
 
 from skeleton_core import Pose, RigFormatError, load_rig
-
-DATA = Path(__file__).parents[2] / "data" / "fbx"
-FIXTURES = ("chain", "mixamo", "prop")
-TOLERANCE = 2e-5  # of the bounding box's diagonal
-
-
-def blender(name: str) -> dict[str, np.ndarray]:
-    with np.load(DATA / f"{name}.npz") as arrays:
-        return dict(arrays)
-
-
-def in_file_space(points: np.ndarray, c: np.ndarray) -> np.ndarray:
-    return points @ c[:3, :3].T + c[:3, 3]
 
 
 def blender_points(rig, ref: dict, state: str) -> np.ndarray:
@@ -66,11 +54,6 @@ def blender_pose(rig, ref: dict) -> Pose:
     # Blender's float32 matrices are orthonormal to ~1e-7
     np.testing.assert_allclose(skeleton.world_transforms(pose), posed, atol=1e-6)
     return pose
-
-
-def relative_error(ours: np.ndarray, expected: np.ndarray) -> float:
-    diagonal = np.linalg.norm(np.ptp(expected, axis=0))
-    return float(np.abs(ours - expected).max() / diagonal)
 
 
 @pytest.mark.parametrize("name", FIXTURES)

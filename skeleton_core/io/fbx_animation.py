@@ -1,0 +1,129 @@
+"""FBX animations: each anim stack as a Clip of a rig read from the same file.
+
+- A stack is baked by ufbx (``bake_anim``): for every node it animates, keys of the
+  node's local translation, rotation (quaternion) and scale, each key ufbx's own
+  evaluation of the stack at that time (the file's keyframes, and ufbx's resampling of
+  the curves it cannot represent linearly). ufbx means them to be interpolated
+  linearly, so they become LINEAR tracks: the clip equals ufbx's evaluation at every
+  key, and between keys interpolates linearly (slerp for rotations).
+- The local TRS is the node's transform relative to its file parent, the convention of
+  the rig's rest (``fbx_format``: a top node's local is its world, ufbx's root being an
+  identity). Nodes the stack does not animate, and "scene", stay at rest.
+- Times are seconds from the stack's start.
+- As in ``fbx_format``, every ufbx wrapper is kept until the scene is freed and none
+  leaves the reader; the bakes are freed first.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..animation.clip import Clip, Track
+from ..errors import RigFormatError
+from ..model.rig import Rig
+from .fbx_format import FBX_SUFFIXES, read_scene
+from .files import UnreadableFile
+
+# ufbx's key paths and their track path and width.
+_PATHS = (
+    ("translation_keys", "translation"),
+    ("rotation_keys", "rotation"),
+    ("scale_keys", "scale"),
+)
+# A constant-interpolation step becomes a ramp this long (seconds): the clip's key times
+# must increase strictly, which ufbx's default (adjacent doubles) may not once shifted.
+STEP_SECONDS = 1e-6
+
+
+def load_fbx_animations(path: str | os.PathLike, rig: Rig) -> list[Clip]:
+    """Every anim stack of the .fbx at ``path`` as a Clip of ``rig``, which must have
+    been read from that file (see the module's notes). Raises RigFormatError."""
+    path = Path(path)
+    if not path.is_file():
+        raise UnreadableFile(path, "a folder, not a file" if path.is_dir() else "no such file")
+    nodes = getattr(rig, "source_nodes", None)
+    if nodes is None or len(nodes) != rig.num_joints:
+        raise RigFormatError(path, None, "the rig was not read from an FBX file")
+    joint_of_node = {node: joint for joint, node in enumerate(nodes) if node >= 0}
+    names, stacks = read_scene(path, lambda scene, keep: _copy_stacks(scene, keep, joint_of_node))
+    for node, joint in joint_of_node.items():
+        if node >= len(names) or not rig.skeleton.names[joint].startswith(names[node]):
+            raise RigFormatError(path, None, "the rig was not read from this FBX file")
+    skeleton = rig.skeleton
+    rest = (skeleton.offsets, skeleton.rest_rotations, skeleton.rest_scales)
+    clips = []
+    for name, begin, keys in stacks:
+        tracks = [
+            Track(joint_of_node[node], track_path, "LINEAR", *_increasing(times - begin, values))
+            for node, paths in keys
+            for track_path, (times, values) in paths.items()
+        ]
+        try:
+            clips.append(Clip(name, rest, tracks))
+        except ValueError as error:  # values the clip refuses (not finite, ...)
+            raise RigFormatError(path, None, f"anim stack {name!r}: {error}") from None
+    return clips
+
+
+def _increasing(times: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The keys with strictly increasing times: of keys at one time, the last."""
+    last = np.append(np.diff(times) > 0, True)
+    return times[last], values[last]
+
+
+# One stack: its name, start (seconds) and, per animated node, path -> (times, values).
+Stack = tuple[str, float, list[tuple[int, dict[str, tuple[np.ndarray, np.ndarray]]]]]
+
+
+def _copy_stacks(scene, keep: list, joint_of_node: dict[int, int]) -> tuple[list[str], list[Stack]]:
+    """Every node's name, and every stack's keys of the nodes in ``joint_of_node``."""
+    import ufbx
+
+    nodes = list(scene.nodes)
+    keep.extend(nodes)
+    names = [node.name or f"node {k}" for k, node in enumerate(nodes)]
+    index = {node.typed_id: k for k, node in enumerate(nodes)}
+    stacks = list(scene.anim_stacks)
+    keep.extend(stacks)
+    out = []
+    for stack in stacks:
+        anim = stack.anim
+        keep.append(anim)
+        bake = ufbx.bake_anim(
+            scene,
+            anim,
+            step_handling=ufbx.BakeStepHandling.CUSTOM_DURATION,
+            step_custom_duration=STEP_SECONDS,
+        )
+        try:
+            out.append((stack.name, stack.time_begin, _copy_bake(bake, keep, index, joint_of_node)))
+        finally:
+            bake.free()
+    return names, out
+
+
+def _copy_bake(bake, keep: list, index: dict[int, int], joint_of_node: dict[int, int]) -> list:
+    baked = list(bake.nodes)
+    keep.extend(baked)
+    out = []
+    for node in baked:
+        file_node = index.get(node.typed_id, -1)
+        if file_node not in joint_of_node:
+            continue  # a node the rig does not hold (a camera, a light, ...)
+        paths = {}
+        for attribute, track_path in _PATHS:
+            keys = list(getattr(node, attribute))
+            keep.extend(keys)
+            values = [key.value for key in keys]
+            keep.extend(values)
+            times = np.array([key.time for key in keys], dtype=np.float64)
+            paths[track_path] = (times, np.array(values, dtype=np.float64).reshape(len(keys), -1))
+        out.append((file_node, paths))
+    return out
+
+
+# This module's entries of the animation loaders (``animation_files``), by suffix.
+ANIMATION_LOADERS = dict.fromkeys(FBX_SUFFIXES, load_fbx_animations)
