@@ -343,3 +343,20 @@ def test_exported_frames_carry_the_clips_morph_weights(capsys, tmp_path):
     for name, t in zip(names, times, strict=True):
         expected = rig.skin(clip.sample(t), morph_weights=clip.sample_morph_weights(t))
         np.testing.assert_allclose(read_obj(out / name).vertices, expected, atol=1e-5)
+
+
+def test_an_fbx_files_own_animation(capsys, tmp_path):
+    from fbx_reference import DATA
+
+    path, out = DATA / "chain.fbx", tmp_path / "frames"
+    code, err = run(capsys, path, "--animation", "Scene", "--export-frames", out, "--fps", "4")
+    assert code == 0, err
+    rig = load_rig(path)
+    (clip,) = load_animations(path, rig)
+    times = offscreen.frame_times(clip, 4)
+    names = only_entries(out)
+    assert len(names) == len(times) > 1
+    for name, t in zip(names, times, strict=True):
+        np.testing.assert_allclose(
+            read_obj(out / name).vertices, rig.skin(clip.sample(t)), atol=1e-5
+        )

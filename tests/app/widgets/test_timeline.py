@@ -453,3 +453,17 @@ def test_a_clip_s_morph_weights_move_the_skin_on_screen(make_window, tmp_path, m
     window.state.set_pose(np.zeros((rig.num_joints, 3)))
     window.viewport.render_now()
     np.testing.assert_array_equal(window.viewport.mesh.points, rig.skin(rig.skeleton.rest_pose()))
+
+
+def test_an_fbx_files_stack_is_a_clip_to_scrub(make_window):
+    from fbx_reference import DATA
+
+    window = make_window(DATA / "chain.fbx")
+    assert "1 animation" in window.statusBar().currentMessage()
+    (clip,) = window.playback.file_clips
+    assert clip.name == "Scene"
+    choose_clip(window, 1)
+    timeline = window.timeline
+    assert timeline.slider.maximum() == round(clip.end * SLIDER_STEPS_PER_SECOND)
+    timeline.slider.setValue(round(0.3 * SLIDER_STEPS_PER_SECOND))
+    assert_mesh_shows(window, clip.sample(window.playback.time))
