@@ -219,7 +219,7 @@ def test_a_clip_that_is_not_there_is_one_line_naming_the_clips(capsys, gltf_dir,
     ("args", "message"),
     [
         (["--movie", "{tmp}/x.gif"], "need --animation or --clip"),
-        (["--animation", "0", "--movie", "{tmp}/x.gif"], "only a glTF file holds animations"),
+        (["--animation", "0", "--movie", "{tmp}/x.gif"], "only a glTF or FBX file holds"),
         (["--clip", "{keys}", "--movie", "{tmp}/x.avi"], "--movie: use one of .gif, .mp4"),
         (["--clip", "{keys}", "--export", "{tmp}/x.obj"], "only a .glb holds the clip"),
         (["--clip", "{tmp}/missing.json", "--movie", "{tmp}/x.gif"], "--clip: "),
@@ -343,3 +343,20 @@ def test_exported_frames_carry_the_clips_morph_weights(capsys, tmp_path):
     for name, t in zip(names, times, strict=True):
         expected = rig.skin(clip.sample(t), morph_weights=clip.sample_morph_weights(t))
         np.testing.assert_allclose(read_obj(out / name).vertices, expected, atol=1e-5)
+
+
+def test_an_fbx_files_own_animation(capsys, tmp_path):
+    from fbx_reference import DATA
+
+    path, out = DATA / "chain.fbx", tmp_path / "frames"
+    code, err = run(capsys, path, "--animation", "Scene", "--export-frames", out, "--fps", "4")
+    assert code == 0, err
+    rig = load_rig(path)
+    (clip,) = load_animations(path, rig)
+    times = offscreen.frame_times(clip, 4)
+    names = only_entries(out)
+    assert len(names) == len(times) > 1
+    for name, t in zip(names, times, strict=True):
+        np.testing.assert_allclose(
+            read_obj(out / name).vertices, rig.skin(clip.sample(t)), atol=1e-5
+        )
