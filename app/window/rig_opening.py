@@ -17,8 +17,9 @@ from app.window.skinning_selector import SkinningSelector
 from skeleton_core import RigFormatError, load_animations
 
 RIG_FILTER = (
-    "Rigs (*.skel *.obj *.attach *.gltf *.glb);;6.837 rigs (*.skel *.obj *.attach);;"
-    "glTF (*.gltf *.glb);;All files (*)"
+    "Rigs (*.skel *.obj *.attach *.gltf *.glb *.usd *.usda *.usdc *.usdz);;"
+    "6.837 rigs (*.skel *.obj *.attach);;glTF (*.gltf *.glb);;"
+    "USD (*.usd *.usda *.usdc *.usdz);;All files (*)"
 )
 
 

@@ -1,4 +1,4 @@
-"""Finding and loading rigs: a 6.837 rig's three files (.skel, .obj, .attach), or glTF."""
+"""Finding and loading rigs: a 6.837 rig's three files (.skel, .obj, .attach), glTF or USD."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..errors import RigFormatError
 from ..model.rig import Rig
-from . import gltf_format
+from . import gltf_format, usd_format
 from .attach_format import read_attach
 from .files import UnreadableFile, referenced_error
 from .obj_format import read_obj
@@ -95,4 +95,5 @@ RigLoader = Callable[[str | os.PathLike, int | None], Rig]
 RIG_LOADERS: dict[str, RigLoader] = {
     **dict.fromkeys(RIG_SUFFIXES, read_6837_rig),
     **gltf_format.RIG_LOADERS,
+    **usd_format.RIG_LOADERS,
 }

@@ -104,6 +104,9 @@ class Rig:
         self.source_nodes: tuple[int, ...] | None = None
         # A glTF rig's morph targets, their default weights already in rest_points.
         self.morph_targets: tuple[MorphTargets, ...] = ()
+        # The file's up axis ("y", "z") and metres per unit, when its format says (USD).
+        self.up_axis: str | None = None
+        self.meters_per_unit: float | None = None
         # (the rig these weights were made from, the rows that differ): see changed_rows.
         self._derived: tuple[weakref.ref, np.ndarray] | None = None
 

@@ -22,8 +22,18 @@ def test_a_registered_suffix_is_loaded_by_its_entry(monkeypatch, tmp_path, model
     assert calls == [(path, 2)]
 
 
-def test_the_loaders_hold_the_6837_and_gltf_suffixes():
-    assert set(rig_files.RIG_LOADERS) == {".skel", ".obj", ".attach", ".gltf", ".glb"}
+def test_the_loaders_hold_the_6837_gltf_and_usd_suffixes():
+    assert set(rig_files.RIG_LOADERS) == {
+        ".skel",
+        ".obj",
+        ".attach",
+        ".gltf",
+        ".glb",
+        ".usd",
+        ".usda",
+        ".usdc",
+        ".usdz",
+    }
 
 
 def test_an_unregistered_suffix_is_read_as_a_6837_base_path(tmp_path):

@@ -1,0 +1,316 @@
+"""Skinned USD rigs (.usd, .usda, .usdc, .usdz) as Rigs, as UsdSkel defines them.
+
+- Every ``Skeleton`` bound under a ``SkelRoot`` (``UsdSkel.Cache.ComputeSkelBindings``)
+  with the meshes it skins; ``skin=K`` reads only the K-th skeleton's meshes. Several
+  meshes merge into one Mesh whose ``parts`` are named by their prim paths.
+- The Rig's skeleton: one node per Skeleton prim (not a joint) carrying the prim's
+  local-to-world transform at the default time, its joints below it (the roots of
+  the joint paths as its children), and a node "stage" above several skeletons.
+- UsdSkel skins in skeleton space, then the Skeleton prim's transform places the
+  points (the mesh's own transform is ignored, as BakeSkinning's result shows):
+
+      p_world = X_skel * sum_j w_j * S_j * inv(B_j) * G * p
+
+  with S_j the joint's skeleton-space transform, B_j its ``bindTransforms`` entry and G
+  the mesh's ``primvars:skel:geomBindTransform``. The Rig's points are X_skel G p (the
+  bind pose in the world) and its inverse bind matrices inv(X_skel B_j), so that
+  ``W_j IBM_j`` is the same product.
+- ``primvars:skel:jointIndices`` / ``jointWeights`` of any elementSize, constant
+  (rigid: every point takes the one list) or vertex interpolation; indices name the
+  mesh's own ``skel:joints`` when it has them. Weights are used as authored.
+- Polygons become triangle fans; faces of fewer than three points add none. A
+  ``leftHanded`` mesh's triangles are reversed.
+- ``rig.up_axis`` ("y" or "z") and ``rig.meters_per_unit`` are the stage's; the
+  points keep the file's numbers.
+- Not read: blend shapes (their weights come from an animation; at rest they are 0),
+  ``skinningMethod = dualQuaternion`` (skinned linearly), animated Skeleton prim
+  transforms, skinned prims that are not meshes.
+
+``pxr`` (the usd-core package) is imported when a file is read, not before.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import RigFormatError
+from ..model.mesh import Mesh, MeshPart
+from ..model.rig import Rig
+from ..model.skeleton import Skeleton, SkeletonError
+from ..model.skin_weights import Influences
+from ..model.transforms import matrix_to_quaternion
+from .files import UnreadableFile
+from .gltf_scene import _unique, joined, padded
+
+USD_SUFFIXES = (".usd", ".usda", ".usdc", ".usdz")
+
+
+def read_usd(path: str | os.PathLike, skin: int | None = None) -> Rig:
+    """The rig of every skinned mesh of the stage's SkelRoots, or of skeleton ``skin``'s
+    (in the order the stage lists them). See the module's notes.
+
+    Raises RigFormatError naming the file for anything it cannot read.
+    """
+    pxr = _import_pxr(path)
+    stage = _open_stage(pxr, path)
+    return _UsdReader(pxr, path, stage).rig(skin)
+
+
+def _import_pxr(path: str | os.PathLike):
+    try:
+        # The submodules are used through ``pxr`` (pxr.Usd.Stage, ...).
+        import pxr.Usd
+        import pxr.UsdGeom
+        import pxr.UsdSkel
+    except ImportError:
+        raise RigFormatError(
+            path, None, "reading USD needs the usd-core package (pip install usd-core)"
+        ) from None
+    return pxr
+
+
+def _open_stage(pxr, path: str | os.PathLike):
+    target = Path(path)
+    if not target.is_file():
+        raise UnreadableFile(path, "a folder, not a file" if target.is_dir() else "no such file")
+    try:
+        stage = pxr.Usd.Stage.Open(os.fspath(path))
+    except Exception as error:  # pxr.Tf.ErrorException: its text is the layer's complaint
+        reason = f"not a USD file USD can open: {_first_line(error)}"
+        raise RigFormatError(path, None, reason) from None
+    if stage is None:
+        raise RigFormatError(path, None, "not a USD file USD can open")
+    return stage
+
+
+def _first_line(error: Exception) -> str:
+    lines = [line.strip() for line in str(error).splitlines() if line.strip()]
+    return lines[-1] if lines else type(error).__name__
+
+
+def _columns(matrices) -> np.ndarray:
+    """(K, 4, 4) column-vector matrices of USD's row-vector ones (p' = p M)."""
+    return np.array(matrices, dtype=np.float64).reshape(-1, 4, 4).transpose(0, 2, 1)
+
+
+def _trs(path, matrix: np.ndarray, what: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Translation, (x, y, z, w) rotation and scale of a (4, 4) column-vector matrix
+    T R S; RigFormatError when it has shear or a zero scale."""
+    linear = matrix[:3, :3]
+    scale = np.linalg.norm(linear, axis=0)
+    if np.linalg.det(linear) < 0:
+        scale[0] = -scale[0]
+    if not np.all(np.abs(scale) > 0) or not np.all(np.isfinite(matrix)):
+        raise RigFormatError(path, None, f"{what} has a zero or non-finite scale")
+    rotation = linear / scale
+    if not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-6):
+        raise RigFormatError(path, None, f"{what} has shear: it is not a TRS")
+    return matrix[:3, 3].copy(), matrix_to_quaternion(rotation[None])[0], scale
+
+
+class _Nodes:
+    """The Rig's skeleton being built: names, parents, local TRS, joint marks, and each
+    node's world transform at bind (the inverse bind matrices' inverses)."""
+
+    def __init__(self, path) -> None:
+        self.path = path
+        self.names: list[str] = []
+        self.parents: list[int] = []
+        self.trs: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self.is_joint: list[bool] = []
+        self.bind: list[np.ndarray] = []
+
+    def add(self, name: str, parent: int, local: np.ndarray, bind: np.ndarray, joint: bool) -> int:
+        self.names.append(name)
+        self.parents.append(parent)
+        self.trs.append(_trs(self.path, local, f"{name}'s transform"))
+        self.is_joint.append(joint)
+        self.bind.append(bind)
+        return len(self.names) - 1
+
+    def skeleton(self) -> Skeleton:
+        translations, rotations, scales = (np.array(v) for v in zip(*self.trs, strict=True))
+        try:
+            return Skeleton(
+                translations,
+                self.parents,
+                _unique(self.names),
+                rest_rotations=rotations,
+                rest_scales=scales,
+                is_joint=self.is_joint,
+            )
+        except (SkeletonError, ValueError) as error:
+            raise RigFormatError(self.path, None, f"the skeleton: {error}") from None
+
+
+class _UsdReader:
+    """A stage's skeletons and the meshes they skin, and the rig of one or all."""
+
+    def __init__(self, pxr, path, stage) -> None:
+        self.pxr, self.path, self.stage = pxr, path, stage
+        self.default = pxr.Usd.TimeCode.Default()
+
+    def error(self, message: str) -> RigFormatError:
+        return RigFormatError(self.path, None, message)
+
+    def bindings(self) -> list[tuple[object, list]]:
+        """(skeleton query, skinning queries of its meshes) for each bound skeleton."""
+        Usd, UsdGeom, UsdSkel = self.pxr.Usd, self.pxr.UsdGeom, self.pxr.UsdSkel
+        predicate = Usd.TraverseInstanceProxies()
+        roots = [p for p in self.stage.Traverse(predicate) if p.IsA(UsdSkel.Root)]
+        if not roots:
+            raise self.error("the stage has no SkelRoot prim: there is no skinned rig to show")
+        cache, out = UsdSkel.Cache(), []
+        for root in roots:
+            skel_root = UsdSkel.Root(root)
+            cache.Populate(skel_root, predicate)
+            for binding in cache.ComputeSkelBindings(skel_root, predicate):
+                query = cache.GetSkelQuery(binding.GetSkeleton())
+                if not query or not query.HasBindPose():
+                    name = binding.GetSkeleton().GetPrim().GetPath()
+                    raise self.error(f"the Skeleton {name} has no valid bindTransforms")
+                meshes = [
+                    target
+                    for target in binding.GetSkinningTargets()
+                    if target.GetPrim().IsA(UsdGeom.Mesh) and target.HasJointInfluences()
+                ]
+                if meshes:
+                    out.append((query, meshes))
+        if not out:
+            raise self.error("no SkelRoot holds a mesh skinned to a Skeleton")
+        return out
+
+    def rig(self, skin: int | None) -> Rig:
+        bindings = self.bindings()
+        if skin is not None:
+            if not 0 <= skin < len(bindings):
+                raise self.error(f"there is no skeleton {skin}: the file has {len(bindings)}")
+            bindings = [bindings[skin]]
+        nodes = _Nodes(self.path)
+        above = -1
+        if len(bindings) > 1:  # one root above the skeletons
+            above = nodes.add("stage", -1, np.eye(4), np.eye(4), False)
+        parts = []
+        for query, meshes in bindings:
+            first, skel_world = self._add_skeleton(nodes, query, above)
+            order = {str(name): k for k, name in enumerate(query.GetJointOrder())}
+            for target in meshes:
+                parts.append(self._read_mesh(target, order, first, skel_world))
+        skeleton = nodes.skeleton()
+        ibms = np.linalg.inv(np.array(nodes.bind))
+        ibms[:, 3] = [0.0, 0.0, 0.0, 1.0]
+        try:
+            mesh, influences = _merged(parts, skeleton.num_joints)
+            rig = Rig(skeleton, mesh, influences, Path(self.path).stem, inverse_bind_matrices=ibms)
+        except ValueError as error:
+            raise self.error(str(error)) from None
+        UsdGeom = self.pxr.UsdGeom
+        rig.up_axis = str(UsdGeom.GetStageUpAxis(self.stage)).lower()
+        rig.meters_per_unit = float(UsdGeom.GetStageMetersPerUnit(self.stage))
+        return rig
+
+    def _add_skeleton(self, nodes: _Nodes, query, above: int) -> tuple[int, np.ndarray]:
+        """The Skeleton prim's node and its joints; (index of its first joint, X_skel)."""
+        prim = query.GetPrim()
+        xform = self.pxr.UsdGeom.Xformable(prim)
+        world = _columns(xform.ComputeLocalToWorldTransform(self.default))[0]
+        # Its local transform is its world one: the node "stage" above is the identity.
+        skel_node = nodes.add(prim.GetName(), above, world, world, False)
+        joints = [str(name) for name in query.GetJointOrder()]
+        parents = list(query.GetTopology().GetParentIndices())
+        valid, why = query.GetTopology().Validate()
+        if not valid:
+            raise self.error(f"the Skeleton {prim.GetPath()}'s joints: {why}")
+        rest = _columns(query.ComputeJointLocalTransforms(self.default, True))
+        bind = _columns(query.GetJointWorldBindTransforms())
+        if len(rest) != len(joints) or len(bind) != len(joints):
+            raise self.error(
+                f"the Skeleton {prim.GetPath()} has {len(joints)} joints but "
+                f"{len(rest)} rest and {len(bind)} bind transforms"
+            )
+        first = len(nodes.names)
+        for k, joint in enumerate(joints):
+            parent = skel_node if parents[k] < 0 else first + parents[k]
+            nodes.add(joint.rsplit("/", 1)[-1], parent, rest[k], world @ bind[k], True)
+        return first, world
+
+    def _read_mesh(self, target, order: dict[str, int], first: int, skel_world: np.ndarray):
+        """(name, (n, 3) points at bind in the world, (T, 3) faces, (n, K) joint
+        columns, (n, K) weights) of one skinned mesh."""
+        prim = target.GetPrim()
+        name = str(prim.GetPath())
+        mesh = self.pxr.UsdGeom.Mesh(prim)
+        points = np.array(mesh.GetPointsAttr().Get(self.default), dtype=np.float64)
+        points = points.reshape(-1, 3)
+        faces = self._faces(mesh, name, len(points))
+        found = target.ComputeVaryingJointInfluences(len(points), self.default)
+        if not found or found[0] is None:
+            raise self.error(f"{name}: its skel:jointIndices / jointWeights cannot be read")
+        indices, weights = found
+        width = target.GetNumInfluencesPerComponent()
+        indices = np.array(indices, dtype=np.int64).reshape(len(points), width)
+        weights = np.array(weights, dtype=np.float64).reshape(len(points), width)
+        own = target.GetJointOrder()
+        if own:  # the mesh's own joint list: its indices name those
+            missing = [str(j) for j in own if str(j) not in order]
+            if missing:
+                raise self.error(f"{name}: skel:joints names {missing[0]}, not a joint")
+            columns = np.array([order[str(j)] for j in own], dtype=np.int64)
+        else:
+            columns = np.arange(len(order), dtype=np.int64)
+        if indices.size and (indices.min() < 0 or indices.max() >= len(columns)):
+            raise self.error(
+                f"{name}: skel:jointIndices go beyond its {len(columns)} joints "
+                f"({indices.min()}..{indices.max()})"
+            )
+        geom_bind = _columns(target.GetGeomBindTransform(self.default))[0]
+        placed = skel_world @ geom_bind
+        points = points @ placed[:3, :3].T + placed[:3, 3]
+        return name, points, faces, columns[indices] + first, weights
+
+    def _faces(self, mesh, name: str, count: int) -> np.ndarray:
+        """(T, 3) triangle fans of the mesh's polygons."""
+        counts = np.array(mesh.GetFaceVertexCountsAttr().Get(self.default) or [], np.int64)
+        indices = np.array(mesh.GetFaceVertexIndicesAttr().Get(self.default) or [], np.int64)
+        if counts.sum() != len(indices) or np.any(counts < 0):
+            raise self.error(
+                f"{name}: faceVertexCounts sum to {counts.sum()}, "
+                f"but there are {len(indices)} faceVertexIndices"
+            )
+        if len(indices) and (indices.min() < 0 or indices.max() >= count):
+            raise self.error(f"{name}: faceVertexIndices go beyond its {count} points")
+        starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+        fans = np.maximum(counts - 2, 0)
+        base = np.repeat(starts, fans)
+        step = np.arange(fans.sum()) - np.repeat(np.cumsum(fans) - fans, fans) + 1
+        faces = np.stack([indices[base], indices[base + step], indices[base + step + 1]], 1)
+        orientation = mesh.GetOrientationAttr().Get(self.default)
+        if str(orientation) == self.pxr.UsdGeom.Tokens.leftHanded:
+            faces = faces[:, ::-1]
+        return np.ascontiguousarray(faces.reshape(-1, 3))
+
+
+def _merged(parts: list, num_columns: int) -> tuple[Mesh, Influences]:
+    """One Mesh of the parts (one MeshPart each) and their Influences."""
+    width = max(part[3].shape[1] for part in parts)
+    runs, offset, face_offset, faces = [], 0, 0, []
+    for name, points, part_faces, *_influences in parts:
+        runs.append(
+            MeshPart(name, offset, offset + len(points), face_offset, face_offset + len(part_faces))
+        )
+        faces.append(part_faces + offset)
+        offset, face_offset = offset + len(points), face_offset + len(part_faces)
+    influences = Influences(
+        joined([padded(part[3], width) for part in parts]),
+        joined([padded(part[4], width) for part in parts]),
+        num_columns,
+    )
+    mesh = Mesh(joined([part[1] for part in parts]), joined(faces), runs, copy=False)
+    return mesh, influences
+
+
+# This module's entries of the rig loaders (``rig_files.RIG_LOADERS``), by suffix.
+RIG_LOADERS = dict.fromkeys(USD_SUFFIXES, read_usd)
