@@ -15,6 +15,7 @@ from app.model.state import ViewerState
 from app.window.preferences import Preferences
 from app.window.skinning_selector import SkinningSelector
 from skeleton_core import RigFormatError, load_animations
+from skeleton_core.io import is_usd, read_usd_animations
 
 RIG_FILTER = (
     "Rigs (*.skel *.obj *.attach *.gltf *.glb *.usd *.usda *.usdc *.usdz);;"
@@ -106,12 +107,13 @@ class RigOpening(QtCore.QObject):
         return None
 
     def _show(self, path: str | os.PathLike, rig) -> bool:
-        """Put ``rig`` on screen with the up axis remembered for ``path``; if that
-        fails, put back what was shown and say why."""
+        """Put ``rig`` on screen with the up axis remembered for ``path``, else the
+        file's own (USD says), else y; if that fails, put back what was shown and say
+        why."""
         state = self.state
         previous = (state.rig, state.pose.copy(), state.selected_joint, state.up_axis)
         try:
-            state.set_up_axis(self.preferences.up_axis(path))
+            state.set_up_axis(self.preferences.up_axis(path, rig.up_axis or "y"))
             state.set_rig(rig)
         except Exception as error:  # e.g. the scene could not be built: put back what was
             if previous[0] is not None:
@@ -124,12 +126,16 @@ class RigOpening(QtCore.QObject):
         return True
 
     def _load_animations(self, path: str | os.PathLike, rig) -> str:
-        """Put a glTF rig's animations in the clip selector; what to add to the status
-        line (a bad animation is reported there and the rig stays open)."""
-        if not rig_source.is_gltf(path):
+        """Put a glTF or USD rig's animations in the clip selector; what to add to the
+        status line (a bad animation is reported there and the rig stays open)."""
+        if rig_source.is_gltf(path):
+            read = load_animations
+        elif is_usd(path):
+            read = read_usd_animations
+        else:
             return ""
         try:
-            clips = load_animations(path, rig)
+            clips = read(path, rig)
             self.playback.set_file_clips(clips)
         except (RigFormatError, ValueError) as error:
             return f"; animations not read: {error}"

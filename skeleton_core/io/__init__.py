@@ -1,4 +1,4 @@
-"""File formats: the 6.837 rig files (.skel, .obj, .attach), glTF 2.0, and pose files."""
+"""File formats: the 6.837 rig files (.skel, .obj, .attach), glTF 2.0, USD, and pose files."""
 
 from .attach_format import read_attach, write_attach
 from .clip_file import read_clip, write_clip
@@ -9,13 +9,17 @@ from .obj_format import read_obj, write_obj
 from .pose_file import read_pose, write_pose
 from .rig_files import RIG_SUFFIXES, load_rig, rig_paths
 from .skel_format import read_skel, write_skel
+from .usd_animation import read_usd_animations
+from .usd_format import USD_SUFFIXES, is_usd, read_usd
 
 __all__ = [
     "GLTF_SUFFIXES",
     "RIG_SUFFIXES",
+    "USD_SUFFIXES",
     "GltfSkin",
     "gltf_skins",
     "is_gltf",
+    "is_usd",
     "load_animations",
     "load_rig",
     "read_attach",
@@ -24,6 +28,8 @@ __all__ = [
     "read_obj",
     "read_pose",
     "read_skel",
+    "read_usd",
+    "read_usd_animations",
     "rig_paths",
     "write_attach",
     "write_clip",

@@ -20,8 +20,10 @@
   mesh's own ``skel:joints`` when it has them. Weights are used as authored.
 - Polygons become triangle fans; faces of fewer than three points add none. A
   ``leftHanded`` mesh's triangles are reversed.
-- ``rig.up_axis`` ("y" or "z") and ``rig.meters_per_unit`` are the stage's; the
-  points keep the file's numbers.
+- ``rig.up_axis`` ("y" or "z", the app's default view when the user chose none) and
+  ``rig.meters_per_unit`` are the stage's; the points keep the file's numbers.
+- ``rig.source_joints`` names each node's Skeleton prim and joint path, for
+  ``usd_animation.read_usd_animations``.
 - Not read: blend shapes (their weights come from an animation; at rest they are 0),
   ``skinningMethod = dualQuaternion`` (skinned linearly), animated Skeleton prim
   transforms, skinned prims that are not meshes.
@@ -122,8 +124,19 @@ class _Nodes:
         self.trs: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         self.is_joint: list[bool] = []
         self.bind: list[np.ndarray] = []
+        self.sources: list[tuple[str, str]] = []
 
-    def add(self, name: str, parent: int, local: np.ndarray, bind: np.ndarray, joint: bool) -> int:
+    def add(
+        self,
+        name: str,
+        parent: int,
+        local: np.ndarray,
+        bind: np.ndarray,
+        source: tuple[str, str] = ("", ""),
+    ) -> int:
+        """A node; ``source``: its (Skeleton prim path, joint path), a joint if both."""
+        joint = bool(source[1])
+        self.sources.append(source)
         self.names.append(name)
         self.parents.append(parent)
         self.trs.append(_trs(self.path, local, f"{name}'s transform"))
@@ -192,7 +205,7 @@ class _UsdReader:
         nodes = _Nodes(self.path)
         above = -1
         if len(bindings) > 1:  # one root above the skeletons
-            above = nodes.add("stage", -1, np.eye(4), np.eye(4), False)
+            above = nodes.add("stage", -1, np.eye(4), np.eye(4))
         parts = []
         for query, meshes in bindings:
             first, skel_world = self._add_skeleton(nodes, query, above)
@@ -210,6 +223,7 @@ class _UsdReader:
         UsdGeom = self.pxr.UsdGeom
         rig.up_axis = str(UsdGeom.GetStageUpAxis(self.stage)).lower()
         rig.meters_per_unit = float(UsdGeom.GetStageMetersPerUnit(self.stage))
+        rig.source_joints = tuple(nodes.sources)
         return rig
 
     def _add_skeleton(self, nodes: _Nodes, query, above: int) -> tuple[int, np.ndarray]:
@@ -218,7 +232,8 @@ class _UsdReader:
         xform = self.pxr.UsdGeom.Xformable(prim)
         world = _columns(xform.ComputeLocalToWorldTransform(self.default))[0]
         # Its local transform is its world one: the node "stage" above is the identity.
-        skel_node = nodes.add(prim.GetName(), above, world, world, False)
+        skel_path = str(prim.GetPath())
+        skel_node = nodes.add(prim.GetName(), above, world, world, (skel_path, ""))
         joints = [str(name) for name in query.GetJointOrder()]
         parents = list(query.GetTopology().GetParentIndices())
         valid, why = query.GetTopology().Validate()
@@ -234,7 +249,8 @@ class _UsdReader:
         first = len(nodes.names)
         for k, joint in enumerate(joints):
             parent = skel_node if parents[k] < 0 else first + parents[k]
-            nodes.add(joint.rsplit("/", 1)[-1], parent, rest[k], world @ bind[k], True)
+            name = joint.rsplit("/", 1)[-1]
+            nodes.add(name, parent, rest[k], world @ bind[k], (skel_path, joint))
         return first, world
 
     def _read_mesh(self, target, order: dict[str, int], first: int, skel_world: np.ndarray):
@@ -310,6 +326,11 @@ def _merged(parts: list, num_columns: int) -> tuple[Mesh, Influences]:
     )
     mesh = Mesh(joined([part[1] for part in parts]), joined(faces), runs, copy=False)
     return mesh, influences
+
+
+def is_usd(path: str | os.PathLike) -> bool:
+    """Whether ``path`` names a USD file (by its suffix, any case)."""
+    return os.fspath(path).lower().endswith(USD_SUFFIXES)
 
 
 # This module's entries of the rig loaders (``rig_files.RIG_LOADERS``), by suffix.

@@ -107,6 +107,9 @@ class Rig:
         # The file's up axis ("y", "z") and metres per unit, when its format says (USD).
         self.up_axis: str | None = None
         self.meters_per_unit: float | None = None
+        # For a rig read from USD, each node's (Skeleton prim path, joint path); the
+        # joint path is "" for the Skeleton prim's node and nodes of ours.
+        self.source_joints: tuple[tuple[str, str], ...] | None = None
         # (the rig these weights were made from, the rows that differ): see changed_rows.
         self._derived: tuple[weakref.ref, np.ndarray] | None = None
 

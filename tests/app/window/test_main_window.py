@@ -760,3 +760,17 @@ def test_up_axis_preferences_survive_a_restart(tmp_path):
     assert second.up_axis(tmp_path / "Model1.obj") == "z", "a 6.837 rig by its base path"
     assert second.up_axis(tmp_path / "b.glb") == "y"
     assert second.up_axis(tmp_path / "b.glb", default="z") == "z"
+
+
+def test_a_usd_rig_opens_with_its_up_axis_and_animation(make_window, tmp_path):
+    from dataclasses import replace
+
+    from usd_reference import animation, author, chain_spec
+
+    path = tmp_path / "chain.usda"
+    author(path, replace(chain_spec(up_axis="Z"), animation=animation(3)))
+    window = make_window()
+    assert window.open_rig(path)
+    assert window.state.rig.name == "chain"
+    assert window.state.up_axis == "z"  # the stage's, as no choice was remembered
+    assert [clip.name for clip in window.playback.file_clips] == ["Anim"]

@@ -1,0 +1,83 @@
+"""A USD rig's SkelAnimations as Clips: one Clip per SkelAnimation prim bound to a
+Skeleton of the rig (``skel:animationSource``), named after the prim.
+
+Each joint the animation names gets translation, rotation and scale tracks keyed at
+the animation's time samples (``UsdSkelAnimQuery.GetJointTransformTimeSamples``), in
+seconds (time codes / ``timeCodesPerSecond``). USD interpolates translations and
+scales linearly and rotations by slerp between samples, as a LINEAR Clip does; a stage
+whose interpolation is "held" gives STEP tracks. Joints it does not name stay at rest.
+Not read: blend shape weights.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..animation.clip import Clip, Track
+from ..errors import RigFormatError
+from ..model.rig import Rig
+from .usd_format import _import_pxr, _open_stage
+
+
+def read_usd_animations(path: str | os.PathLike, rig: Rig) -> list[Clip]:
+    """Every SkelAnimation bound to a Skeleton of ``rig`` (read from ``path`` by
+    ``read_usd``) as a Clip of ``rig``. Raises RigFormatError naming the file."""
+    sources = rig.source_joints
+    if sources is None or len(sources) != rig.num_joints:
+        raise RigFormatError(path, None, "the rig was not read from a USD file")
+    pxr = _import_pxr(path)
+    stage = _open_stage(pxr, path)
+    column = {source: k for k, source in enumerate(sources) if source[1]}
+    seconds = stage.GetTimeCodesPerSecond() or 24.0
+    held = stage.GetInterpolationType() == pxr.Usd.InterpolationTypeHeld
+    interpolation = "STEP" if held else "LINEAR"
+    cache, by_animation = pxr.UsdSkel.Cache(), {}
+    for skel_path in dict.fromkeys(skel for skel, joint in sources if joint):
+        skeleton = pxr.UsdSkel.Skeleton(stage.GetPrimAtPath(skel_path))
+        if not skeleton:
+            raise RigFormatError(path, None, f"{skel_path} is not a Skeleton of this file")
+        animation = cache.GetSkelQuery(skeleton).GetAnimQuery()
+        if not animation:
+            continue
+        name = str(animation.GetPrim().GetPath())
+        tracks = by_animation.setdefault(name, [])
+        for joint, paths in _samples(path, animation, seconds).items():
+            if (skel_path, joint) in column:
+                times, values = paths
+                for key, value in zip(("translation", "rotation", "scale"), values, strict=True):
+                    tracks.append(Track(column[skel_path, joint], key, interpolation, times, value))
+    skeleton = rig.skeleton
+    rest = (skeleton.offsets, skeleton.rest_rotations, skeleton.rest_scales)
+    return [Clip(Path(name).name, rest, tracks) for name, tracks in by_animation.items()]
+
+
+def _samples(path, animation, seconds: float) -> dict[str, tuple[np.ndarray, tuple]]:
+    """Joint path -> ((K,) seconds, ((K, 3) translations, (K, 4) rotations (x, y, z, w),
+    (K, 3) scales)) of one animation; {} when it has no transforms."""
+    import pxr.Usd
+
+    codes = list(animation.GetJointTransformTimeSamples())
+    times = [pxr.Usd.TimeCode(code) for code in codes] or [pxr.Usd.TimeCode.Default()]
+    keys = []
+    for time in times:
+        found = animation.ComputeJointLocalTransformComponents(time)
+        if not found or found[0] is None:
+            if len(times) == 1:  # no transforms at all: nothing to animate
+                return {}
+            where = animation.GetPrim().GetPath()
+            raise RigFormatError(path, None, f"{where}: no joint transforms at time {time}")
+        keys.append([np.array(values, dtype=np.float64) for values in found])
+    translations, rotations, scales = (np.stack(parts) for parts in zip(*keys, strict=True))
+    rotations /= np.linalg.norm(rotations, axis=2, keepdims=True)  # float32 quaternions
+    stamps = np.array(codes or [0.0], dtype=np.float64) / seconds
+    joints = [str(joint) for joint in animation.GetJointOrder()]
+    if translations.shape[1] != len(joints):
+        where = animation.GetPrim().GetPath()
+        raise RigFormatError(path, None, f"{where}: its transforms do not match its joints")
+    return {
+        joint: (stamps, (translations[:, k], rotations[:, k], scales[:, k]))
+        for k, joint in enumerate(joints)
+    }

@@ -1,0 +1,76 @@
+"""A USD rig's SkelAnimations as Clips: at the time samples against Pixar's
+BakeSkinning, between them against pxr's own joint transforms."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from pxr import Usd, UsdGeom, UsdSkel  # usd-core, a dependency: never skipped
+from usd_reference import (
+    TOLERANCE,
+    animation,
+    author,
+    baked_world_points,
+    chain_spec,
+)
+
+from skeleton_core import RigFormatError, load_rig
+from skeleton_core.io.usd_animation import read_usd_animations
+from skeleton_core.io.usd_format import read_usd
+
+SECONDS_PER_CODE = 1 / 24  # the stage's timeCodesPerSecond, by default
+
+
+def pxr_joint_worlds(path, time: float) -> np.ndarray:
+    """(J, 4, 4) column-vector world transforms of /Root/Skel's joints at ``time``."""
+    stage = Usd.Stage.Open(str(path))
+    query = UsdSkel.Cache().GetSkelQuery(UsdSkel.Skeleton(stage.GetPrimAtPath("/Root/Skel")))
+    worlds = query.ComputeJointWorldTransforms(UsdGeom.XformCache(time))
+    return np.array(worlds).transpose(0, 2, 1)
+
+
+def authored(tmp_path, **changes):
+    spec = replace(chain_spec(root_scale=0.01), animation=animation(3), **changes)
+    path = tmp_path / "animated.usda"
+    author(path, spec)
+    return path
+
+
+def test_the_clip_at_the_samples_skins_as_bake_skinning(tmp_path):
+    path = authored(tmp_path)
+    rig = read_usd(path)
+    (clip,) = read_usd_animations(path, rig)
+    assert clip.name == "Anim"
+    assert (clip.start, clip.end) == pytest.approx((1 * SECONDS_PER_CODE, 3 * SECONDS_PER_CODE))
+    for time in (1.0, 2.0, 3.0):
+        expected = baked_world_points(path, tmp_path, time)
+        ours = rig.skin(clip.sample(time * SECONDS_PER_CODE)).astype(np.float64)
+        diagonal = np.linalg.norm(np.ptp(expected, axis=0))
+        assert np.max(np.linalg.norm(ours - expected, axis=1)) <= TOLERANCE * diagonal
+
+
+@pytest.mark.parametrize("animated", [None, [2, 0]])
+def test_between_samples_the_joints_move_as_pxr_interpolates(tmp_path, animated):
+    # [2, 0]: the animation names two joints, in its own order; the knee stays at rest
+    path = authored(tmp_path, animated=animated)
+    rig = read_usd(path)
+    (clip,) = read_usd_animations(path, rig)
+    for time in (1.0, 1.5, 2.7, 3.0):
+        ours = rig.skeleton.world_transforms(clip.sample(time * SECONDS_PER_CODE))[1:]
+        expected = pxr_joint_worlds(path, time)
+        assert np.max(np.abs(ours - expected)) <= 1e-6 * np.max(np.abs(expected[:, :3, 3]))
+
+
+def test_a_stage_without_animation_has_no_clips(tmp_path):
+    path = tmp_path / "still.usda"
+    author(path, chain_spec())
+    assert read_usd_animations(path, read_usd(path)) == []
+
+
+def test_a_rig_not_read_from_usd_is_refused(tmp_path, models_dir):
+    path = tmp_path / "still.usda"
+    author(path, chain_spec())
+    with pytest.raises(RigFormatError, match=r"still\.usda: the rig was not read from a USD"):
+        read_usd_animations(path, load_rig(models_dir / "Model1"))
