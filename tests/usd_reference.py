@@ -31,6 +31,8 @@ class MeshSpec:
     interpolation: str = "vertex"
     joints: list[str] | None = None
     geom_bind: np.ndarray | None = None  # (4, 4) column-vector matrix
+    # (name, (k, 3) offsets, (k,) point indices or None for every point)
+    blend_shapes: list[tuple[str, np.ndarray, np.ndarray | None]] = field(default_factory=list)
 
 
 @dataclass
@@ -48,6 +50,9 @@ class RigSpec:
     up_axis: str = "Y"
     animation: dict[float, np.ndarray] = field(default_factory=dict)
     animated: list[int] | None = None  # the joints the animation names; default all
+    # the animation's blendShapes names and {time: (B,) blendShapeWeights}
+    shape_names: list[str] = field(default_factory=list)
+    shape_weights: dict[float, np.ndarray] = field(default_factory=dict)
 
 
 def row_matrices(columns: np.ndarray) -> Vt.Matrix4dArray:
@@ -87,7 +92,22 @@ def author(path, spec: RigSpec) -> None:
             binding.CreateJointsAttr(mesh_spec.joints)
         if mesh_spec.geom_bind is not None:
             binding.CreateGeomBindTransformAttr(Gf.Matrix4d(mesh_spec.geom_bind.T.tolist()))
+        if mesh_spec.blend_shapes:
+            author_blend_shapes(stage, binding, mesh, mesh_spec)
     stage.GetRootLayer().Save()
+
+
+def author_blend_shapes(stage, binding, mesh, spec: MeshSpec) -> None:
+    """BlendShape prims under the mesh, named and targeted in ``spec``'s order."""
+    paths = []
+    for name, offsets, indices in spec.blend_shapes:
+        shape = UsdSkel.BlendShape.Define(stage, mesh.GetPath().AppendChild(name))
+        shape.CreateOffsetsAttr(Vt.Vec3fArray.FromNumpy(offsets.astype(np.float32)))
+        if indices is not None:
+            shape.CreatePointIndicesAttr(Vt.IntArray([int(i) for i in indices]))
+        paths.append(shape.GetPath())
+    binding.CreateBlendShapesAttr([name for name, _, _ in spec.blend_shapes])
+    binding.CreateBlendShapeTargetsRel().SetTargets(paths)
 
 
 def author_animation(stage, skel, spec: RigSpec) -> None:
@@ -107,6 +127,11 @@ def author_animation(stage, skel, spec: RigSpec) -> None:
             ),
             time,
         )
+    if spec.shape_names:
+        animation.CreateBlendShapesAttr(spec.shape_names)
+        weights = animation.CreateBlendShapeWeightsAttr()
+        for time, values in spec.shape_weights.items():
+            weights.Set(Vt.FloatArray([float(w) for w in values]), time)
     UsdSkel.BindingAPI.Apply(skel.GetPrim()).CreateAnimationSourceRel().SetTargets(
         [animation.GetPath()]
     )

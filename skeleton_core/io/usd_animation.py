@@ -6,7 +6,9 @@ the animation's time samples (``UsdSkelAnimQuery.GetJointTransformTimeSamples``)
 seconds (time codes / ``timeCodesPerSecond``). USD interpolates translations and
 scales linearly and rotations by slerp between samples, as a LINEAR Clip does; a stage
 whose interpolation is "held" gives STEP tracks. Joints it does not name stay at rest.
-Not read: blend shape weights.
+Blend shape weights (``blendShapeWeights``, by the animation's ``blendShapes`` names)
+become morph tracks of the rig's meshes that name those shapes; a shape the animation
+does not name keeps weight 0.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..animation.clip import Clip, Track
+from ..animation.clip import Clip, MorphTrack, Track
 from ..errors import RigFormatError
 from ..model.rig import Rig
 from .usd_format import _import_pxr, _open_stage
@@ -34,7 +36,7 @@ def read_usd_animations(path: str | os.PathLike, rig: Rig) -> list[Clip]:
     seconds = stage.GetTimeCodesPerSecond() or 24.0
     held = stage.GetInterpolationType() == pxr.Usd.InterpolationTypeHeld
     interpolation = "STEP" if held else "LINEAR"
-    cache, by_animation = pxr.UsdSkel.Cache(), {}
+    cache, by_animation, animations = pxr.UsdSkel.Cache(), {}, {}
     for skel_path in dict.fromkeys(skel for skel, joint in sources if joint):
         skeleton = pxr.UsdSkel.Skeleton(stage.GetPrimAtPath(skel_path))
         if not skeleton:
@@ -43,15 +45,46 @@ def read_usd_animations(path: str | os.PathLike, rig: Rig) -> list[Clip]:
         if not animation:
             continue
         name = str(animation.GetPrim().GetPath())
+        animations[skel_path] = animation
         tracks = by_animation.setdefault(name, [])
         for joint, paths in _samples(path, animation, seconds).items():
             if (skel_path, joint) in column:
                 times, values = paths
                 for key, value in zip(("translation", "rotation", "scale"), values, strict=True):
                     tracks.append(Track(column[skel_path, joint], key, interpolation, times, value))
+    morphs: dict[str, list[MorphTrack]] = {}
+    for animation, track in _morph_tracks(pxr, stage, rig, animations, seconds, interpolation):
+        morphs.setdefault(str(animation.GetPrim().GetPath()), []).append(track)
     skeleton = rig.skeleton
     rest = (skeleton.offsets, skeleton.rest_rotations, skeleton.rest_scales)
-    return [Clip(Path(name).name, rest, tracks) for name, tracks in by_animation.items()]
+    return [
+        Clip(Path(name).name, rest, tracks, morphs.get(name, []))
+        for name, tracks in by_animation.items()
+    ]
+
+
+def _morph_tracks(pxr, stage, rig: Rig, animations: dict, seconds: float, interpolation: str):
+    """(animation, MorphTrack) for each morph target set whose mesh's Skeleton has an
+    animation with blend shape weights."""
+    for index, targets in enumerate(rig.morph_targets):
+        part = rig.mesh.parts[targets.node]  # the reader numbers sets by their part
+        binding = pxr.UsdSkel.BindingAPI(stage.GetPrimAtPath(part.name))
+        skeleton = binding.GetInheritedSkeleton()
+        animation = animations.get(str(skeleton.GetPrim().GetPath())) if skeleton else None
+        if animation is None or not animation.GetBlendShapeOrder():
+            continue
+        order = {str(shape): k for k, shape in enumerate(animation.GetBlendShapeOrder())}
+        names = [str(shape) for shape in binding.GetBlendShapesAttr().Get() or []]
+        codes = list(animation.GetBlendShapeWeightTimeSamples())
+        times = [pxr.Usd.TimeCode(code) for code in codes] or [pxr.Usd.TimeCode.Default()]
+        values = np.zeros((len(times), targets.num_targets))
+        for k, time in enumerate(times):
+            weights = np.array(animation.ComputeBlendShapeWeights(time), dtype=np.float64)
+            for m, shape in enumerate(names):
+                if shape in order and order[shape] < len(weights):
+                    values[k, m] = weights[order[shape]]
+        stamps = np.array(codes or [0.0], dtype=np.float64) / seconds
+        yield animation, MorphTrack(index, interpolation, stamps, values)
 
 
 def _samples(path, animation, seconds: float) -> dict[str, tuple[np.ndarray, tuple]]:

@@ -24,8 +24,11 @@
   ``rig.meters_per_unit`` are the stage's; the points keep the file's numbers.
 - ``rig.source_joints`` names each node's Skeleton prim and joint path, for
   ``usd_animation.read_usd_animations``.
-- Not read: blend shapes (their weights come from an animation; at rest they are 0),
-  ``skinningMethod = dualQuaternion`` (skinned linearly), animated Skeleton prim
+- Blend shapes become ``rig.morph_targets`` (one set per mesh, in its
+  ``skel:blendShapes`` order, default weights 0: UsdSkel's weights come only from an
+  animation), their offsets moved by X_skel G's linear part; a shape with inbetweens
+  is left out (zero offsets), normal offsets are not read.
+- Not read: ``skinningMethod = dualQuaternion`` (skinned linearly), animated Skeleton prim
   transforms, skinned prims that are not meshes.
 
 ``pxr`` (the usd-core package) is imported when a file is read, not before.
@@ -34,12 +37,15 @@
 from __future__ import annotations
 
 import os
+import re
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import RigFormatError
 from ..model.mesh import Mesh, MeshPart
+from ..model.morph import MorphTargets
 from ..model.rig import Rig
 from ..model.skeleton import Skeleton, SkeletonError
 from ..model.skin_weights import Influences
@@ -80,17 +86,30 @@ def _open_stage(pxr, path: str | os.PathLike):
         raise UnreadableFile(path, "a folder, not a file" if target.is_dir() else "no such file")
     try:
         stage = pxr.Usd.Stage.Open(os.fspath(path))
-    except Exception as error:  # pxr.Tf.ErrorException: its text is the layer's complaint
-        reason = f"not a USD file USD can open: {_first_line(error)}"
-        raise RigFormatError(path, None, reason) from None
+    except Exception as error:  # pxr.Tf.ErrorException: the layer's complaints
+        line, reason = _complaint(str(error))
+        raise RigFormatError(path, line, f"not a USD file USD can open: {reason}") from None
     if stage is None:
         raise RigFormatError(path, None, "not a USD file USD can open")
     return stage
 
 
-def _first_line(error: Exception) -> str:
-    lines = [line.strip() for line in str(error).splitlines() if line.strip()]
-    return lines[-1] if lines else type(error).__name__
+# pxr's "Error in 'function' at line N in file F : 'what'"; the text parser's "what"
+# begins "path:line:column: ".
+_ERROR = re.compile(
+    r"Error in '[^']*' at line \d+ in file .*? : '(.*?)'\s*(?=\n\s*Error in|\Z)", re.S
+)
+_WHERE = re.compile(r"^.*?:(\d+):\d+: (.*)$", re.S)
+
+
+def _complaint(text: str) -> tuple[int | None, str]:
+    """The first (most specific) complaint of a pxr error text: (line or None, what)."""
+    found = [m.group(1).strip() for m in _ERROR.finditer(text)]
+    if not found:
+        lines = [line.strip() for line in text.splitlines() if line.strip()]
+        return None, lines[-1] if lines else "unknown error"
+    where = _WHERE.match(found[0])
+    return (int(where.group(1)), where.group(2)) if where else (None, found[0])
 
 
 def _columns(matrices) -> np.ndarray:
@@ -216,7 +235,7 @@ class _UsdReader:
         ibms = np.linalg.inv(np.array(nodes.bind))
         ibms[:, 3] = [0.0, 0.0, 0.0, 1.0]
         try:
-            mesh, influences = _merged(parts, skeleton.num_joints)
+            mesh, influences, morphs = _merged(parts, skeleton.num_joints)
             rig = Rig(skeleton, mesh, influences, Path(self.path).stem, inverse_bind_matrices=ibms)
         except ValueError as error:
             raise self.error(str(error)) from None
@@ -224,6 +243,7 @@ class _UsdReader:
         rig.up_axis = str(UsdGeom.GetStageUpAxis(self.stage)).lower()
         rig.meters_per_unit = float(UsdGeom.GetStageMetersPerUnit(self.stage))
         rig.source_joints = tuple(nodes.sources)
+        rig.morph_targets = morphs
         return rig
 
     def _add_skeleton(self, nodes: _Nodes, query, above: int) -> tuple[int, np.ndarray]:
@@ -253,9 +273,10 @@ class _UsdReader:
             nodes.add(name, parent, rest[k], world @ bind[k], (skel_path, joint))
         return first, world
 
-    def _read_mesh(self, target, order: dict[str, int], first: int, skel_world: np.ndarray):
-        """(name, (n, 3) points at bind in the world, (T, 3) faces, (n, K) joint
-        columns, (n, K) weights) of one skinned mesh."""
+    def _read_mesh(
+        self, target, order: dict[str, int], first: int, skel_world: np.ndarray
+    ) -> _Part:
+        """One skinned mesh, its points at bind in the world."""
         prim = target.GetPrim()
         name = str(prim.GetPath())
         mesh = self.pxr.UsdGeom.Mesh(prim)
@@ -284,8 +305,11 @@ class _UsdReader:
             )
         geom_bind = _columns(target.GetGeomBindTransform(self.default))[0]
         placed = skel_world @ geom_bind
+        deltas = _blend_shapes(self, target, name, len(points))
+        if deltas is not None:  # offsets in the mesh's space: only the linear part moves them
+            deltas = (deltas @ placed[:3, :3].T).astype(np.float32)
         points = points @ placed[:3, :3].T + placed[:3, 3]
-        return name, points, faces, columns[indices] + first, weights
+        return _Part(name, points, faces, columns[indices] + first, weights, deltas)
 
     def _faces(self, mesh, name: str, count: int) -> np.ndarray:
         """(T, 3) triangle fans of the mesh's polygons."""
@@ -309,23 +333,72 @@ class _UsdReader:
         return np.ascontiguousarray(faces.reshape(-1, 3))
 
 
-def _merged(parts: list, num_columns: int) -> tuple[Mesh, Influences]:
-    """One Mesh of the parts (one MeshPart each) and their Influences."""
-    width = max(part[3].shape[1] for part in parts)
-    runs, offset, face_offset, faces = [], 0, 0, []
-    for name, points, part_faces, *_influences in parts:
+@dataclass
+class _Part:
+    """One mesh as read: (n, 3) points, (T, 3) faces, (n, K) joint columns and weights,
+    (M, n, 3) blend shape offsets or None."""
+
+    name: str
+    points: np.ndarray
+    faces: np.ndarray
+    columns: np.ndarray
+    weights: np.ndarray
+    deltas: np.ndarray | None
+
+
+def _blend_shapes(reader: _UsdReader, target, name: str, count: int) -> np.ndarray | None:
+    """(M, n, 3) offsets of the mesh's ``skel:blendShapes`` in its own space, in the
+    order it names them (None without any); sparse ones (``pointIndices``) scattered.
+    A shape with inbetweens is left out: its offsets stay zero."""
+    if not target.HasBlendShapes():
+        return None
+    UsdSkel = reader.pxr.UsdSkel
+    binding = UsdSkel.BindingAPI(target.GetPrim())
+    names = list(binding.GetBlendShapesAttr().Get() or [])
+    paths = binding.GetBlendShapeTargetsRel().GetTargets()
+    if len(names) != len(paths):
+        raise reader.error(f"{name}: {len(names)} skel:blendShapes, {len(paths)} targets")
+    deltas = np.zeros((len(names), count, 3))
+    for k, path in enumerate(paths):
+        shape = UsdSkel.BlendShape(reader.stage.GetPrimAtPath(path))
+        if not shape:
+            raise reader.error(f"{name}: its blend shape target {path} is not a BlendShape")
+        if shape.GetInbetweens():
+            continue
+        offsets = np.array(shape.GetOffsetsAttr().Get() or [], dtype=np.float64).reshape(-1, 3)
+        indices_attr = shape.GetPointIndicesAttr()
+        if indices_attr.HasAuthoredValue():
+            indices = np.array(indices_attr.Get(), dtype=np.int64)
+        else:
+            indices = np.arange(count)
+        if len(indices) != len(offsets) or np.any((indices < 0) | (indices >= count)):
+            raise reader.error(f"{path}: its offsets do not fit the mesh's {count} points")
+        deltas[k, indices] = offsets
+    return deltas
+
+
+def _merged(parts: list[_Part], num_columns: int) -> tuple[Mesh, Influences, tuple]:
+    """One Mesh of the parts (one MeshPart each), their Influences and morph targets
+    (one set per part with blend shapes, ``node`` its part's index, default weights 0)."""
+    width = max(part.columns.shape[1] for part in parts)
+    runs, offset, face_offset, faces, morphs = [], 0, 0, [], []
+    for index, part in enumerate(parts):
+        count, triangles = len(part.points), len(part.faces)
         runs.append(
-            MeshPart(name, offset, offset + len(points), face_offset, face_offset + len(part_faces))
+            MeshPart(part.name, offset, offset + count, face_offset, face_offset + triangles)
         )
-        faces.append(part_faces + offset)
-        offset, face_offset = offset + len(points), face_offset + len(part_faces)
+        faces.append(part.faces + offset)
+        if part.deltas is not None:
+            weights = np.zeros(len(part.deltas))
+            morphs.append(MorphTargets(index, offset, offset + count, part.deltas, weights))
+        offset, face_offset = offset + count, face_offset + triangles
     influences = Influences(
-        joined([padded(part[3], width) for part in parts]),
-        joined([padded(part[4], width) for part in parts]),
+        joined([padded(part.columns, width) for part in parts]),
+        joined([padded(part.weights, width) for part in parts]),
         num_columns,
     )
-    mesh = Mesh(joined([part[1] for part in parts]), joined(faces), runs, copy=False)
-    return mesh, influences
+    mesh = Mesh(joined([part.points for part in parts]), joined(faces), runs, copy=False)
+    return mesh, influences, tuple(morphs)
 
 
 def is_usd(path: str | os.PathLike) -> bool:

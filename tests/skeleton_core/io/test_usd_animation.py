@@ -63,6 +63,54 @@ def test_between_samples_the_joints_move_as_pxr_interpolates(tmp_path, animated)
         assert np.max(np.abs(ours - expected)) <= 1e-6 * np.max(np.abs(expected[:, :3, 3]))
 
 
+def shaped(tmp_path, animated: bool):
+    """The scaled chain whose tube has a dense "bulge" and a sparse "tip" blend shape,
+    a non-identity geomBindTransform, and (``animated``) weights for both, named in the
+    other order than the mesh's."""
+    spec = chain_spec(root_scale=0.01)
+    mesh = spec.meshes[0]
+    radial = mesh.points - [0.5, 0.0, 0.0]
+    radial[:, 1] = 0.0
+    tip = np.arange(len(mesh.points) - 6, len(mesh.points))
+    mesh.blend_shapes = [
+        ("bulge", 0.4 * radial, None),
+        ("tip", np.tile([0.1, 0.5, -0.2], (len(tip), 1)), tip),
+    ]
+    geom_bind = np.eye(4)
+    geom_bind[:3, :3] = np.diag([1.2, 0.9, 1.0])
+    geom_bind[:3, 3] = [0.1, 0.0, -0.3]
+    mesh.geom_bind = geom_bind
+    if animated:
+        spec.animation = animation(3)
+        spec.shape_names = ["tip", "bulge"]
+        spec.shape_weights = {1.0: [0.0, 1.0], 2.0: [0.8, 0.3], 3.0: [-0.5, 1.5]}
+    path = tmp_path / f"shaped_{animated}.usda"
+    author(path, spec)
+    return path
+
+
+def test_blend_shapes_and_their_weights_skin_as_bake_skinning(tmp_path):
+    path = shaped(tmp_path, animated=False)
+    rig = read_usd(path)
+    (targets,) = rig.morph_targets
+    assert targets.num_targets == 2 and not np.any(targets.default_weights)
+    expected = baked_world_points(path, tmp_path, Usd.TimeCode.Default())
+    ours = rig.skin(np.zeros((rig.num_joints, 3))).astype(np.float64)
+    diagonal = np.linalg.norm(np.ptp(expected, axis=0))
+    assert np.max(np.linalg.norm(ours - expected, axis=1)) <= TOLERANCE * diagonal
+
+    path = shaped(tmp_path, animated=True)
+    rig = read_usd(path)
+    (clip,) = read_usd_animations(path, rig)
+    for time in (1.0, 2.0, 3.0):
+        expected = baked_world_points(path, tmp_path, time)
+        seconds = time * SECONDS_PER_CODE
+        morph = clip.sample_morph_weights(seconds)
+        ours = rig.skin(clip.sample(seconds), morph_weights=morph).astype(np.float64)
+        diagonal = np.linalg.norm(np.ptp(expected, axis=0))
+        assert np.max(np.linalg.norm(ours - expected, axis=1)) <= TOLERANCE * diagonal, time
+
+
 def test_a_stage_without_animation_has_no_clips(tmp_path):
     path = tmp_path / "still.usda"
     author(path, chain_spec())

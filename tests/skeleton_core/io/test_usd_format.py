@@ -8,7 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from pxr import Usd, UsdGeom  # usd-core, a dependency: never skipped
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel  # usd-core, a dependency: never skipped
 from scipy.spatial.transform import Rotation
 from usd_reference import (
     CHAIN,
@@ -104,6 +104,29 @@ def test_two_meshes_merge_into_one_rig_as_bake_skinning(tmp_path):
     assert rig.num_vertices == 7 * 6 + 3 * 5
 
 
+def test_two_skel_roots_hang_under_one_stage_node_and_skin_as_bake_skinning(tmp_path):
+    path = tmp_path / "two_roots.usda"
+    author(path, chain_spec())
+    stage = Usd.Stage.Open(str(path))
+    layer = stage.GetRootLayer()
+    assert Sdf.CopySpec(layer, "/Root", layer, "/Other")
+    other = stage.GetPrimAtPath("/Other")
+    UsdSkel.BindingAPI(other.GetChild("Tube")).GetSkeletonRel().SetTargets(["/Other/Skel"])
+    UsdGeom.Xformable(other).AddTranslateOp().Set(Gf.Vec3d(3, 0, 1))
+    layer.Save()
+    rig = read_usd(path)
+    assert rig.skeleton.names[:2] == ("stage", "Skel")
+    assert rig.skeleton.names[5] == "Skel (2)"
+    assert list(rig.skeleton.parents) == [-1, 0, 1, 2, 3, 0, 5, 6, 7]
+    expected = baked_world_points(path, tmp_path, Usd.TimeCode.Default())
+    ours = rig.skin(np.zeros((rig.num_joints, 3))).astype(np.float64)
+    diagonal = np.linalg.norm(np.ptp(expected, axis=0))
+    assert np.max(np.linalg.norm(ours - expected, axis=1)) <= TOLERANCE * diagonal
+    assert read_usd(path, skin=1).skeleton.names == ("Skel", "hip", "knee", "ankle")
+    with pytest.raises(RigFormatError, match=r"two_roots\.usda: there is no skeleton 2"):
+        read_usd(path, skin=2)
+
+
 def test_the_real_model1_written_to_usd_skins_as_bake_skinning(tmp_path, models_dir):
     source = load_rig(models_dir / "Model1")
     skeleton = source.skeleton
@@ -179,7 +202,56 @@ def test_a_stage_without_a_skel_root_is_refused_by_name(tmp_path):
 def test_a_file_that_is_not_usd_is_refused_by_name(tmp_path):
     path = tmp_path / "broken.usda"
     path.write_text('#usda 1.0\ndef Xform "A" {\n  this is not usd\n')
-    with pytest.raises(RigFormatError, match=r"broken\.usda: not a USD file"):
+    with pytest.raises(
+        RigFormatError, match=r"broken\.usda:3: not a USD file.*Expected \}"
+    ) as error:
+        read_usd(path)
+    assert error.value.line == 3
+
+
+@pytest.mark.parametrize(
+    ("suffix", "data"),
+    [(".usdc", bytes(range(256)) * 2), (".usda", b""), (".usdz", b"PK\x03\x04garbage")],
+)
+def test_bytes_that_are_not_usd_are_refused_by_name(tmp_path, suffix, data):
+    path = tmp_path / f"noise{suffix}"
+    path.write_bytes(data)
+    with pytest.raises(RigFormatError, match=rf"noise\{suffix}: not a USD file USD can open"):
+        read_usd(path)
+
+
+MESH_DAMAGE = {
+    "short influences": lambda m: replace(
+        m, joint_indices=m.joint_indices[:-3], joint_weights=m.joint_weights[:-3]
+    ),
+    "a face beyond the points": lambda m: replace(m, indices=[999, *m.indices[1:]]),
+    "counts short of the indices": lambda m: replace(m, counts=m.counts[:-1]),
+    "skel:joints naming no joint": lambda m: replace(m, joints=["x", "y", "z"]),
+    "non-finite points": lambda m: replace(m, points=m.points * np.nan),
+}
+
+
+@pytest.mark.parametrize("damage", MESH_DAMAGE)
+def test_a_damaged_mesh_is_refused_by_name(tmp_path, damage):
+    spec = chain_spec()
+    spec.meshes = [MESH_DAMAGE[damage](spec.meshes[0])]
+    path = tmp_path / "damaged.usda"
+    author(path, spec)
+    with pytest.raises(RigFormatError, match=r"damaged\.usda: "):
+        read_usd(path)
+
+
+def test_skeleton_transforms_that_do_not_fit_are_refused_by_name(tmp_path):
+    spec = chain_spec()
+    path = tmp_path / "few_binds.usda"
+    author(path, replace(spec, bind=spec.bind[:2]))
+    with pytest.raises(RigFormatError, match=r"few_binds\.usda: .*bindTransforms"):
+        read_usd(path)
+    sheared = spec.rest.copy()
+    sheared[1, 0, 1] = 0.5
+    path = tmp_path / "shear.usda"
+    author(path, replace(spec, rest=sheared))
+    with pytest.raises(RigFormatError, match=r"shear\.usda: knee's transform has shear"):
         read_usd(path)
 
 
