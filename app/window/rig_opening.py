@@ -18,8 +18,9 @@ from skeleton_core import RigFormatError, load_animations
 from skeleton_core.io import holds_animations
 
 RIG_FILTER = (
-    "Rigs (*.skel *.obj *.attach *.gltf *.glb *.fbx);;6.837 rigs (*.skel *.obj *.attach);;"
-    "glTF (*.gltf *.glb);;FBX (*.fbx);;All files (*)"
+    "Rigs (*.skel *.obj *.attach *.gltf *.glb *.fbx *.usd *.usda *.usdc *.usdz);;"
+    "6.837 rigs (*.skel *.obj *.attach);;glTF (*.gltf *.glb);;FBX (*.fbx);;"
+    "USD (*.usd *.usda *.usdc *.usdz);;All files (*)"
 )
 
 
@@ -106,12 +107,13 @@ class RigOpening(QtCore.QObject):
         return None
 
     def _show(self, path: str | os.PathLike, rig) -> bool:
-        """Put ``rig`` on screen with the up axis remembered for ``path``; if that
-        fails, put back what was shown and say why."""
+        """Put ``rig`` on screen with the up axis remembered for ``path``, else the
+        file's own (USD says), else y; if that fails, put back what was shown and say
+        why."""
         state = self.state
         previous = (state.rig, state.pose.copy(), state.selected_joint, state.up_axis)
         try:
-            state.set_up_axis(self.preferences.up_axis(path))
+            state.set_up_axis(self.preferences.up_axis(path, rig.up_axis or "y"))
             state.set_rig(rig)
         except Exception as error:  # e.g. the scene could not be built: put back what was
             if previous[0] is not None:
@@ -124,8 +126,8 @@ class RigOpening(QtCore.QObject):
         return True
 
     def _load_animations(self, path: str | os.PathLike, rig) -> str:
-        """Put a glTF or FBX rig's animations in the clip selector; what to add to the
-        status line (a bad animation is reported there and the rig stays open)."""
+        """Put a glTF, FBX or USD rig's animations in the clip selector; what to add to
+        the status line (a bad animation is reported there and the rig stays open)."""
         if not holds_animations(path):
             return ""
         try:

@@ -1,4 +1,5 @@
-"""File formats: the 6.837 rig files (.skel, .obj, .attach), glTF 2.0, FBX, and pose files."""
+"""File formats: the 6.837 rig files (.skel, .obj, .attach), glTF 2.0, FBX, USD, and pose
+files."""
 
 from .animation_files import ANIMATION_LOADERS, holds_animations, load_animations
 from .attach_format import read_attach, write_attach
@@ -9,15 +10,19 @@ from .obj_format import read_obj, write_obj
 from .pose_file import read_pose, write_pose
 from .rig_files import RIG_SUFFIXES, load_rig, rig_paths
 from .skel_format import read_skel, write_skel
+from .usd_animation import read_usd_animations
+from .usd_format import USD_SUFFIXES, is_usd, read_usd
 
 __all__ = [
     "ANIMATION_LOADERS",
     "GLTF_SUFFIXES",
     "RIG_SUFFIXES",
+    "USD_SUFFIXES",
     "GltfSkin",
     "gltf_skins",
     "holds_animations",
     "is_gltf",
+    "is_usd",
     "load_animations",
     "load_rig",
     "read_attach",
@@ -26,6 +31,8 @@ __all__ = [
     "read_obj",
     "read_pose",
     "read_skel",
+    "read_usd",
+    "read_usd_animations",
     "rig_paths",
     "write_attach",
     "write_clip",

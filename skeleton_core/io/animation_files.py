@@ -8,7 +8,7 @@ from collections.abc import Callable
 
 from ..animation.clip import Clip
 from ..model.rig import Rig
-from . import fbx_animation, gltf_animation
+from . import fbx_animation, gltf_animation, usd_animation
 from .gltf_format import GLTF_SUFFIXES
 
 AnimationLoader = Callable[[str | os.PathLike, Rig], list[Clip]]
@@ -17,6 +17,7 @@ AnimationLoader = Callable[[str | os.PathLike, Rig], list[Clip]]
 ANIMATION_LOADERS: dict[str, AnimationLoader] = {
     **dict.fromkeys(GLTF_SUFFIXES, gltf_animation.load_animations),
     **fbx_animation.ANIMATION_LOADERS,
+    **usd_animation.ANIMATION_LOADERS,
 }
 
 
@@ -26,7 +27,7 @@ def holds_animations(path: str | os.PathLike) -> bool:
 
 
 def load_animations(path: str | os.PathLike, rig: Rig) -> list[Clip]:
-    """Every animation of the file at ``path`` (glTF, FBX) as a Clip of ``rig``, which
+    """Every animation of the file at ``path`` (glTF, FBX, USD) as a Clip of ``rig``, which
     must have been read from that file. Raises RigFormatError."""
     name = os.fspath(path).lower()
     loader = next(

@@ -1,4 +1,5 @@
-"""Finding and loading rigs: a 6.837 rig's three files (.skel, .obj, .attach), glTF or FBX."""
+"""Finding and loading rigs: a 6.837 rig's three files (.skel, .obj, .attach), glTF, FBX
+or USD."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from pathlib import Path
 
 from ..errors import RigFormatError
 from ..model.rig import Rig
-from . import fbx_format, gltf_format
+from . import fbx_format, gltf_format, usd_format
 from .attach_format import read_attach
 from .files import UnreadableFile, referenced_error
 from .obj_format import read_obj
@@ -96,4 +97,5 @@ RIG_LOADERS: dict[str, RigLoader] = {
     **dict.fromkeys(RIG_SUFFIXES, read_6837_rig),
     **gltf_format.RIG_LOADERS,
     **fbx_format.RIG_LOADERS,
+    **usd_format.RIG_LOADERS,
 }
