@@ -501,9 +501,12 @@ def test_the_open_dialog_offers_gltf_files():
     from app.window.rig_opening import RIG_FILTER
 
     filters = RIG_FILTER.split(";;")
-    assert filters[0] == "Rigs (*.skel *.obj *.attach *.gltf *.glb *.usd *.usda *.usdc *.usdz)"
+    assert filters[0] == (
+        "Rigs (*.skel *.obj *.attach *.gltf *.glb *.fbx *.usd *.usda *.usdc *.usdz)"
+    )
     assert "6.837 rigs (*.skel *.obj *.attach)" in filters
     assert "glTF (*.gltf *.glb)" in filters
+    assert "FBX (*.fbx)" in filters
     assert "USD (*.usd *.usda *.usdc *.usdz)" in filters
     assert filters[-1] == "All files (*)"
 
