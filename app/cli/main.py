@@ -129,8 +129,10 @@ def _add_clip_arguments(parser: argparse.ArgumentParser) -> None:
     )
     source.add_argument(
         "--clip",
-        metavar="FILE.json",
-        help="a rigscope-clip file of keys, for any rig (6.837 ones included)",
+        metavar="FILE",
+        help="a rigscope-clip .json file of keys, for any rig (6.837 ones included), or "
+        "another glTF, FBX or USD file whose first animation is matched to the rig's "
+        "joints by name (a Mixamo animation without skin)",
     )
     clips.add_argument("--movie", metavar="OUT.gif|OUT.mp4", help="render the clip as a movie")
     clips.add_argument("--frames", metavar="DIR", help="render the clip as numbered PNGs in DIR")
@@ -346,6 +348,8 @@ def load_clip(args: argparse.Namespace, rig):
     from skeleton_core.io import holds_animations
 
     model = Path(args.model) if args.model else None
+    if args.clip and holds_animations(args.clip):
+        return _clip_from_file(args, rig)
     if args.clip:
         try:
             keys = read_clip(args.clip, rig.skeleton)
@@ -363,6 +367,28 @@ def load_clip(args: argparse.Namespace, rig):
     except RigFormatError as error:
         raise UsageError(f"--animation: {error}") from None
     return choose_clip(clips, args.animation, model.name)
+
+
+def _clip_from_file(args: argparse.Namespace, rig):
+    """The first animation of the file ``--clip`` names, retargeted onto ``rig``; the
+    match report on stderr. Raises UsageError."""
+    from skeleton_core import RigFormatError
+    from skeleton_core.animation import retarget
+    from skeleton_core.io import load_skeleton_and_clips
+
+    name = Path(args.clip).name
+    try:
+        source, clips = load_skeleton_and_clips(args.clip)
+    except RigFormatError as error:
+        raise UsageError(f"--clip: {error}") from None
+    if not clips:
+        raise UsageError(f"--clip: {name} has no animations")
+    clip, match = retarget(clips[0], source, rig.skeleton)
+    if not match.pairs:
+        raise UsageError(f"--clip: no joint of {name} has a name of the rig's joints")
+    if not args.quiet:
+        _report_line(f"{name} {clip.name!r}: {match.line()}")
+    return clip
 
 
 def choose_clip(clips: list, wanted: str, file_name: str = "the file"):

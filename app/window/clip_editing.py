@@ -14,8 +14,16 @@ from app.document.document import RigDocument
 from app.document.parts import DocumentPart
 from app.model.playback import USER_CLIP, Playback
 from skeleton_core import RigFormatError, read_clip, write_clip
+from skeleton_core.animation import retarget
+from skeleton_core.io import holds_animations, load_skeleton_and_clips
 
 CLIP_FILTER = "Rigscope clips (*.json);;All files (*)"
+# Open Clip… also takes another file's animations, retargeted onto the rig by joint name.
+OPEN_CLIP_FILTER = (
+    "Clips (*.json *.gltf *.glb *.fbx *.usd *.usda *.usdc *.usdz);;"
+    "Rigscope clips (*.json);;glTF, FBX or USD animations (*.gltf *.glb *.fbx *.usd *.usda "
+    "*.usdc *.usdz);;All files (*)"
+)
 
 
 class ClipEditing(QtCore.QObject):
@@ -74,7 +82,7 @@ class ClipEditing(QtCore.QObject):
         if self.state.rig is None:
             return
         path, _ = QtWidgets.QFileDialog.getOpenFileName(
-            self.window, "Open Clip", self._folder(), CLIP_FILTER
+            self.window, "Open Clip", self._folder(), OPEN_CLIP_FILTER
         )
         if path:
             self.open_clip(path)
@@ -84,6 +92,8 @@ class ClipEditing(QtCore.QObject):
         say why, naming the file, and change nothing."""
         if self.state.rig is None:
             return False
+        if holds_animations(path):
+            return self.open_animations(path)
         try:
             keys = read_clip(path, self.state.rig.skeleton)
         except RigFormatError as error:
@@ -100,6 +110,30 @@ class ClipEditing(QtCore.QObject):
         self.playback.set_active(USER_CLIP)
         self.playback.show_sample()
         self.status_message.emit(f"Opened {path}: {len(keys)} keys")
+        return True
+
+    def open_animations(self, path: str | os.PathLike) -> bool:
+        """Add another file's animations, retargeted onto the rig by joint name, to the
+        rig's own clips (the file's clips: not keys, not undone) and show the first;
+        the status line says how the joints matched. On error say why, change nothing."""
+        name = Path(path).name
+        try:
+            source, clips = load_skeleton_and_clips(path)
+        except (RigFormatError, OSError) as error:
+            QtWidgets.QMessageBox.critical(self.window, "Cannot open clip", str(error))
+            return False
+        skeleton = self.state.rig.skeleton
+        made = [retarget(c, source, skeleton, f"{c.name} ({name})") for c in clips]
+        if not made or not made[0][1].pairs:
+            reason = "has no animations" if not made else "has no joint named as the rig's"
+            QtWidgets.QMessageBox.critical(self.window, "Cannot open clip", f"{name} {reason}")
+            return False
+        added = [clip for clip, _ in made]
+        first = len(self.playback.file_clips) + 1
+        self.playback.set_file_clips([*self.playback.file_clips, *added])
+        self.playback.set_active(first)
+        self.playback.show_sample()
+        self.status_message.emit(f"Opened {name}: {len(added)} clips; {made[0][1].line()}")
         return True
 
     def save_clip(self) -> bool:

@@ -1,7 +1,12 @@
 """File formats: the 6.837 rig files (.skel, .obj, .attach), glTF 2.0, FBX, USD, and pose
 files."""
 
-from .animation_files import ANIMATION_LOADERS, holds_animations, load_animations
+from .animation_files import (
+    ANIMATION_LOADERS,
+    holds_animations,
+    load_animations,
+    load_skeleton_and_clips,
+)
 from .attach_format import read_attach, write_attach
 from .clip_file import read_clip, write_clip
 from .gltf_export import write_glb
@@ -25,6 +30,7 @@ __all__ = [
     "is_usd",
     "load_animations",
     "load_rig",
+    "load_skeleton_and_clips",
     "read_attach",
     "read_clip",
     "read_gltf",

@@ -5,11 +5,19 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
 
 from ..animation.clip import Clip
+from ..errors import RigFormatError
 from ..model.rig import Rig
+from ..model.skeleton import Skeleton
 from . import fbx_animation, gltf_animation, usd_animation
-from .gltf_format import GLTF_SUFFIXES
+from .gltf_container import GltfDocument
+from .gltf_format import GLTF_SUFFIXES, is_gltf
+from .gltf_nodes import read_nodes
+from .rig_files import load_rig
 
 AnimationLoader = Callable[[str | os.PathLike, Rig], list[Clip]]
 # Suffix (lower case) -> loader. Any other path goes to the glTF loader, whose errors
@@ -35,3 +43,68 @@ def load_animations(path: str | os.PathLike, rig: Rig) -> list[Clip]:
         gltf_animation.load_animations,
     )
     return loader(path, rig)
+
+
+@dataclass(frozen=True)
+class _NodeSkeleton:
+    """What ``gltf_animation.load_animations`` reads of a rig, for a glTF file with no
+    mesh: its skeleton and each joint's node (-1 for a root of ours)."""
+
+    skeleton: Skeleton
+    source_nodes: tuple[int, ...]
+    morph_targets: tuple = ()
+
+    @property
+    def num_joints(self) -> int:
+        return self.skeleton.num_joints
+
+
+def load_skeleton_and_clips(path: str | os.PathLike) -> tuple[Skeleton, list[Clip]]:
+    """The skeleton of the file at ``path`` and its animations as Clips of it: any rig
+    ``load_rig`` reads, or a glTF file of nodes and animations with no mesh (a Mixamo
+    animation "without skin"), whose every node is then a joint. Raises
+    RigFormatError (the rig reader's own, for a file that is neither)."""
+    try:
+        rig = load_rig(path)
+    except RigFormatError:
+        if not is_gltf(path) or _has_mesh_node(GltfDocument(path)):
+            raise
+        rig = _node_skeleton(GltfDocument(path))
+    return rig.skeleton, load_animations(path, rig)
+
+
+def _has_mesh_node(doc: GltfDocument) -> bool:
+    return any(isinstance(spec, dict) and "mesh" in spec for spec in doc.items("nodes"))
+
+
+def _node_skeleton(doc: GltfDocument) -> _NodeSkeleton:
+    """Every node of ``doc`` as a joint, under one root of ours when there are several."""
+    nodes = read_nodes(doc)
+    if not nodes:
+        raise doc.error(None, "the file has no nodes: there is no skeleton")
+    names = [
+        spec.get("name") if isinstance(spec.get("name"), str) else f"node {k}"
+        for k, spec in enumerate(doc.items("nodes"))
+    ]
+    parents = [node.parent for node in nodes]
+    offsets = [node.translation for node in nodes]
+    rotations = [node.rotation for node in nodes]
+    scales = [node.scale for node in nodes]
+    sources = list(range(len(nodes)))
+    if parents.count(-1) > 1:
+        parents = [len(nodes) if p == -1 else p for p in parents] + [-1]
+        names.append("scene")
+        offsets.append(np.zeros(3))
+        rotations.append(np.array([0.0, 0.0, 0.0, 1.0]))
+        scales.append(np.ones(3))
+        sources.append(-1)
+    is_joint = [s >= 0 for s in sources]
+    skeleton = Skeleton(
+        np.array(offsets),
+        parents,
+        names,
+        rest_rotations=np.array(rotations),
+        rest_scales=np.array(scales),
+        is_joint=is_joint,
+    )
+    return _NodeSkeleton(skeleton, tuple(sources))

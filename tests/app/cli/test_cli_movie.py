@@ -360,3 +360,36 @@ def test_an_fbx_files_own_animation(capsys, tmp_path):
         np.testing.assert_allclose(
             read_obj(out / name).vertices, rig.skin(clip.sample(t)), atol=1e-5
         )
+
+
+def test_a_clip_from_another_file_is_matched_by_name(capsys, tmp_path):
+    """A Mixamo-style animation without skin, played on a character with the same joint
+    names (no prefix): the report line, then each frame the skin at the retargeted pose."""
+    from skeleton_core.animation import retarget
+    from skeleton_core.io import load_skeleton_and_clips
+    from tests.retarget_fixtures import animation_only, character
+
+    rig_path, walk = character(tmp_path / "character.glb"), animation_only(tmp_path / "walk.gltf")
+    out = tmp_path / "meshes"
+    code, err = run(capsys, rig_path, "--clip", walk, "--export-frames", out, "--fps", 4)
+    assert code == 0, err
+    assert "walk.gltf 'walk': matched 3 of 4 joints; unmatched in the clip: mixamorig:Tail" in err
+    rig = load_rig(rig_path)
+    source, (original,) = load_skeleton_and_clips(walk)
+    clip, _ = retarget(original, source, rig.skeleton)
+    times = offscreen.frame_times(clip, 4)
+    names = only_entries(out)
+    assert len(names) == len(times) == 5
+    for name, t in zip(names, times, strict=True):
+        np.testing.assert_allclose(
+            read_obj(out / name).vertices, rig.skin(clip.sample(t)), atol=1e-5
+        )
+
+
+def test_a_clip_file_without_animations_is_one_line(capsys, tmp_path):
+    from tests.retarget_fixtures import character
+
+    rig_path = character(tmp_path / "character.glb")
+    code, err = run(capsys, rig_path, "--clip", rig_path, "--export-frames", tmp_path / "o")
+    assert code == 2
+    assert err.strip() == "rigscope: error: --clip: character.glb has no animations"

@@ -467,3 +467,26 @@ def test_an_fbx_files_stack_is_a_clip_to_scrub(make_window):
     assert timeline.slider.maximum() == round(clip.end * SLIDER_STEPS_PER_SECOND)
     timeline.slider.setValue(round(0.3 * SLIDER_STEPS_PER_SECOND))
     assert_mesh_shows(window, clip.sample(window.playback.time))
+
+
+def test_a_clip_from_another_file_joins_the_rigs_clips(make_window, tmp_path):
+    """Open Clip… on a glTF animation without skin: retargeted by joint name, it becomes
+    the active clip, shown at its start; the status line carries the match report."""
+    from skeleton_core.animation import retarget
+    from skeleton_core.io import load_skeleton_and_clips
+    from tests.retarget_fixtures import animation_only, character
+
+    window = make_window(character(tmp_path / "character.glb"))
+    walk = animation_only(tmp_path / "walk.gltf")
+    keys = window.playback.keys
+    assert window.clips.open_clip(walk)
+    playback = window.playback
+    assert playback.names[1:] == ["walk (walk.gltf)"] and playback.active == 1
+    assert playback.keys is keys
+    message = window.statusBar().currentMessage()
+    assert "matched 3 of 4 joints; unmatched in the clip: mixamorig:Tail" in message
+    source, (original,) = load_skeleton_and_clips(walk)
+    expected, _ = retarget(original, source, window.state.rig.skeleton)
+    assert_mesh_shows(window, expected.sample(playback.start))
+    playback.set_time(0.5)
+    assert_mesh_shows(window, expected.sample(0.5))
