@@ -15,6 +15,11 @@ A fixture with an action (chain, mixamo) is exported with it baked as one anim s
 (F,) the sampled frames (the first is the stack's start; one lies between the action's
 own keys, on a Bezier segment), and ``anim/<k>/<object>`` (n, 3), the evaluated world
 vertices at ``frames[k]``.
+
+``model_sized.fbx`` (no .npz: the benchmark's, scripts/bench/formats_bench.py) is a rig of
+Model1's size, 13,336 vertices and 18 bones: a tube of 1,667 rings of 8 points around a
+chain of 18 bones, each point weighted to its two nearest bones. Not Model1 itself (that
+data stays outside the repository).
 """
 
 from __future__ import annotations
@@ -261,8 +266,55 @@ def prop(out: Path) -> None:
     export(arm, POSE, out / "prop.fbx")
 
 
+MODEL_BONES, MODEL_RINGS, MODEL_AROUND = 18, 1_667, 8  # 13,336 vertices
+
+
+def tube(name: str, length: float, rings: int, around: int, radius: float = 0.3):
+    """A closed tube of quads along z from 0 to ``length``: ``rings`` rings of
+    ``around`` points, the radius wavering (not a plain cylinder)."""
+    heights = np.linspace(0.0, length, rings)
+    angles = np.linspace(0.0, 2 * np.pi, around, endpoint=False)
+    r = radius * (1.0 + 0.2 * np.sin(heights * 3.0))[:, None]
+    verts = np.stack(
+        [r * np.cos(angles), r * np.sin(angles), np.repeat(heights[:, None], around, 1)], -1
+    ).reshape(-1, 3)
+    a = np.arange(around)
+    b = (a + 1) % around
+    ring = np.arange(rings - 1)[:, None] * around
+    faces = np.stack([ring + a, ring + b, ring + around + b, ring + around + a], -1)
+    mesh = bpy.data.meshes.new(name)
+    mesh.from_pydata(verts.tolist(), [], faces.reshape(-1, 4).tolist())
+    obj = bpy.data.objects.new(name, mesh)
+    bpy.context.scene.collection.objects.link(obj)
+    return obj
+
+
+def model_sized(out: Path) -> None:
+    """The benchmark's FBX: Model1's size (13,336 vertices, 18 bones), at rest, no .npz."""
+    reset()
+    bones = [
+        (f"bone{k}", (0, 0, k), (0, 0, k + 1), None if k == 0 else f"bone{k - 1}")
+        for k in range(MODEL_BONES)
+    ]
+    arm = armature("Rig", bones)
+    body = tube("Body", float(MODEL_BONES), MODEL_RINGS, MODEL_AROUND)
+    spans = [(f"bone{k}", float(k), float(k + 1)) for k in range(MODEL_BONES)]
+    skin(body, arm, spans, 2)
+    bpy.context.view_layer.update()
+    bpy.ops.export_scene.fbx(
+        filepath=str(out / "model_sized.fbx"),
+        axis_forward=AXIS_FORWARD,
+        axis_up=AXIS_UP,
+        apply_scale_options="FBX_SCALE_UNITS",
+        bake_anim=False,
+        add_leaf_bones=False,
+        use_armature_deform_only=False,
+    )
+
+
 if __name__ == "__main__":
     folder = Path(sys.argv[1] if len(sys.argv) > 1 else "tests/data/fbx")
     folder.mkdir(parents=True, exist_ok=True)
-    for make in (chain, mixamo, prop):
-        make(folder)
+    makers = {"chain": chain, "mixamo": mixamo, "prop": prop, "model_sized": model_sized}
+    for name in sys.argv[2:] or makers:  # the fixtures named, else all
+        makers[name](folder)

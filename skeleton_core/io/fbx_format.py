@@ -180,10 +180,22 @@ def _copy_scene(scene, keep: list) -> FbxScene:
     return out
 
 
+def _array(values, dtype: type, keep: list) -> np.ndarray:
+    """A numpy copy of a ufbx list (kept in ``keep``): through its buffer where it has
+    one (Vec3List, FaceList, RealList: one memcpy), else element by element
+    (Uint32List); a Python object per element costs ten times the whole file's parse."""
+    keep.append(values)
+    try:
+        with memoryview(values) as view:
+            return np.array(view, dtype=dtype)
+    except TypeError:  # no buffer protocol
+        return np.fromiter(values, dtype=dtype, count=len(values))
+
+
 def _copy_mesh(node: int, mesh, index: dict[int, int], keep: list) -> FbxMesh:
-    points = np.array(list(mesh.vertices), dtype=np.float64).reshape(-1, 3)
-    corners = np.array(list(mesh.vertex_indices), dtype=np.int64)
-    faces = np.array(list(mesh.faces), dtype=np.int64).reshape(-1, 2)
+    points = _array(mesh.vertices, np.float64, keep).reshape(-1, 3)
+    corners = _array(mesh.vertex_indices, np.int64, keep)
+    faces = _array(mesh.faces, np.int64, keep).reshape(-1, 2)
     clusters = []
     deformers = list(mesh.skin_deformers)
     keep.extend(deformers)
@@ -198,8 +210,8 @@ def _copy_mesh(node: int, mesh, index: dict[int, int], keep: list) -> FbxMesh:
             clusters.append(
                 FbxCluster(
                     index[bone.typed_id],
-                    np.array(list(cluster.vertices), dtype=np.int64),
-                    np.array(list(cluster.weights), dtype=np.float64),
+                    _array(cluster.vertices, np.int64, keep),
+                    _array(cluster.weights, np.float64, keep),
                     _matrix(cluster.geometry_to_bone),
                     _matrix(cluster.bind_to_world),
                     _matrix(cluster.geometry_to_world),
@@ -221,17 +233,17 @@ def _triangles(corners: np.ndarray, faces: np.ndarray, count: int) -> np.ndarray
     return triangles.reshape(-1, 3)
 
 
-def _decompose(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Translation, (x, y, z, w) rotation and scale of a (4, 4) TRS matrix (shear,
-    which FBX's scale inheritance can make, is dropped: the rotation is the nearest)."""
-    linear = matrix[:3, :3]
-    scale = np.linalg.norm(linear, axis=0)
-    if np.linalg.det(linear) < 0:
-        scale[0] = -scale[0]
+def _decompose(matrices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(J, 3) translations, (J, 4) (x, y, z, w) rotations and (J, 3) scales of (J, 4, 4)
+    TRS matrices, all at once (shear, which FBX's scale inheritance can make, is dropped:
+    the rotation is the nearest)."""
+    linear = matrices[:, :3, :3]
+    scale = np.linalg.norm(linear, axis=1)
+    scale[:, 0] *= np.where(np.linalg.det(linear) < 0, -1.0, 1.0)
     if not np.all(scale != 0):
         raise ValueError("a node has a zero scale")
-    u, _, vt = np.linalg.svd(linear / scale)
-    return matrix[:3, 3].copy(), matrix_to_quaternion((u @ vt)[None])[0], scale
+    u, _, vt = np.linalg.svd(linear / scale[:, None, :])
+    return matrices[:, :3, 3].copy(), matrix_to_quaternion(u @ vt), scale
 
 
 class _Builder:
@@ -299,13 +311,13 @@ class _Builder:
             w if p == -1 else np.linalg.solve(world[p], w)
             for w, p in zip(world, parents, strict=True)
         ]
-        trs = [_decompose(m) for m in local]
+        offsets, rotations, scales = _decompose(np.stack(local))
         return Skeleton(
-            np.array([t for t, _, _ in trs]),
+            offsets,
             parents,
             _unique(names),
-            rest_rotations=np.array([q for _, q, _ in trs]),
-            rest_scales=np.array([s for _, _, s in trs]),
+            rest_rotations=rotations,
+            rest_scales=scales,
             is_joint=is_joint,
         )
 
