@@ -33,6 +33,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+import formats_bench
 import gltf_bench
 import numpy as np
 import scipy.sparse
@@ -665,5 +666,6 @@ def rows(base: Path, config: BenchConfig) -> list[Row]:
     found += load_rows(base, config)
     found += gltf_load_rows(base, config)
     found += gltf_bench.rows(base, config)  # many parts, several sets, linearity
+    found += formats_bench.rows(base, config)  # FBX and USD against their libraries
     found += startup_rows(base, config)
     return found

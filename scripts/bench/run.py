@@ -11,7 +11,9 @@ Xvfb). It prints one GitHub markdown table, measured in one run on the same data
 (c) loading Model1 against ``trimesh.load`` of its .obj alone; glTF files against
     ``trimesh.load(path, process=False)``: a Blender-like .glb with three influence sets
     and a knight of 701 primitives; and linearity in the number of primitives
-    (``gltf_bench.py``);
+    (``gltf_bench.py``); FBX fixtures (a Model1-sized one of tests/data/fbx) against
+    ``ufbx.load_file`` alone, and Model1 written as a .usdc against pxr's reading of its
+    arrays alone (``formats_bench.py``);
 (d) start-up in a fresh process: what importing skeleton_core adds;
 (e) the app in a real window (needs a display), from ``app_bench.py --json`` in a
     subprocess; ``RIGSCOPE_BENCH_EXTRA=0`` leaves it out;

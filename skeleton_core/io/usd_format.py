@@ -117,19 +117,23 @@ def _columns(matrices) -> np.ndarray:
     return np.array(matrices, dtype=np.float64).reshape(-1, 4, 4).transpose(0, 2, 1)
 
 
-def _trs(path, matrix: np.ndarray, what: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Translation, (x, y, z, w) rotation and scale of a (4, 4) column-vector matrix
-    T R S; RigFormatError when it has shear or a zero scale."""
-    linear = matrix[:3, :3]
-    scale = np.linalg.norm(linear, axis=0)
-    if np.linalg.det(linear) < 0:
-        scale[0] = -scale[0]
-    if not np.all(np.abs(scale) > 0) or not np.all(np.isfinite(matrix)):
-        raise RigFormatError(path, None, f"{what} has a zero or non-finite scale")
-    rotation = linear / scale
-    if not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-6):
-        raise RigFormatError(path, None, f"{what} has shear: it is not a TRS")
-    return matrix[:3, 3].copy(), matrix_to_quaternion(rotation[None])[0], scale
+def _trs(path, matrices: np.ndarray, names: list[str]) -> tuple[np.ndarray, ...]:
+    """(J, 3) translations, (J, 4) (x, y, z, w) rotations and (J, 3) scales of (J, 4, 4)
+    column-vector matrices T R S, all at once; RigFormatError naming the first (of
+    ``names``) with shear or a zero or non-finite scale."""
+    linear = matrices[:, :3, :3]
+    scale = np.linalg.norm(linear, axis=1)
+    scale[:, 0] *= np.where(np.linalg.det(linear) < 0, -1.0, 1.0)
+    bad = ~(np.all(np.abs(scale) > 0, axis=1) & np.all(np.isfinite(matrices), axis=(1, 2)))
+    with np.errstate(divide="ignore", invalid="ignore"):  # the bad ones are refused below
+        rotation = linear / scale[:, None, :]
+        gram = rotation.transpose(0, 2, 1) @ rotation
+    sheared = ~np.all(np.isclose(gram, np.eye(3), atol=1e-6), axis=(1, 2))
+    if np.any(bad | sheared):
+        first = int(np.argmax(bad | sheared))
+        what = "has a zero or non-finite scale" if bad[first] else "has shear: it is not a TRS"
+        raise RigFormatError(path, None, f"{names[first]}'s transform {what}")
+    return matrices[:, :3, 3].copy(), matrix_to_quaternion(rotation), scale
 
 
 class _Nodes:
@@ -140,7 +144,8 @@ class _Nodes:
         self.path = path
         self.names: list[str] = []
         self.parents: list[int] = []
-        self.trs: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self.local: list[np.ndarray] = []  # (4, 4) each, checked by settle()
+        self.trs: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (J, 3), (J, 4), (J, 3)
         self.is_joint: list[bool] = []
         self.bind: list[np.ndarray] = []
         self.sources: list[tuple[str, str]] = []
@@ -158,13 +163,20 @@ class _Nodes:
         self.sources.append(source)
         self.names.append(name)
         self.parents.append(parent)
-        self.trs.append(_trs(self.path, local, f"{name}'s transform"))
+        self.local.append(local)
         self.is_joint.append(joint)
         self.bind.append(bind)
         return len(self.names) - 1
 
+    def settle(self) -> None:
+        """Decompose the nodes added since the last call (RigFormatError if one is no TRS)."""
+        done = sum(len(t) for t, _, _ in self.trs)
+        if done < len(self.local):
+            self.trs.append(_trs(self.path, np.stack(self.local[done:]), self.names[done:]))
+
     def skeleton(self) -> Skeleton:
-        translations, rotations, scales = (np.array(v) for v in zip(*self.trs, strict=True))
+        self.settle()
+        translations, rotations, scales = (np.concatenate(v) for v in zip(*self.trs, strict=True))
         try:
             return Skeleton(
                 translations,
@@ -271,6 +283,7 @@ class _UsdReader:
             parent = skel_node if parents[k] < 0 else first + parents[k]
             name = joint.rsplit("/", 1)[-1]
             nodes.add(name, parent, rest[k], world @ bind[k], (skel_path, joint))
+        nodes.settle()  # a joint that is no TRS is refused before its meshes are read
         return first, world
 
     def _read_mesh(

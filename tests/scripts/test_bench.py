@@ -27,6 +27,7 @@ common = bench_module("common")
 core_bench = bench_module("core_bench")
 app_bench = bench_module("app_bench")
 gltf_bench = bench_module("gltf_bench")
+formats_bench = bench_module("formats_bench")
 
 
 @pytest.fixture(scope="module")
@@ -86,6 +87,9 @@ def test_quick_run_prints_one_table_with_every_section(models_dir: Path) -> None
         assert "trimesh" in sections[section][1] and sections[section][2].endswith("s")
     linearity = sections["(c) load linearity"]
     assert "2,000 vs at 200" in linearity[1] and linearity[5] == "ours ≤ 1.5× baseline"
+    fbx, usd = sections["(c) load FBX chain.fbx"], sections["(c) load Model1.usdc"]
+    assert "ufbx.load_file" in fbx[1] and fbx[5] == "ours ≤ 1.5× ufbx" and fbx[4].endswith("×")
+    assert "Usd.Stage.Open" in usd[1] and usd[5] == "ours ≤ 1.5× pxr" and usd[4].endswith("×")
 
 
 def test_missing_data_is_reported_and_exits_nonzero(tmp_path: Path) -> None:
@@ -318,3 +322,21 @@ def test_the_linearity_row_compares_time_per_primitive(tmp_path: Path, monkeypat
     row = gltf_bench.linearity_row(tmp_path, common.BenchConfig.make(quick=True, torch=False))
     assert row.ours == pytest.approx(1.2e-3) and row.baseline == pytest.approx(1e-3)
     assert row.passed and "1.20×" in row.note and "2,000 vs at 200" in row.case
+
+
+# --- the FBX and USD rows' files (formats_bench) -------------------------------------
+
+
+def test_the_usd_file_is_model1_with_every_influence(tmp_path: Path, model1) -> None:
+    path = formats_bench.write_usd(tmp_path / "Model1.usdc", model1)
+    rig = load_rig(path)
+    assert rig.num_vertices == 13_336 and np.array_equal(rig.mesh.faces, model1.mesh.faces)
+    np.testing.assert_allclose(rig.rest_points, model1.rest_points, atol=1e-5)
+    ours = scipy.sparse.csr_array(rig.weights).toarray()[:, 1:]  # node 0: the Skeleton prim
+    np.testing.assert_allclose(ours, scipy.sparse.csr_array(model1.weights).toarray(), atol=1e-7)
+
+
+def test_the_model_sized_fbx_has_model1s_size() -> None:
+    rig = load_rig(formats_bench.FBX_DATA / "model_sized.fbx")
+    assert rig.num_vertices == 13_336 and int(np.sum(rig.skeleton.is_joint)) == 18
+    assert (formats_bench.FBX_DATA / "model_sized.fbx").stat().st_size < 1_500_000
