@@ -16,6 +16,7 @@ The authoring below is a copy of tests/usd_reference.py's, cut to what Model1 ne
 
 from __future__ import annotations
 
+import importlib.metadata
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -66,8 +67,8 @@ def ufbx_alone(path: Path) -> Callable[[], None]:
 def fbx_rows(config: BenchConfig) -> list[Row]:
     """(c): the FBX fixtures against ufbx alone (chain.fbx only with --quick)."""
     try:
-        import ufbx
-    except ImportError:
+        version = importlib.metadata.version("ufbx")  # the module has no __version__
+    except importlib.metadata.PackageNotFoundError:
         return [Row("(c) load FBX", "`load_rig` vs `ufbx.load_file`", None, "ufbx not installed")]
     found = []
     names = list(FBX_FILES)[:1] if config.quick else list(FBX_FILES)
@@ -75,7 +76,6 @@ def fbx_rows(config: BenchConfig) -> list[Row]:
         path = FBX_DATA / name
         fns = {"ours": lambda path=path: load_rig(path), "ufbx": ufbx_alone(path)}
         times = median_times(fns, config.rounds_load * 2, warmup=WARMUP)
-        version = getattr(ufbx, "__version__", "0.0.5")
         note = (
             f"tests/data/fbx/{name} ({FBX_FILES[name]}, {format_size(path.stat().st_size)}); "
             f"ufbx {version}; the file in the OS cache"
