@@ -414,7 +414,3 @@ class ViewerState:
 
     def set_reference_method(self, method: str) -> None:
         self.reference_method = method
-
-    def set_highlighted_vertices(self, vertices: np.ndarray) -> None:
-        """Highlight (K,) vertex indices of the skin shown (empty: none)."""
-        self.highlighted_vertices = vertices
