@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import os
 import subprocess
 import sys
@@ -15,18 +14,14 @@ import pytest
 import pyvista as pv
 from handmade_rigs import write_two_skin_gltf
 from PIL import Image
+from real_rigs import cached_rig
 
 from app.cli.main import main
 from app.model.state import ViewerState
 from app.render.scene import Scene
-from skeleton_core import Rig, load_rig, read_obj, write_pose
+from skeleton_core import Rig, read_obj, write_pose
 
 ENV_WINDOW = "VTK_DEFAULT_OPENGL_WINDOW"
-
-
-@functools.cache
-def _load(path: str) -> Rig:
-    return load_rig(path)
 
 
 @pytest.fixture(autouse=True)
@@ -96,7 +91,7 @@ def test_weights_screenshot_of_a_joint(capsys, model, shot):
 
     # Joint 13's heavily weighted skin is drawn in the map's top colours, its unweighted
     # skin in grey: check where the front-facing vertices land.
-    rig = _load(str(model))
+    rig = cached_rig(str(model))
     weights = np.asarray(rig.weights)[:, 13]
     where, normals = front_projection(rig, (320, 240))
     facing = normals[:, 2] > 0.8
@@ -144,7 +139,7 @@ def test_each_mode_draws_a_different_picture(capsys, model, tmp_path):
 def test_joint_by_name_or_index_is_the_same_picture(capsys, model, tmp_path):
     by_index, by_name, other = tmp_path / "i.png", tmp_path / "n.png", tmp_path / "o.png"
     args = ["--size", "160x120", "--mode", "weights"]
-    name = _load(str(model)).skeleton.names[16]
+    name = cached_rig(str(model)).skeleton.names[16]
     assert shoot(capsys, model, "--screenshot", by_index, *args, "--joint", "16")[0] == 0
     assert shoot(capsys, model, "--screenshot", by_name, *args, "--joint", name)[0] == 0
     assert shoot(capsys, model, "--screenshot", other, *args, "--joint", "13")[0] == 0
@@ -153,7 +148,7 @@ def test_joint_by_name_or_index_is_the_same_picture(capsys, model, tmp_path):
 
 
 def test_a_pose_file_poses_the_picture_and_the_export(capsys, model, tmp_path):
-    rig = _load(str(model))
+    rig = cached_rig(str(model))
     degrees = np.zeros((rig.num_joints, 3))
     degrees[13] = (0.0, 0.0, -70.0)
     degrees[6] = (45.0, 0.0, 0.0)
@@ -320,7 +315,7 @@ def model_mask(path: Path) -> np.ndarray:
 @pytest.mark.parametrize("mode", ["mesh", "weights"])
 def test_gltf_samples_in_batch_mode(capsys, gltf_dir, tmp_path, shot, name, mode):
     """Each sample, upright and fitted in front view; and kept for people in iso view."""
-    rig = _load(str(gltf_dir / f"{name}.gltf"))
+    rig = cached_rig(str(gltf_dir / f"{name}.gltf"))
     joint = 1 if name != "RiggedFigure" else rig.skeleton.names.index("arm_joint_L_2")
     common = ["--mode", mode, "--joint", joint, "--size", "280x320"]
     front = tmp_path / "front.png"

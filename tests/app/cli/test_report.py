@@ -4,7 +4,6 @@ and the skinning method of screenshots, exports and frame meshes."""
 
 from __future__ import annotations
 
-import functools
 import json
 import math
 from pathlib import Path
@@ -12,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
+from real_rigs import cached_rig
 
 from app.cli.main import main
 from app.render import offscreen
@@ -38,14 +38,9 @@ def restore_vtk_window_choice(monkeypatch):
     monkeypatch.delenv(ENV_WINDOW)
 
 
-@functools.cache
-def _load(path: str) -> Rig:
-    return load_rig(path)
-
-
 @pytest.fixture
 def model1(models_dir: Path) -> Rig:
-    return _load(str(models_dir / "Model1"))
+    return cached_rig(str(models_dir / "Model1"))
 
 
 def elbow_pose(rig: Rig, degrees: float = -110.0) -> np.ndarray:

@@ -2,25 +2,20 @@
 
 from __future__ import annotations
 
-import functools
 from pathlib import Path
 
 import numpy as np
 import pytest
 from handmade_rigs import carrier_rig
+from real_rigs import cached_rig
 
 from app.model.state import COLORMAPS, DisplayMode, ViewerState, to_degrees, to_radians
-from skeleton_core import Rig, load_rig
-
-
-@functools.cache
-def _load(path: str) -> Rig:
-    return load_rig(path)
+from skeleton_core import Rig
 
 
 @pytest.fixture
 def rig(models_dir: Path) -> Rig:
-    return _load(str(models_dir / "Model1"))
+    return cached_rig(str(models_dir / "Model1"))
 
 
 class Recorder:
@@ -57,7 +52,7 @@ def test_a_new_state_has_no_rig_and_shows_both():
 
 
 def test_set_rig_starts_in_bind_pose_with_the_roots_first_child_selected(model_base):
-    rig = _load(str(model_base))
+    rig = cached_rig(str(model_base))
     state = ViewerState()
     recorder = Recorder(state)
     state.set_rig(rig)
@@ -204,7 +199,7 @@ def test_degree_radian_conversions_round_trip():
 def test_a_second_rig_resets_pose_and_selection(state, models_dir):
     state.set_rotation(13, [0.3, 0.2, 0.1])
     state.select_joint(16)
-    other = _load(str(models_dir / "Model2"))
+    other = cached_rig(str(models_dir / "Model2"))
     state.set_rig(other)
     assert state.rig is other
     np.testing.assert_array_equal(state.pose, np.zeros((other.num_joints, 3)))
@@ -286,7 +281,7 @@ def test_bad_values_raise_and_emit_nothing(state, name, bad, error):
 
 def test_rig_and_pose_cannot_be_assigned(state, models_dir):
     rig, pose = state.rig, state.pose.copy()
-    other = _load(str(models_dir / "Model2"))
+    other = cached_rig(str(models_dir / "Model2"))
     recorder = Recorder(state)
     with pytest.raises(AttributeError):
         state.rig = other
@@ -310,7 +305,7 @@ def test_skinning_methods_default_to_lbs_and_survive_another_rig(state, models_d
     assert (state.skinning_method, state.reference_method) == ("lbs", "lbs")
     state.skinning_method = "cor"
     state.reference_method = "dqs"
-    state.set_rig(_load(str(models_dir / "Model2")))
+    state.set_rig(cached_rig(str(models_dir / "Model2")))
     assert (state.skinning_method, state.reference_method) == ("cor", "dqs")
 
 
@@ -380,7 +375,7 @@ def test_highlighted_vertices_are_sorted_unique_read_only_and_checked(state, rig
 def test_another_rig_clears_the_highlighted_vertices(state, models_dir):
     state.highlighted_vertices = [1, 2]
     recorder = Recorder(state)
-    state.set_rig(_load(str(models_dir / "Model2")))
+    state.set_rig(cached_rig(str(models_dir / "Model2")))
     assert len(state.highlighted_vertices) == 0
     assert recorder.names() == ["rig", "selected_joint", "highlighted_vertices"]
 

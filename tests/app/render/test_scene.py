@@ -3,7 +3,6 @@ and the formulas (FK positions, LBS, area-weighted normals, argmax weights)."""
 
 from __future__ import annotations
 
-import functools
 from pathlib import Path
 
 import exporter_fixtures
@@ -13,6 +12,7 @@ import numpy as np
 import pytest
 import pyvista as pv
 from handmade_rigs import carrier_rig
+from real_rigs import cached_rig
 from vtkmodules.util.numpy_support import vtk_to_numpy
 from vtkmodules.vtkRenderingCore import vtkGlyph3DMapper
 
@@ -23,19 +23,14 @@ from skeleton_core import Mesh, Rig, Skeleton, load_rig
 SIZE = (240, 180)
 
 
-@functools.cache
-def _load(path: str) -> Rig:
-    return load_rig(path)
-
-
 @pytest.fixture
 def rig(model_base: Path) -> Rig:
-    return _load(str(model_base))
+    return cached_rig(str(model_base))
 
 
 @pytest.fixture
 def model1(models_dir: Path) -> Rig:
-    return _load(str(models_dir / "Model1"))
+    return cached_rig(str(models_dir / "Model1"))
 
 
 @pytest.fixture

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import functools
 from pathlib import Path
 
 import numpy as np
 import pytest
 from exporter_fixtures import rigid_parts, threejs_skins
 from PySide6 import QtCore, QtGui, QtWidgets
+from real_rigs import cached_rig
 
 from app.model.state import ViewerState
 from app.widgets.joint_tree import BINDING_TIP, NOT_A_JOINT_TIP, RIGID_PART_TIP, JointTree
@@ -17,18 +17,13 @@ from skeleton_core import Rig, load_rig
 Qt = QtCore.Qt
 
 
-@functools.cache
-def _load(path: str) -> Rig:
-    return load_rig(path)
-
-
 @pytest.fixture
 def tree(qtbot, models_dir: Path) -> JointTree:
     state = ViewerState()
     tree = JointTree(state)
     qtbot.addWidget(tree)
     tree.resize(260, 520)
-    state.set_rig(_load(str(models_dir / "Model1")))
+    state.set_rig(cached_rig(str(models_dir / "Model1")))
     tree.show()
     qtbot.waitExposed(tree)
     return tree
@@ -52,7 +47,7 @@ def test_tree_mirrors_the_hierarchy(qtbot, model_base):
     state = ViewerState()
     tree = JointTree(state)
     qtbot.addWidget(tree)
-    rig = _load(str(model_base))
+    rig = cached_rig(str(model_base))
     state.set_rig(rig)
     skeleton = rig.skeleton
     items = all_items(tree)
@@ -122,7 +117,7 @@ def test_down_and_up_arrows_walk_the_rows(qtbot, tree):
 def test_a_new_rig_rebuilds_the_rows(tree, models_dir):
     state = tree.state
     state.select_joint(16)
-    other = _load(str(models_dir / "Model3"))
+    other = cached_rig(str(models_dir / "Model3"))
     state.set_rig(other)
     items = all_items(tree)
     assert len(items) == other.num_joints
@@ -300,7 +295,7 @@ def test_the_filter_holds_when_another_rig_opens_and_arrows_walk_the_shown_rows(
     tree.state.select_joint(tree.state.rig.skeleton.names.index("mixamorig:LeftHandIndex1"))
     qtbot.keyClick(tree, Qt.Key.Key_Down)
     assert tree.state.rig.skeleton.names[tree.state.selected_joint].endswith("LeftHandIndex2")
-    model1 = _load(str(models_dir / "Model1"))
+    model1 = cached_rig(str(models_dir / "Model1"))
     tree.state.set_rig(model1)
     assert tree.matching_joints() == [], "no joint of Model1 is named like an index finger"
     tree.filter_box.setText("joint 1")

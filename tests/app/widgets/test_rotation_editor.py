@@ -2,24 +2,19 @@
 
 from __future__ import annotations
 
-import functools
 from pathlib import Path
 
 import numpy as np
 import pytest
 from PySide6 import QtCore, QtWidgets
+from real_rigs import cached_rig
 
 from app.model.state import ViewerState
 from app.widgets.rotation_editor import RotationEditor
-from skeleton_core import Rig, load_rig
+from skeleton_core import Rig
 
 Qt = QtCore.Qt
 AXES = "XYZ"
-
-
-@functools.cache
-def _load(path: str) -> Rig:
-    return load_rig(path)
 
 
 class Editor:
@@ -61,7 +56,7 @@ class Editor:
 
 @pytest.fixture
 def editor(qtbot, models_dir: Path) -> Editor:
-    return Editor(qtbot, _load(str(models_dir / "Model1")))
+    return Editor(qtbot, cached_rig(str(models_dir / "Model1")))
 
 
 def test_three_wrapping_degree_boxes(editor):
@@ -80,7 +75,7 @@ def test_three_wrapping_degree_boxes(editor):
 def test_disabled_until_a_rig_is_loaded(qtbot, models_dir):
     empty = Editor(qtbot, None)
     assert not empty.widget.isEnabled()
-    empty.state.set_rig(_load(str(models_dir / "Model2")))
+    empty.state.set_rig(cached_rig(str(models_dir / "Model2")))
     assert empty.widget.isEnabled()
     np.testing.assert_array_equal(empty.shown(), [0.0, 0.0, 0.0])
 
