@@ -24,7 +24,7 @@ import reference as ref
 from conftest import PROJECT_ROOT
 
 from skeleton_core import Mesh, MeshPart, Pose, Rig, Skeleton, load_rig, write_glb
-from skeleton_core.io import files, read_gltf
+from skeleton_core.io import files, load_animations, read_gltf
 
 VALIDATOR_SCRIPT = PROJECT_ROOT / "scripts" / "validate_gltf.mjs"
 VALIDATOR_PREFIX = Path(sys.prefix)  # where `make test` installs it: .venv/node_modules
@@ -838,3 +838,57 @@ def test_a_whole_scene_exports_with_its_rigid_parts(tmp_path, gltf_dir, validate
     for joint, name in enumerate(rig.skeleton.names):
         back_angles[back.skeleton.joint_index(name)] = angles[joint]
     assert_close_skins(back.skin(back_angles), rig.skin(angles))
+
+
+# --- characters read from FBX and USD -------------------------------------------------
+
+
+def fbx_character(name: str):
+    from fbx_reference import DATA
+
+    rig = load_rig(DATA / f"{name}.fbx")
+    clips = load_animations(DATA / f"{name}.fbx", rig)
+    return rig, clips[0] if clips else None
+
+
+def usd_character(tmp_path: Path):
+    import usd_reference as usd
+
+    path = tmp_path / "chain.usda"
+    usd.author(path, usd.chain_spec(3, root_scale=0.01, animation=usd.animation(3)))
+    rig = load_rig(path)
+    (clip,) = load_animations(path, rig)
+    return rig, clip
+
+
+CHARACTERS = {
+    "chain.fbx": lambda tmp_path: fbx_character("chain"),
+    "mixamo.fbx": lambda tmp_path: fbx_character("mixamo"),
+    "prop.fbx": lambda tmp_path: fbx_character("prop"),
+    "chain.usda": usd_character,
+}
+
+
+@pytest.mark.parametrize("name", CHARACTERS)
+def test_fbx_and_usd_characters_validate_and_skin_like_the_rig(name, tmp_path, validate):
+    # What a user exports after opening an FBX or USD file: a pose, or a clip played.
+    rig, clip = CHARACTERS[name](tmp_path)
+    pose = trs_pose(rig, 4)
+    write_glb(tmp_path / "posed.glb", rig, pose)
+    assert_valid(validate(tmp_path / "posed.glb"))
+    if len(rig.mesh.parts) <= 1:  # one mesh node: skin it here by the spec's formula
+        assert_skins_like(read_back(tmp_path / "posed.glb"), rig.normalized(), pose)
+    back = read_gltf(tmp_path / "posed.glb")
+    assert_close_skins(back.skin(back.skeleton.rest_pose()), rig.normalized().skin(pose))
+    if clip is None:
+        return
+    # The window exports the pose shown at the playhead with the clip.
+    path = tmp_path / "clip.glb"
+    write_glb(path, rig, clip.sample((clip.start + clip.end) / 2), clip=clip)
+    assert_valid(validate(path))
+    back = read_gltf(path)
+    (back_clip,) = load_animations(path, back)
+    for time in np.linspace(clip.start, clip.end, 5):
+        assert_close_skins(
+            back.skin(back_clip.sample(time)), rig.normalized().skin(clip.sample(time))
+        )
