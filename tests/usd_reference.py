@@ -248,3 +248,105 @@ def animation(count: int, seed: int = 7) -> dict[float, np.ndarray]:
         float(time): Rotation.from_rotvec(rng.normal(scale=0.6, size=(count, 3))).as_quat()
         for time in (1, 2, 3)
     }
+
+
+# --- what Blender's USD export writes ---
+
+
+def author_blender_layout(path) -> None:
+    """A stage laid out as Blender 5.0's ``wm.usd_export`` writes an animated character
+    (seen in its export of RobotExpressive): a time code range; the SkelRoot's xformOps
+    (a 100 scale, a turn, a move) as time samples only, no default value; the chain
+    skinned under it and animated; a bone-parented prop as a plain Mesh under an Xform
+    whose ops are time-sampled; a second Skeleton of one joint (Blender gives one to a
+    mesh with shape keys) with an animation of its own; a static mesh outside the
+    SkelRoot and an invisible one, which is not shown."""
+    author(path, chain_spec(animation=animation(3)))
+    stage = Usd.Stage.Open(str(path))
+    stage.SetStartTimeCode(1)
+    stage.SetEndTimeCode(3)
+    root = UsdGeom.Xformable(stage.GetPrimAtPath("/Root"))
+    move, turn, scale = root.AddTranslateOp(), root.AddRotateXYZOp(), root.AddScaleOp()
+    for time in (1.0, 2.0, 3.0):
+        move.Set(Gf.Vec3d(0.1 * time, 0.0, -0.2), time)
+        turn.Set(Gf.Vec3f(90.0, 10.0 * time, 0.0), time)
+        scale.Set(Gf.Vec3f(100.0, 100.0, 100.0 + time), time)
+    holder = UsdGeom.Xform.Define(stage, "/Root/Prop_1")
+    hold_move, hold_turn = holder.AddTranslateOp(), holder.AddRotateXYZOp()
+    for time in (1.0, 2.5, 3.0):
+        hold_move.Set(Gf.Vec3d(0.5, 4.0 + time, 0.0), time)
+        hold_turn.Set(Gf.Vec3f(0.0, 0.0, 30.0 * time), time)
+    cube(stage, "/Root/Prop_1/Mesh", 0.2)
+    UsdGeom.Xform.Define(stage, "/Root/Head")
+    lone = cube(stage, "/Root/Head/Mesh", 0.3)
+    skel = UsdSkel.Skeleton.Define(stage, "/Root/Head/Skel")
+    skel.CreateJointsAttr(["joint1"])
+    skel.CreateRestTransformsAttr(row_matrices(translation(0, 5, 0)[None]))
+    skel.CreateBindTransformsAttr(row_matrices(translation(0, 5, 0)[None]))
+    binding = UsdSkel.BindingAPI.Apply(lone.GetPrim())
+    binding.CreateSkeletonRel().SetTargets([skel.GetPath()])
+    binding.CreateJointIndicesPrimvar(True, 1).Set(Vt.IntArray([0]))
+    binding.CreateJointWeightsPrimvar(True, 1).Set(Vt.FloatArray([1.0]))
+    head = UsdSkel.Animation.Define(stage, "/Root/Head/Skel/Anim")
+    head.CreateJointsAttr(["joint1"])
+    head.CreateTranslationsAttr().Set(Vt.Vec3fArray([Gf.Vec3f(0, 5, 0)]))
+    head.CreateScalesAttr().Set(Vt.Vec3hArray([Gf.Vec3h(1, 1, 1)]))
+    spin = head.CreateRotationsAttr()
+    for time in (1.0, 3.0):
+        spin.Set(
+            Vt.QuatfArray([Gf.Quatf(float(np.cos(time / 4)), 0, float(np.sin(time / 4)), 0)]), time
+        )
+    UsdSkel.BindingAPI.Apply(skel.GetPrim()).CreateAnimationSourceRel().SetTargets([head.GetPath()])
+    floor = cube(stage, "/Floor", 3.0)
+    floor.AddTranslateOp().Set(Gf.Vec3d(0.0, -1.0, 0.0))
+    UsdGeom.Imageable(cube(stage, "/Hidden", 1.0)).MakeInvisible()
+    stage.GetRootLayer().Save()
+
+
+def cube(stage, path: str, size: float) -> UsdGeom.Mesh:
+    """A cube of edge ``size`` about the prim's origin, as six quads."""
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * size / 2
+    quads = [0, 1, 3, 2, 4, 6, 7, 5, 0, 4, 5, 1, 2, 3, 7, 6, 0, 2, 6, 4, 1, 5, 7, 3]
+    mesh = UsdGeom.Mesh.Define(stage, path)
+    mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(corners.astype(np.float32)))
+    mesh.CreateFaceVertexCountsAttr([4] * 6)
+    mesh.CreateFaceVertexIndicesAttr(quads)
+    return mesh
+
+
+def baked_points_by_mesh(path, tmp_path, time) -> dict[str, np.ndarray]:
+    """BakeSkinning on a copy of ``path``: each mesh prim's points at ``time`` in the
+    world, (n, 3), by prim path (rigid meshes are placed by their own transforms)."""
+    copy = tmp_path / f"baked_{path.name}"
+    shutil.copy(path, copy)
+    stage = Usd.Stage.Open(str(copy))
+    assert UsdSkel.BakeSkinning(stage.Traverse())
+    out = {}
+    for prim in stage.Traverse():
+        if prim.IsA(UsdGeom.Mesh):
+            points = np.array(UsdGeom.Mesh(prim).GetPointsAttr().Get(time), dtype=np.float64)
+            to_world = np.array(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(time))
+            out[str(prim.GetPath())] = points @ to_world[:3, :3] + to_world[3, :3]
+    return out
+
+
+def pxr_skinned_points(path, mesh_path: str, skel_path: str, time) -> np.ndarray:
+    """A skinned mesh's world points at any ``time`` by UsdSkel's formula from pxr's own
+    transforms: X_skel(t) sum_j w_j S_j(t) inv(B_j) G p (``ComputeSkinningTransforms``
+    gives S_j inv(B_j)), for times BakeSkinning does not bake (it bakes time codes)."""
+    stage = Usd.Stage.Open(str(path))
+    skeleton = UsdSkel.Skeleton(stage.GetPrimAtPath(skel_path))
+    query = UsdSkel.Cache().GetSkelQuery(skeleton)
+    skinning = np.array(query.ComputeSkinningTransforms(time)).transpose(0, 2, 1)
+    to_world = np.array(UsdGeom.Xformable(skeleton).ComputeLocalToWorldTransform(time)).T
+    mesh = stage.GetPrimAtPath(mesh_path)
+    binding = UsdSkel.BindingAPI(mesh)
+    points = np.array(UsdGeom.Mesh(mesh).GetPointsAttr().Get(), dtype=np.float64)
+    geom_bind = np.array(binding.GetGeomBindTransformAttr().Get() or Gf.Matrix4d(1)).T
+    homogeneous = np.c_[points, np.ones(len(points))] @ geom_bind.T
+    size = binding.GetJointIndicesPrimvar().GetElementSize()
+    indices = np.array(binding.GetJointIndicesPrimvar().Get()).reshape(-1, size)
+    weights = np.array(binding.GetJointWeightsPrimvar().Get(), dtype=np.float64).reshape(-1, size)
+    indices, weights = (np.broadcast_to(a, (len(points), size)) for a in (indices, weights))
+    blended = np.einsum("nk,nkij,nj->ni", weights, skinning[indices], homogeneous)
+    return (blended @ to_world.T)[:, :3]

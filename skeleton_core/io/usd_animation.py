@@ -1,11 +1,17 @@
-"""A USD rig's SkelAnimations as Clips: one Clip per SkelAnimation prim bound to a
-Skeleton of the rig (``skel:animationSource``), named after the prim.
+"""A USD stage's animation as a Clip of its rig: the SkelAnimations bound to its
+Skeletons (``skel:animationSource``) and the time samples of its prims' transforms,
+all on the stage's one timeline, so one Clip named after the first SkelAnimation
+(else the file). Blender, for one, writes a bone-parented prop's motion as time
+samples of its xformOps, and a mesh with shape keys gets a Skeleton of its own.
 
 Each joint the animation names gets translation, rotation and scale tracks keyed at
 the animation's time samples (``UsdSkelAnimQuery.GetJointTransformTimeSamples``), in
 seconds (time codes / ``timeCodesPerSecond``). USD interpolates translations and
 scales linearly and rotations by slerp between samples, as a LINEAR Clip does; a stage
 whose interpolation is "held" gives STEP tracks. Joints it does not name stay at rest.
+A Skeleton or rigid mesh node whose prim (or an ancestor) has time-sampled xformOps
+gets tracks of its local-to-world transform at those samples, decomposed (USD
+interpolates the ops themselves: the same at the samples, close between them).
 Blend shape weights (``blendShapeWeights``, by the animation's ``blendShapes`` names)
 become morph tracks of the rig's meshes that name those shapes; a shape the animation
 does not name keeps weight 0.
@@ -21,7 +27,7 @@ import numpy as np
 from ..animation.clip import Clip, MorphTrack, Track
 from ..errors import RigFormatError
 from ..model.rig import Rig
-from .usd_format import USD_SUFFIXES, _import_pxr, _open_stage
+from .usd_format import USD_SUFFIXES, _columns, _import_pxr, _open_stage, _trs
 
 
 def read_usd_animations(path: str | os.PathLike, rig: Rig) -> list[Clip]:
@@ -37,6 +43,7 @@ def read_usd_animations(path: str | os.PathLike, rig: Rig) -> list[Clip]:
     held = stage.GetInterpolationType() == pxr.Usd.InterpolationTypeHeld
     interpolation = "STEP" if held else "LINEAR"
     cache, by_animation, animations = pxr.UsdSkel.Cache(), {}, {}
+    xform_tracks = list(_xform_tracks(pxr, path, stage, rig, seconds, interpolation))
     for skel_path in dict.fromkeys(skel for skel, joint in sources if joint):
         skeleton = pxr.UsdSkel.Skeleton(stage.GetPrimAtPath(skel_path))
         if not skeleton:
@@ -55,12 +62,51 @@ def read_usd_animations(path: str | os.PathLike, rig: Rig) -> list[Clip]:
     morphs: dict[str, list[MorphTrack]] = {}
     for animation, track in _morph_tracks(pxr, stage, rig, animations, seconds, interpolation):
         morphs.setdefault(str(animation.GetPrim().GetPath()), []).append(track)
+    tracks = [track for found in by_animation.values() for track in found] + xform_tracks
+    morph_tracks = [track for found in morphs.values() for track in found]
+    if not tracks and not morph_tracks:
+        return []
+    named = [name for name, found in by_animation.items() if found] or list(by_animation)
     skeleton = rig.skeleton
     rest = (skeleton.offsets, skeleton.rest_rotations, skeleton.rest_scales)
-    return [
-        Clip(Path(name).name, rest, tracks, morphs.get(name, []))
-        for name, tracks in by_animation.items()
-    ]
+    return [Clip(Path(named[0] if named else path).stem, rest, tracks, morph_tracks)]
+
+
+def _xform_tracks(pxr, path, stage, rig: Rig, seconds: float, interpolation: str):
+    """Tracks of each node read from a prim (a Skeleton's, a rigid mesh's) whose world
+    transform has time samples: its local-to-world transform, decomposed, at them."""
+    parents = rig.skeleton.parents
+    for node, (prim_path, joint) in enumerate(rig.source_joints):
+        prim = stage.GetPrimAtPath(prim_path) if prim_path and not joint else None
+        if not prim or (parents[node] >= 0 and rig.source_joints[parents[node]][0]):
+            continue  # not a prim's node, or one below another (not read so)
+        codes = _world_time_samples(pxr, prim)
+        if not codes:
+            continue
+        xform = pxr.UsdGeom.Xformable(prim)
+        worlds = np.stack(
+            [_columns(xform.ComputeLocalToWorldTransform(pxr.Usd.TimeCode(c)))[0] for c in codes]
+        )
+        translations, rotations, scales = _trs(path, worlds, [prim_path] * len(codes))
+        # One hemisphere, so that each slerp takes the short way.
+        turns = np.where(np.sum(rotations[1:] * rotations[:-1], axis=1) < 0, -1.0, 1.0)
+        rotations[1:] *= np.cumprod(turns)[:, None]
+        times = np.array(codes, dtype=np.float64) / seconds
+        for key, values in zip(
+            ("translation", "rotation", "scale"), (translations, rotations, scales), strict=True
+        ):
+            yield Track(node, key, interpolation, times, values)
+
+
+def _world_time_samples(pxr, prim) -> list[float]:
+    """The time codes at which any xformOp of ``prim`` or of an ancestor is sampled."""
+    codes: set[float] = set()
+    while prim and not prim.IsPseudoRoot():
+        xform = pxr.UsdGeom.Xformable(prim)
+        if xform:
+            codes.update(xform.GetTimeSamples())
+        prim = prim.GetParent()
+    return sorted(codes)
 
 
 def _morph_tracks(pxr, stage, rig: Rig, animations: dict, seconds: float, interpolation: str):

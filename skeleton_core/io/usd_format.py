@@ -4,8 +4,13 @@
   with the meshes it skins; ``skin=K`` reads only the K-th skeleton's meshes. Several
   meshes merge into one Mesh whose ``parts`` are named by their prim paths.
 - The Rig's skeleton: one node per Skeleton prim (not a joint) carrying the prim's
-  local-to-world transform at the default time, its joints below it (the roots of
-  the joint paths as its children), and a node "stage" above several skeletons.
+  local-to-world transform, its joints below it (the roots of the joint paths as its
+  children), and a node "stage" above several top nodes.
+- Every other visible Mesh of the stage (not skinned, e.g. Blender's bone-parented
+  props) is a rigid part on a node of its own carrying its local-to-world transform.
+- Transforms are read at the stage's start time code when it authors one (usdview
+  opens there; Blender writes animated prims' xformOps as time samples only, whose
+  value at the default time is the identity), else at the default time.
 - UsdSkel skins in skeleton space, then the Skeleton prim's transform places the
   points (the mesh's own transform is ignored, as BakeSkinning's result shows):
 
@@ -28,8 +33,8 @@
   ``skel:blendShapes`` order, default weights 0: UsdSkel's weights come only from an
   animation), their offsets moved by X_skel G's linear part; a shape with inbetweens
   is left out (zero offsets), normal offsets are not read.
-- Not read: ``skinningMethod = dualQuaternion`` (skinned linearly), animated Skeleton prim
-  transforms, skinned prims that are not meshes.
+- Not read: ``skinningMethod = dualQuaternion`` (skinned linearly), skinned prims that are
+  not meshes. Animated prim transforms are ``usd_animation``'s.
 
 ``pxr`` (the usd-core package) is imported when a file is read, not before.
 """
@@ -65,6 +70,13 @@ def read_usd(path: str | os.PathLike, skin: int | None = None) -> Rig:
     pxr = _import_pxr(path)
     stage = _open_stage(pxr, path)
     return _UsdReader(pxr, path, stage).rig(skin)
+
+
+def reading_time(pxr, stage):
+    """The time code the rig is read at: the stage's start when it authors a range."""
+    if stage.HasAuthoredTimeCodeRange():
+        return pxr.Usd.TimeCode(stage.GetStartTimeCode())
+    return pxr.Usd.TimeCode.Default()
 
 
 def _import_pxr(path: str | os.PathLike):
@@ -128,7 +140,8 @@ def _trs(path, matrices: np.ndarray, names: list[str]) -> tuple[np.ndarray, ...]
     with np.errstate(divide="ignore", invalid="ignore"):  # the bad ones are refused below
         rotation = linear / scale[:, None, :]
         gram = rotation.transpose(0, 2, 1) @ rotation
-    sheared = ~np.all(np.isclose(gram, np.eye(3), atol=1e-6), axis=(1, 2))
+    # Blender composes rest transforms in float32: their axes are off square by ~1e-5.
+    sheared = ~np.all(np.isclose(gram, np.eye(3), atol=1e-4), axis=(1, 2))
     if np.any(bad | sheared):
         first = int(np.argmax(bad | sheared))
         what = "has a zero or non-finite scale" if bad[first] else "has shear: it is not a TRS"
@@ -195,10 +208,25 @@ class _UsdReader:
 
     def __init__(self, pxr, path, stage) -> None:
         self.pxr, self.path, self.stage = pxr, path, stage
-        self.default = pxr.Usd.TimeCode.Default()
+        self.default = reading_time(pxr, stage)
 
     def error(self, message: str) -> RigFormatError:
         return RigFormatError(self.path, None, message)
+
+    def rigid_meshes(self, skinned: set[str]) -> list:
+        """Every visible, non-guide Mesh prim of the stage not in ``skinned`` (paths)."""
+        UsdGeom = self.pxr.UsdGeom
+        found = []
+        for prim in self.stage.Traverse(self.pxr.Usd.TraverseInstanceProxies()):
+            if not prim.IsA(UsdGeom.Mesh) or str(prim.GetPath()) in skinned:
+                continue
+            imageable = UsdGeom.Imageable(prim)
+            if imageable.ComputeVisibility(self.default) == UsdGeom.Tokens.invisible:
+                continue
+            if imageable.ComputePurpose() == UsdGeom.Tokens.guide:
+                continue
+            found.append(prim)
+        return found
 
     def bindings(self) -> list[tuple[object, list]]:
         """(skeleton query, skinning queries of its meshes) for each bound skeleton."""
@@ -233,9 +261,13 @@ class _UsdReader:
             if not 0 <= skin < len(bindings):
                 raise self.error(f"there is no skeleton {skin}: the file has {len(bindings)}")
             bindings = [bindings[skin]]
+        rigid = []
+        if skin is None:
+            skinned = {str(t.GetPrim().GetPath()) for _, meshes in bindings for t in meshes}
+            rigid = self.rigid_meshes(skinned)
         nodes = _Nodes(self.path)
         above = -1
-        if len(bindings) > 1:  # one root above the skeletons
+        if len(bindings) + len(rigid) > 1:  # one root above the top nodes
             above = nodes.add("stage", -1, np.eye(4), np.eye(4))
         parts = []
         for query, meshes in bindings:
@@ -243,6 +275,7 @@ class _UsdReader:
             order = {str(name): k for k, name in enumerate(query.GetJointOrder())}
             for target in meshes:
                 parts.append(self._read_mesh(target, order, first, skel_world))
+        parts += [self._read_rigid_mesh(nodes, prim, above) for prim in rigid]
         skeleton = nodes.skeleton()
         ibms = np.linalg.inv(np.array(nodes.bind))
         ibms[:, 3] = [0.0, 0.0, 0.0, 1.0]
@@ -261,8 +294,7 @@ class _UsdReader:
     def _add_skeleton(self, nodes: _Nodes, query, above: int) -> tuple[int, np.ndarray]:
         """The Skeleton prim's node and its joints; (index of its first joint, X_skel)."""
         prim = query.GetPrim()
-        xform = self.pxr.UsdGeom.Xformable(prim)
-        world = _columns(xform.ComputeLocalToWorldTransform(self.default))[0]
+        world = self.world(prim)
         # Its local transform is its world one: the node "stage" above is the identity.
         skel_path = str(prim.GetPath())
         skel_node = nodes.add(prim.GetName(), above, world, world, (skel_path, ""))
@@ -323,6 +355,24 @@ class _UsdReader:
             deltas = (deltas @ placed[:3, :3].T).astype(np.float32)
         points = points @ placed[:3, :3].T + placed[:3, 3]
         return _Part(name, points, faces, columns[indices] + first, weights, deltas)
+
+    def _read_rigid_mesh(self, nodes: _Nodes, prim, above: int) -> _Part:
+        """A mesh no skeleton skins: its points in the world on a node of its own."""
+        name = str(prim.GetPath())
+        world = self.world(prim)
+        node = nodes.add(prim.GetName(), above, world, world, (name, ""))
+        nodes.settle()  # a node that is no TRS is refused by its name
+        mesh = self.pxr.UsdGeom.Mesh(prim)
+        points = np.array(mesh.GetPointsAttr().Get(self.default) or [], dtype=np.float64)
+        points = points.reshape(-1, 3) @ world[:3, :3].T + world[:3, 3]
+        faces = self._faces(mesh, name, len(points))
+        columns = np.full((len(points), 1), node, dtype=np.int64)
+        return _Part(name, points, faces, columns, np.ones((len(points), 1)), None)
+
+    def world(self, prim) -> np.ndarray:
+        """(4, 4) column-vector local-to-world transform of ``prim`` at the reading time."""
+        xform = self.pxr.UsdGeom.Xformable(prim)
+        return _columns(xform.ComputeLocalToWorldTransform(self.default))[0]
 
     def _faces(self, mesh, name: str, count: int) -> np.ndarray:
         """(T, 3) triangle fans of the mesh's polygons."""

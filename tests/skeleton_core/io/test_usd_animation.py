@@ -12,8 +12,11 @@ from usd_reference import (
     TOLERANCE,
     animation,
     author,
+    author_blender_layout,
+    baked_points_by_mesh,
     baked_world_points,
     chain_spec,
+    pxr_skinned_points,
 )
 
 from skeleton_core import RigFormatError, load_rig
@@ -122,3 +125,49 @@ def test_a_rig_not_read_from_usd_is_refused(tmp_path, models_dir):
     author(path, chain_spec())
     with pytest.raises(RigFormatError, match=r"still\.usda: the rig was not read from a USD"):
         read_usd_animations(path, load_rig(models_dir / "Model1"))
+
+
+# --- Blender's layout: animated prims, props, several skeletons on one timeline ---
+
+
+def test_blenders_layout_skins_and_moves_as_pxr_at_every_sample(tmp_path):
+    path = tmp_path / "blender.usda"
+    author_blender_layout(path)
+    rig = read_usd(path)
+    names = [part.name for part in rig.mesh.parts]
+    assert sorted(names) == ["/Floor", "/Root/Head/Mesh", "/Root/Prop_1/Mesh", "/Root/Tube"]
+    (clip,) = read_usd_animations(path, rig)  # one timeline, one clip
+    assert clip.name == "Anim"
+    # The rig is read at the start time code (the SkelRoot's xformOps have no default
+    # value): at rest, the rigid meshes are where pxr puts them then, and the skins at
+    # bind (the chain's rest) under their Skeleton prim's transform then.
+    start = Usd.TimeCode(1.0)
+    expected_rest = baked_points_by_mesh(path, tmp_path, start)
+    stage = Usd.Stage.Open(str(path))
+    for mesh, skel in (("/Root/Tube", "/Root/Skel"), ("/Root/Head/Mesh", "/Root/Head/Skel")):
+        points = np.array(UsdGeom.Mesh(stage.GetPrimAtPath(mesh)).GetPointsAttr().Get())
+        xform = UsdGeom.Xformable(stage.GetPrimAtPath(skel))
+        to_world = np.array(xform.ComputeLocalToWorldTransform(start))
+        expected_rest[mesh] = points @ to_world[:3, :3] + to_world[3, :3]
+    rest = rig.skin(rig.skeleton.rest_pose()).astype(np.float64)
+    assert_parts_match(rig, rest, expected_rest, "rest")
+    # Then every time sample of any prim, and one between (2.5 is the prop's sample).
+    for code in (1.0, 2.0, 2.5, 3.0):
+        expected = baked_points_by_mesh(path, tmp_path, Usd.TimeCode(code))
+        if code == 2.5:  # not a time code, which BakeSkinning bakes: UsdSkel's formula
+            for mesh, skel in (
+                ("/Root/Tube", "/Root/Skel"),
+                ("/Root/Head/Mesh", "/Root/Head/Skel"),
+            ):
+                expected[mesh] = pxr_skinned_points(path, mesh, skel, Usd.TimeCode(code))
+        ours = rig.skin(clip.sample(code * SECONDS_PER_CODE)).astype(np.float64)
+        assert_parts_match(rig, ours, expected, code)
+
+
+def assert_parts_match(rig, ours: np.ndarray, expected: dict[str, np.ndarray], label) -> None:
+    every = np.concatenate([expected[part.name] for part in rig.mesh.parts])
+    diagonal = np.linalg.norm(np.ptp(every, axis=0))
+    for part in rig.mesh.parts:
+        got = ours[part.vertex_start : part.vertex_stop]
+        error = np.max(np.linalg.norm(got - expected[part.name], axis=1)) / diagonal
+        assert error <= TOLERANCE, (part.name, error, label)

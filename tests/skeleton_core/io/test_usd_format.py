@@ -255,6 +255,17 @@ def test_skeleton_transforms_that_do_not_fit_are_refused_by_name(tmp_path):
         read_usd(path)
 
 
+def test_rest_transforms_composed_in_float32_are_read_and_skin_as_bake_skinning(tmp_path):
+    # Blender's USD export: a rotation whose axes are off square by float32 rounding
+    # (~1e-5 after a chain of products), as in its RobotExpressive. Pixar skins the matrices.
+    spec = chain_spec()
+    rest = spec.rest.copy()
+    angle = 0.3
+    turn = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    rest[1, :2, :2] = turn + np.array([[8e-6, 0.0], [-3e-6, 6e-6]])
+    assert_matches_bake(replace(spec, rest=rest, bind=skel_space(rest)), tmp_path)
+
+
 def test_a_missing_file_is_named(tmp_path):
     with pytest.raises(RigFormatError, match=r"absent\.usd: cannot read file \(no such file\)"):
         load_rig(tmp_path / "absent.usd")
