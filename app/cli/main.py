@@ -107,8 +107,9 @@ def _add_view_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--up",
         choices=UP_AXES,
-        help="the world axis the views take as up (default y, as glTF defines; z turns a "
-        "file that breaks the rule; the window remembers it for the file)",
+        help="the world axis the views take as up (default: the file's own, as a USD stage "
+        "says, else y as glTF defines; z turns a file that breaks the rule; the window "
+        "remembers it for the file)",
     )
     parser.add_argument(
         "--transparent",
@@ -247,8 +248,7 @@ def load_state(args: argparse.Namespace):
             raise UsageError(f"--joint: {error.args[0]}") from None
     if args.mode:
         state.set_display_mode(DisplayMode(args.mode))
-    if getattr(args, "up", None):
-        state.set_up_axis(args.up)
+    state.set_up_axis(getattr(args, "up", None) or rig.up_axis or "y")  # the window's default
     return state
 
 

@@ -10,8 +10,7 @@
   the rig's rest (``fbx_format``: a top node's local is its world, ufbx's root being an
   identity). Nodes the stack does not animate, and "scene", stay at rest.
 - Times are seconds from the stack's start.
-- As in ``fbx_format``, every ufbx wrapper is kept until the scene is freed and none
-  leaves the reader; the bakes are freed first.
+- As in ``fbx_format``, ufbx runs in a child process (``fbx_process``).
 """
 
 from __future__ import annotations
@@ -24,7 +23,8 @@ import numpy as np
 from ..animation.clip import Clip, Track
 from ..errors import RigFormatError
 from ..model.rig import Rig
-from .fbx_format import FBX_SUFFIXES, read_scene
+from .fbx_format import FBX_SUFFIXES
+from .fbx_process import read_scene
 from .files import UnreadableFile
 
 # ufbx's key paths and their track path and width.
@@ -48,7 +48,7 @@ def load_fbx_animations(path: str | os.PathLike, rig: Rig) -> list[Clip]:
     if nodes is None or len(nodes) != rig.num_joints:
         raise RigFormatError(path, None, "the rig was not read from an FBX file")
     joint_of_node = {node: joint for joint, node in enumerate(nodes) if node >= 0}
-    names, stacks = read_scene(path, lambda scene, keep: _copy_stacks(scene, keep, joint_of_node))
+    names, stacks = read_scene(path, _copy_stacks, joint_of_node)
     for node, joint in joint_of_node.items():
         if node >= len(names) or not rig.skeleton.names[joint].startswith(names[node]):
             raise RigFormatError(path, None, "the rig was not read from this FBX file")
@@ -98,10 +98,8 @@ def _copy_stacks(scene, keep: list, joint_of_node: dict[int, int]) -> tuple[list
             step_handling=ufbx.BakeStepHandling.CUSTOM_DURATION,
             step_custom_duration=STEP_SECONDS,
         )
-        try:
-            out.append((stack.name, stack.time_begin, _copy_bake(bake, keep, index, joint_of_node)))
-        finally:
-            bake.free()
+        keep.append(bake)  # not freed: the child process ends instead (fbx_process)
+        out.append((stack.name, stack.time_begin, _copy_bake(bake, keep, index, joint_of_node)))
     return names, out
 
 

@@ -14,19 +14,16 @@
   ``IBM_j = geometry_to_bone_j inv(G)``. A rigid mesh is ``W_node geometry_to_node v``.
 - ``rig.source_nodes`` holds each skeleton node's index in ufbx's ``scene.nodes``
   (-1: "scene"), by which ``fbx_animation`` finds the nodes its stacks move.
-- ufbx's Python objects may not outlive their scene, nor be dropped while a parent
-  wrapper is asked for again (0.0.5 reuses freed ones): every value is copied into
-  numpy while the scene is open, every wrapper touched is kept until it closes, and
-  none leaves ``_extract``.
+- ufbx runs in a child process (``fbx_process``: its 0.0.5 bindings corrupt the heap
+  when a scene is freed); the child copies every value into numpy, keeping every
+  wrapper it touches alive, and the values come back as arrays.
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TypeVar
 
 import numpy as np
 
@@ -35,11 +32,11 @@ from ..model.mesh import Mesh, MeshPart
 from ..model.rig import Rig
 from ..model.skeleton import Skeleton
 from ..model.transforms import matrix_to_quaternion
+from .fbx_process import read_scene
 from .files import UnreadableFile
 from .gltf_scene import _unique
 
 FBX_SUFFIXES = (".fbx",)
-T = TypeVar("T")
 
 
 @dataclass
@@ -125,26 +122,6 @@ def _matrix(m) -> np.ndarray:
 def _extract(path: Path) -> FbxScene:
     """The file's nodes, meshes and bind pose, copied out of ufbx."""
     return read_scene(path, _copy_scene)
-
-
-def read_scene(path: Path, copy: Callable[[Any, list], T]) -> T:
-    """``copy(scene, keep)`` of the ufbx scene of ``path``: ``copy`` returns plain
-    (numpy) values and appends every wrapper it touches to ``keep``; the scene is freed
-    before returning, with every wrapper taken from it. Raises RigFormatError."""
-    import ufbx  # lazily: only FBX files need the native loader
-
-    try:
-        scene = ufbx.load_file(os.fspath(path))
-    except ufbx.UfbxError as error:
-        raise RigFormatError(path, None, f"not a readable FBX file ({error})") from None
-    keep: list = []  # every wrapper, alive until the scene is freed (see the notes)
-    try:
-        return copy(scene, keep)
-    except (ufbx.UfbxError, ufbx.UseAfterFreeError, ValueError, IndexError) as error:
-        raise RigFormatError(path, None, f"not a readable FBX file ({error})") from None
-    finally:
-        scene.free()
-        keep.clear()
 
 
 def _copy_scene(scene, keep: list) -> FbxScene:

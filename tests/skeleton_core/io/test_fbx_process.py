@@ -1,0 +1,79 @@
+"""fbx_process: ufbx runs in a child process, whose values come back as arrays, and
+whose crash, hang or refusal is a RigFormatError naming the file."""
+
+from __future__ import annotations
+
+import os
+import stat
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fbx_reference import DATA
+
+from skeleton_core import RigFormatError, load_rig
+from skeleton_core.io import fbx_format, fbx_process
+
+ROOT = Path(__file__).parents[3]
+
+
+def test_loading_every_fixture_and_its_clips_survives_a_poisoned_heap():
+    # glibc fills freed memory with 0xA5 (MALLOC_PERTURB_), so a read of freed memory
+    # crashes at once; ufbx in this process crashed so, on every fixture (exit 139).
+    script = (
+        "import sys\n"
+        "from skeleton_core import load_rig\n"
+        "from skeleton_core.io import load_animations\n"
+        "for _ in range(2):\n"
+        "    for path in sys.argv[1:]:\n"
+        "        rig = load_rig(path)\n"
+        "        print(rig.num_vertices, len(load_animations(path, rig)))\n"
+    )
+    paths = sorted(str(p) for p in DATA.glob("*.fbx"))
+    env = {**os.environ, "PYTHONMALLOC": "malloc", "MALLOC_PERTURB_": "165"}
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])
+    done = subprocess.run(
+        [sys.executable, "-c", script, *paths], capture_output=True, text=True, env=env, timeout=600
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    expected = [f"{load_rig(p).num_vertices} " for p in paths] * 2
+    lines = done.stdout.splitlines()
+    assert [line.split(" ")[0] + " " for line in lines] == expected
+
+
+def test_a_crash_of_the_reader_is_a_format_error(tmp_path, monkeypatch):
+    crasher = tmp_path / "crash.sh"
+    crasher.write_text("#!/bin/sh\nkill -SEGV $$\n")
+    crasher.chmod(crasher.stat().st_mode | stat.S_IXUSR)
+    monkeypatch.setattr(sys, "executable", str(crasher))
+    with pytest.raises(RigFormatError, match=r"prop\.fbx: .*crashed on this file \(signal 11\)"):
+        fbx_format.read_fbx(DATA / "prop.fbx")
+
+
+def test_a_reader_that_takes_too_long_is_a_format_error(monkeypatch):
+    monkeypatch.setattr(fbx_process, "TIMEOUT_SECONDS", 1e-3)
+    with pytest.raises(RigFormatError, match=r"chain\.fbx: reading took over"):
+        fbx_format.read_fbx(DATA / "chain.fbx")
+
+
+def test_values_cross_the_pipe_unchanged():
+    node = fbx_format.FbxNode("hip", -1, np.eye(4), 2 * np.eye(4), np.arange(16.0).reshape(4, 4))
+    value = {"nodes": [node], 3: (np.arange(5, dtype=np.int64), "x", 1.5, None, True)}
+    arrays: list[np.ndarray] = []
+    back = fbx_process._decode(fbx_process._encode(value, arrays), arrays)
+    assert list(back) == ["nodes", 3]
+    (got,) = back["nodes"]
+    assert isinstance(got, fbx_format.FbxNode) and got.name == "hip" and got.parent == -1
+    for field in ("to_parent", "to_world", "geometry"):
+        np.testing.assert_array_equal(getattr(got, field), getattr(node, field))
+    np.testing.assert_array_equal(back[3][0], value[3][0])
+    assert back[3][1:] == ["x", 1.5, None, True]
+
+
+def test_only_the_fbx_modules_copy_functions_run_in_the_child():
+    with pytest.raises(ValueError, match="not an FBX copy function"):
+        fbx_process.read_scene(DATA / "chain.fbx", os.path.join)
+    with pytest.raises(TypeError, match="not an FBX module"):
+        fbx_process._decode({"$class": ["os", "stat_result"], "fields": {}}, [])
