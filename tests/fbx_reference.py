@@ -1,5 +1,8 @@
-"""The FBX fixtures of tests/data/fbx/ and Blender's values for them (see
-scripts/make_fbx_fixtures.py): shared by the FBX rig and animation tests."""
+"""The Blender fixtures of tests/data/fbx/ and tests/data/usd/ and Blender's values for
+them (see scripts/make_blender_fixtures.py): shared by the FBX and USD rig and animation
+tests. Each character's .npz holds ``C`` (4, 4), Blender world -> the file's world,
+and Blender's evaluated world vertices of each mesh object (``rest/<object>``,
+``anim/<k>/<object>`` at ``frames[k]``)."""
 
 from __future__ import annotations
 
@@ -8,12 +11,20 @@ from pathlib import Path
 import numpy as np
 
 DATA = Path(__file__).parent / "data" / "fbx"
-FIXTURES = ("chain", "mixamo", "prop")
+USD_DATA = Path(__file__).parent / "data" / "usd"
+# the characters: the 6.837 Model1 decimated, Mixamo's layout, a chain with props
+FIXTURES = ("chain", "model1_small", "mixamo", "prop")
+USD_FILES = {
+    "chain": "chain.usda",
+    "model1_small": "model1_small.usdc",
+    "mixamo": "mixamo.usda",
+    "prop": "prop.usda",
+}
 TOLERANCE = 2e-5  # of the bounding box's diagonal
 
 
-def blender(name: str) -> dict[str, np.ndarray]:
-    with np.load(DATA / f"{name}.npz") as arrays:
+def blender(name: str, folder: Path = DATA) -> dict[str, np.ndarray]:
+    with np.load(folder / f"{name}.npz") as arrays:
         return dict(arrays)
 
 
@@ -24,3 +35,24 @@ def in_file_space(points: np.ndarray, c: np.ndarray) -> np.ndarray:
 def relative_error(ours: np.ndarray, expected: np.ndarray) -> float:
     diagonal = np.linalg.norm(np.ptp(expected, axis=0))
     return float(np.abs(ours - expected).max() / diagonal)
+
+
+def usd_blender_points(rig, ref: dict, key: str) -> np.ndarray:
+    """Blender's points ``key`` ("rest", "anim/<k>") of a USD rig's mesh parts, in its
+    vertex order and the stage's world. Blender writes each object as an Xform holding
+    its mesh: a part's object is its prim path's last but one name."""
+    points = [ref[f"{key}/{part.name.split('/')[-2]}"] for part in rig.mesh.parts]
+    return in_file_space(np.concatenate(points), ref["C"])
+
+
+# Points without weights (prop's ribbon's top row): Blender leaves them with their object,
+# UsdSkel skins them by their zero weights, to the origin (BakeSkinning and we agree).
+UNWEIGHTED = {"prop": 2}
+
+
+def weighted(rig, name: str) -> np.ndarray:
+    """(N,) bool: the USD rig's points that have weights, which Blender and UsdSkel
+    deform alike; exactly UNWEIGHTED's count of the others."""
+    has = rig.weights.toarray().sum(axis=1) > 0
+    assert np.count_nonzero(~has) == UNWEIGHTED.get(name, 0)
+    return has

@@ -3,7 +3,7 @@
 - FBX: ``load_rig`` against ``ufbx.load_file`` of the same file, its scene freed at
   once (as fbx_format does; no ufbx object outlives a load): the committed fixtures
   tests/data/fbx/chain.fbx (small) and model_sized.fbx (Model1's size, 13,336 vertices
-  and 18 bones, written by scripts/make_fbx_fixtures.py with Blender; the bench needs
+  and 18 bones, written by scripts/make_blender_fixtures.py with Blender; the bench needs
   no Blender); target: ours ≤ 1.5× ufbx.
 - USD: ``load_rig`` of Model1 written here as a .usdc (one Skeleton of Model1's 18
   joints, one mesh with all its influences) against pxr alone: ``Usd.Stage.Open``, then

@@ -1,10 +1,11 @@
 """FBX anim stacks as Clips, against Blender's deformation at frames of its action and
 against ufbx's own evaluation of the stack.
 
-tests/data/fbx/{chain,mixamo}.fbx hold one stack each, baked by Blender's exporter from
-an action of Bezier keys (scripts/make_fbx_fixtures.py); their .npz hold ``fps``,
-``frames`` (the first is the stack's start) and ``anim/<k>/<object>``, Blender's
-evaluated world vertices at ``frames[k]`` (one frame lies between the action's keys).
+tests/data/fbx/{chain,model1_small,mixamo,prop}.fbx hold one stack each, baked by
+Blender's exporter from an action of Bezier keys (scripts/make_blender_fixtures.py); their
+.npz hold ``fps``, ``frames`` (the first is the stack's start) and ``anim/<k>/<object>``,
+Blender's evaluated world vertices at ``frames[k]`` (some frames lie between the
+action's keys). model_sized.fbx has no stack.
 """
 
 from __future__ import annotations
@@ -16,13 +17,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fbx_reference import DATA, TOLERANCE, blender, in_file_space, relative_error
+from fbx_reference import DATA, FIXTURES, TOLERANCE, blender, in_file_space, relative_error
 
 from skeleton_core import RigFormatError, load_animations, load_rig
 
-ANIMATED = ("chain", "mixamo")
-# Blender's keys (scripts/make_fbx_fixtures.py): the last frame of each action.
-LAST_FRAME = {"chain": 16, "mixamo": 12}
+ANIMATED = FIXTURES
+# Blender's keys (scripts/make_blender_fixtures.py): the last frame of each action.
+LAST_FRAME = {"chain": 16, "model1_small": 16, "mixamo": 12, "prop": 16}
 
 
 def clip_of(name: str):
@@ -50,6 +51,20 @@ def test_the_skin_follows_blenders_action(name):
         points = np.concatenate([ref[f"anim/{k}/{part.name}"] for part in rig.mesh.parts])
         errors.append(relative_error(rig.skin(clip.sample(time)), in_file_space(points, ref["C"])))
     assert max(errors) <= TOLERANCE, errors
+
+
+def test_the_props_move_with_their_nodes_in_the_clip():
+    # Prop hangs from bone b2, which the action turns; Base from the armature's node
+    rig, clip = clip_of("prop")
+    ref = blender("prop")
+    rest, last = rig.skin(rig.skeleton.rest_pose()), rig.skin(clip.sample(clip.end))
+    size = np.linalg.norm(np.ptp(rest, axis=0))
+    parts = {part.name: slice(part.vertex_start, part.vertex_stop) for part in rig.mesh.parts}
+    assert np.linalg.norm(last[parts["Prop"]] - rest[parts["Prop"]], axis=1).min() > 0.1 * size
+    np.testing.assert_allclose(last[parts["Base"]], rest[parts["Base"]], atol=1e-6 * size)
+    k = len(ref["frames"]) - 1
+    expected = in_file_space(ref[f"anim/{k}/Prop"], ref["C"])
+    assert relative_error(last[parts["Prop"]], expected) <= TOLERANCE
 
 
 def ufbx_locals(path: Path, nodes: list[int], times: np.ndarray) -> np.ndarray:
@@ -99,7 +114,7 @@ def test_the_clip_is_ufbxs_evaluation_at_its_keys(name):
 
 
 def test_a_file_without_stacks_has_no_clips():
-    path = DATA / "prop.fbx"
+    path = DATA / "model_sized.fbx"
     assert load_animations(path, load_rig(path)) == []
 
 
@@ -112,7 +127,7 @@ def test_the_rig_must_come_from_the_file(models_dir):
 
 def test_several_files_in_one_process():
     for _ in range(3):
-        for name in (*ANIMATED, "prop"):
+        for name in (*ANIMATED, "model_sized"):
             rig = load_rig(DATA / f"{name}.fbx")
             clips = load_animations(DATA / f"{name}.fbx", rig)
             for clip in clips:
@@ -122,7 +137,7 @@ def test_several_files_in_one_process():
 def test_a_process_reading_animations_exits_cleanly():
     code = (
         "from skeleton_core import load_animations, load_rig\n"
-        f"for name in {(*ANIMATED, 'prop')!r}:\n"
+        f"for name in {(*ANIMATED, 'model_sized')!r}:\n"
         f"    path = {str(DATA)!r} + '/' + name + '.fbx'\n"
         "    clips = load_animations(path, load_rig(path))\n"
         "    print(name, [c.name for c in clips])\n"
@@ -130,4 +145,5 @@ def test_a_process_reading_animations_exits_cleanly():
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[3])}
     done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
-    assert done.stdout.split("\n")[:3] == ["chain ['Scene']", "mixamo ['Scene']", "prop []"]
+    expected = [f"{name} ['Scene']" for name in ANIMATED]
+    assert done.stdout.split("\n")[:5] == [*expected, "model_sized []"]

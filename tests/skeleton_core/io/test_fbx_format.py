@@ -1,6 +1,6 @@
 """FBX rigs against Blender's own deformation of the meshes it exported.
 
-tests/data/fbx/NAME.fbx were written by scripts/make_fbx_fixtures.py (Blender 5.0.1),
+tests/data/fbx/NAME.fbx were written by scripts/make_blender_fixtures.py (Blender 5.0.1),
 with NAME.npz beside them: Blender's evaluated (armature-deformed) world vertices of
 each mesh object at rest and posed, its bones' world matrices at rest and posed, and
 C, the exporter's map of Blender world space to the file's coordinates.
@@ -82,13 +82,14 @@ def test_the_bones_and_their_ancestors_make_the_skeleton():
     }
     # The ribbon's node holds its unweighted top row; Blender writes it beside the
     # armature's node, so one node of ours joins the two roots.
-    expected = {"b0": "Rig", "b1": "b0", "b2": "b1", "Prop": "b2", "Rig": "scene"}
+    expected = {"b0": "Rig", "b1": "b0", "b2": "b1", "Prop": "b2", "Base": "Rig", "Rig": "scene"}
     assert parent == {**expected, "Ribbon": "scene", "scene": None}
     weights = rig.weights.toarray()
+    assert {part.name for part in rig.mesh.parts} == {"Ribbon", "Prop", "Base"}
     for part in rig.mesh.parts:
         rows = weights[part.vertex_start : part.vertex_stop]
-        if part.name == "Prop":
-            np.testing.assert_array_equal(rows[:, names.index("Prop")], 1.0)  # rigid
+        if part.name in ("Prop", "Base"):  # rigid, with their nodes
+            np.testing.assert_array_equal(rows[:, names.index(part.name)], 1.0)
         else:  # the ribbon's points above z = 2.9 (the file's y) have no cluster weight
             top = rig.mesh.vertices[part.vertex_start : part.vertex_stop, 1] > 2.9
             assert top.sum() == 2
@@ -102,7 +103,8 @@ def test_a_centimetre_armature_scaled_001_has_bones_of_the_meshs_size():
     names = rig.skeleton.names
     heads = {n[len("bone_rest/") :]: m[:3, 3] for n, m in ref.items() if n.startswith("bone_rest/")}
     size = np.linalg.norm(np.ptp(blender_points(rig, ref, "rest"), axis=0))
-    for child, parent in (("Spine", "Hips"), ("Head", "Spine")):
+    hips, spine, head = (f"mixamorig:{n}" for n in ("Hips", "Spine", "Head"))  # Mixamo's names
+    for child, parent in ((spine, hips), (head, spine)):
         ours = np.linalg.norm(world[names.index(child)] - world[names.index(parent)])
         theirs = np.linalg.norm(heads[child] - heads[parent])  # metres in Blender's world
         assert ours == pytest.approx(theirs, rel=1e-6)
@@ -135,7 +137,7 @@ def test_a_process_that_loads_an_fbx_exits_cleanly():
         timeout=120,
     )
     assert done.returncode == 0, done.stderr
-    assert "Rig('prop', 7 joints" in done.stdout
+    assert "Rig('prop', 8 joints" in done.stdout
 
 
 @pytest.mark.parametrize("fraction", [0.0, 0.01, 0.3, 0.6, 0.95])
