@@ -1,6 +1,7 @@
 """USD stages authored with pxr for the USD reader's tests, and Pixar's skinning of
 them: specs of a Skeleton and its meshes, ``author`` to write one, ``baked_world_points``
-for what ``UsdSkel.BakeSkinning`` makes of it, and a small joint chain inside a tube."""
+and ``baked_points`` for what ``UsdSkel.BakeSkinning`` makes of it (or of any stage),
+and a small joint chain inside a tube."""
 
 from __future__ import annotations
 
@@ -140,17 +141,31 @@ def author_animation(stage, skel, spec: RigSpec) -> None:
 def baked_world_points(path, tmp_path, time) -> np.ndarray:
     """BakeSkinning on a copy of ``path``: every mesh's points at ``time`` in the world,
     (N, 3), meshes in stage order."""
+    return np.concatenate(list(baked_points(path, tmp_path, [time])[0].values()))
+
+
+def baked_points(path, tmp_path, times, animated: bool = True) -> list[dict[str, np.ndarray]]:
+    """BakeSkinning on a copy of ``path`` (without its Skeletons' animation sources
+    unless ``animated``): at each of ``times``, prim path -> (n, 3) points of each mesh in
+    the world (its baked points through its own transform), in stage order."""
     copy = tmp_path / f"baked_{path.name}"
     shutil.copy(path, copy)
     stage = Usd.Stage.Open(str(copy))
+    if not animated:
+        for prim in stage.Traverse():
+            if prim.IsA(UsdSkel.Skeleton):
+                UsdSkel.BindingAPI(prim).GetAnimationSourceRel().ClearTargets(True)
     assert UsdSkel.BakeSkinning(stage.Traverse())
+    meshes = [UsdGeom.Mesh(prim) for prim in stage.Traverse() if prim.IsA(UsdGeom.Mesh)]
     out = []
-    for prim in stage.Traverse():
-        if prim.IsA(UsdGeom.Mesh):
-            points = np.array(UsdGeom.Mesh(prim).GetPointsAttr().Get(time), dtype=np.float64)
-            to_world = np.array(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(time))
-            out.append(points @ to_world[:3, :3] + to_world[3, :3])
-    return np.concatenate(out)
+    for time in times:
+        found = {}
+        for mesh in meshes:
+            points = np.array(mesh.GetPointsAttr().Get(time), dtype=np.float64)
+            to_world = np.array(mesh.ComputeLocalToWorldTransform(time))
+            found[str(mesh.GetPath())] = points @ to_world[:3, :3] + to_world[3, :3]
+        out.append(found)
+    return out
 
 
 def usd_pose(rig, path, time) -> Pose:

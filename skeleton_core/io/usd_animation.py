@@ -9,6 +9,12 @@ whose interpolation is "held" gives STEP tracks. Joints it does not name stay at
 Blend shape weights (``blendShapeWeights``, by the animation's ``blendShapes`` names)
 become morph tracks of the rig's meshes that name those shapes; a shape the animation
 does not name keeps weight 0.
+
+A rigid mesh's node (``usd_format``: a mesh under a SkelRoot that no Skeleton skins)
+whose local-to-world transform has time samples (its own xformOps' or an ancestor's)
+gets tracks keyed at their union, that transform relative to its parent node's rest;
+they join every clip (the stage has one timeline). USD interpolates each xformOp
+(Euler angles too) between samples; the tracks slerp: equal at the samples.
 """
 
 from __future__ import annotations
@@ -21,7 +27,7 @@ import numpy as np
 from ..animation.clip import Clip, MorphTrack, Track
 from ..errors import RigFormatError
 from ..model.rig import Rig
-from .usd_format import USD_SUFFIXES, _import_pxr, _open_stage
+from .usd_format import USD_SUFFIXES, _columns, _import_pxr, _open_stage, _trs
 
 
 def read_usd_animations(path: str | os.PathLike, rig: Rig) -> list[Clip]:
@@ -57,10 +63,46 @@ def read_usd_animations(path: str | os.PathLike, rig: Rig) -> list[Clip]:
         morphs.setdefault(str(animation.GetPrim().GetPath()), []).append(track)
     skeleton = rig.skeleton
     rest = (skeleton.offsets, skeleton.rest_rotations, skeleton.rest_scales)
+    rigid = _rigid_tracks(pxr, path, stage, rig, seconds, interpolation) if by_animation else []
     return [
-        Clip(Path(name).name, rest, tracks, morphs.get(name, []))
+        Clip(Path(name).name, rest, [*tracks, *rigid], morphs.get(name, []))
         for name, tracks in by_animation.items()
     ]
+
+
+def _rigid_tracks(pxr, path, stage, rig: Rig, seconds: float, interpolation: str) -> list[Track]:
+    """Translation, rotation and scale tracks of the rigid meshes' nodes whose world
+    transform has several time samples (see the module's notes)."""
+    UsdGeom, tracks = pxr.UsdGeom, []
+    rest_world = rig.skeleton.rest_world_transforms
+    for node, (source, joint) in enumerate(rig.source_joints):
+        prim = stage.GetPrimAtPath(source) if source and not joint else None
+        if not prim or not prim.IsA(UsdGeom.Mesh):
+            continue
+        times = _xform_times(UsdGeom, prim)
+        if len(times) < 2:
+            continue
+        xformable = UsdGeom.Xformable(prim)
+        world = np.stack(
+            [_columns(xformable.ComputeLocalToWorldTransform(code))[0] for code in times]
+        )
+        parent = int(rig.skeleton.parents[node])
+        local = world if parent < 0 else np.linalg.inv(rest_world[parent]) @ world
+        values = _trs(path, local, [source] * len(times))
+        stamps = np.array(times, dtype=np.float64) / seconds
+        for key, value in zip(("translation", "rotation", "scale"), values, strict=True):
+            tracks.append(Track(node, key, interpolation, stamps, value))
+    return tracks
+
+
+def _xform_times(UsdGeom, prim) -> list[float]:
+    """The time samples of the xformOps of ``prim`` and its ancestors, in order."""
+    codes: set[float] = set()
+    while prim and not prim.IsPseudoRoot():
+        if prim.IsA(UsdGeom.Xformable):
+            codes.update(UsdGeom.Xformable(prim).GetTimeSamples())
+        prim = prim.GetParent()
+    return sorted(codes)
 
 
 def _morph_tracks(pxr, stage, rig: Rig, animations: dict, seconds: float, interpolation: str):

@@ -3,9 +3,16 @@
 - Every ``Skeleton`` bound under a ``SkelRoot`` (``UsdSkel.Cache.ComputeSkelBindings``)
   with the meshes it skins; ``skin=K`` reads only the K-th skeleton's meshes. Several
   meshes merge into one Mesh whose ``parts`` are named by their prim paths.
+- The stage is read at ``UsdTimeCode.EarliestTime()``: an attribute with time samples
+  and no default gives its first sample (Blender writes the SkelRoot's transform so),
+  any other its default.
 - The Rig's skeleton: one node per Skeleton prim (not a joint) carrying the prim's
-  local-to-world transform at the default time, its joints below it (the roots of
-  the joint paths as its children), and a node "stage" above several skeletons.
+  local-to-world transform, its joints below it (the roots of the joint paths as its
+  children), and a node "stage" above several skeletons or rigid meshes.
+- A mesh under a SkelRoot that no Skeleton skins (a prop: Blender writes a mesh
+  parented to a bone so, its transform time-sampled) is rigid: a node of its own (not a
+  joint) below "stage", carrying the mesh's local-to-world transform, every point
+  weighted 1 to it; ``usd_animation`` reads its transform's time samples.
 - UsdSkel skins in skeleton space, then the Skeleton prim's transform places the
   points (the mesh's own transform is ignored, as BakeSkinning's result shows):
 
@@ -22,14 +29,15 @@
   ``leftHanded`` mesh's triangles are reversed.
 - ``rig.up_axis`` ("y" or "z", the app's default view when the user chose none) and
   ``rig.meters_per_unit`` are the stage's; the points keep the file's numbers.
-- ``rig.source_joints`` names each node's Skeleton prim and joint path, for
-  ``usd_animation.read_usd_animations``.
+- ``rig.source_joints`` names each node's Skeleton prim and joint path (a rigid mesh's
+  node: its prim path and ""), for ``usd_animation.read_usd_animations``.
 - Blend shapes become ``rig.morph_targets`` (one set per mesh, in its
   ``skel:blendShapes`` order, default weights 0: UsdSkel's weights come only from an
   animation), their offsets moved by X_skel G's linear part; a shape with inbetweens
   is left out (zero offsets), normal offsets are not read.
 - Not read: ``skinningMethod = dualQuaternion`` (skinned linearly), animated Skeleton prim
-  transforms, skinned prims that are not meshes.
+  transforms, skinned prims that are not meshes, blend shapes of rigid meshes, meshes
+  outside every SkelRoot.
 
 ``pxr`` (the usd-core package) is imported when a file is read, not before.
 """
@@ -195,19 +203,21 @@ class _UsdReader:
 
     def __init__(self, pxr, path, stage) -> None:
         self.pxr, self.path, self.stage = pxr, path, stage
-        self.default = pxr.Usd.TimeCode.Default()
+        # an attribute's first time sample if it has only those, else its default
+        self.default = pxr.Usd.TimeCode.EarliestTime()
 
     def error(self, message: str) -> RigFormatError:
         return RigFormatError(self.path, None, message)
 
-    def bindings(self) -> list[tuple[object, list]]:
-        """(skeleton query, skinning queries of its meshes) for each bound skeleton."""
+    def bindings(self) -> tuple[list[tuple[object, list]], list]:
+        """(skeleton query, skinning queries of its meshes) for each bound skeleton, and
+        the Mesh prims under the SkelRoots that none of them skins."""
         Usd, UsdGeom, UsdSkel = self.pxr.Usd, self.pxr.UsdGeom, self.pxr.UsdSkel
         predicate = Usd.TraverseInstanceProxies()
         roots = [p for p in self.stage.Traverse(predicate) if p.IsA(UsdSkel.Root)]
         if not roots:
             raise self.error("the stage has no SkelRoot prim: there is no skinned rig to show")
-        cache, out = UsdSkel.Cache(), []
+        cache, out, skinned = UsdSkel.Cache(), [], set()
         for root in roots:
             skel_root = UsdSkel.Root(root)
             cache.Populate(skel_root, predicate)
@@ -223,19 +233,26 @@ class _UsdReader:
                 ]
                 if meshes:
                     out.append((query, meshes))
+                skinned.update(target.GetPrim().GetPath() for target in meshes)
         if not out:
             raise self.error("no SkelRoot holds a mesh skinned to a Skeleton")
-        return out
+        rigid = [
+            prim
+            for root in roots
+            for prim in Usd.PrimRange(root, predicate)
+            if prim.IsA(UsdGeom.Mesh) and prim.GetPath() not in skinned
+        ]
+        return out, rigid
 
     def rig(self, skin: int | None) -> Rig:
-        bindings = self.bindings()
+        bindings, rigid = self.bindings()
         if skin is not None:
             if not 0 <= skin < len(bindings):
                 raise self.error(f"there is no skeleton {skin}: the file has {len(bindings)}")
-            bindings = [bindings[skin]]
+            bindings, rigid = [bindings[skin]], []
         nodes = _Nodes(self.path)
         above = -1
-        if len(bindings) > 1:  # one root above the skeletons
+        if len(bindings) + len(rigid) > 1:  # one root above the skeletons and props
             above = nodes.add("stage", -1, np.eye(4), np.eye(4))
         parts = []
         for query, meshes in bindings:
@@ -243,6 +260,7 @@ class _UsdReader:
             order = {str(name): k for k, name in enumerate(query.GetJointOrder())}
             for target in meshes:
                 parts.append(self._read_mesh(target, order, first, skel_world))
+        parts.extend(self._read_rigid(nodes, prim, above) for prim in rigid)
         skeleton = nodes.skeleton()
         ibms = np.linalg.inv(np.array(nodes.bind))
         ibms[:, 3] = [0.0, 0.0, 0.0, 1.0]
@@ -323,6 +341,20 @@ class _UsdReader:
             deltas = (deltas @ placed[:3, :3].T).astype(np.float32)
         points = points @ placed[:3, :3].T + placed[:3, 3]
         return _Part(name, points, faces, columns[indices] + first, weights, deltas)
+
+    def _read_rigid(self, nodes: _Nodes, prim, above: int) -> _Part:
+        """A mesh no Skeleton skins: its node (``above``'s child, its source its prim
+        path) carrying its local-to-world transform, its points there, weighted 1."""
+        name = str(prim.GetPath())
+        mesh = self.pxr.UsdGeom.Mesh(prim)
+        world = _columns(mesh.ComputeLocalToWorldTransform(self.default))[0]
+        node = nodes.add(prim.GetName(), above, world, world, (name, ""))
+        points = np.array(mesh.GetPointsAttr().Get(self.default), dtype=np.float64)
+        points = points.reshape(-1, 3)
+        faces = self._faces(mesh, name, len(points))
+        points = points @ world[:3, :3].T + world[:3, 3]
+        count = len(points)
+        return _Part(name, points, faces, np.full((count, 1), node), np.ones((count, 1)), None)
 
     def _faces(self, mesh, name: str, count: int) -> np.ndarray:
         """(T, 3) triangle fans of the mesh's polygons."""

@@ -1,5 +1,7 @@
 """A USD rig's SkelAnimations as Clips: at the time samples against Pixar's
-BakeSkinning, between them against pxr's own joint transforms."""
+BakeSkinning, between them against pxr's own joint transforms; the clips Blender wrote
+(tests/data/usd/, scripts/make_blender_fixtures.py) at every time sample against
+BakeSkinning and at Blender's frames against Blender's own deformation."""
 
 from __future__ import annotations
 
@@ -7,11 +9,22 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from fbx_reference import (
+    FIXTURES,
+    USD_DATA,
+    USD_FILES,
+    blender,
+    relative_error,
+    usd_blender_points,
+    weighted,
+)
+from fbx_reference import TOLERANCE as BLENDER_TOLERANCE
 from pxr import Usd, UsdGeom, UsdSkel  # usd-core, a dependency: never skipped
 from usd_reference import (
     TOLERANCE,
     animation,
     author,
+    baked_points,
     baked_world_points,
     chain_spec,
 )
@@ -109,6 +122,79 @@ def test_blend_shapes_and_their_weights_skin_as_bake_skinning(tmp_path):
         ours = rig.skin(clip.sample(seconds), morph_weights=morph).astype(np.float64)
         diagonal = np.linalg.norm(np.ptp(expected, axis=0))
         assert np.max(np.linalg.norm(ours - expected, axis=1)) <= TOLERANCE * diagonal, time
+
+
+def blender_clip(name: str):
+    """Blender's stage ``name``: its path, rig, only clip, and the clip's time codes
+    (Blender writes a sample a frame, from the scene's first frame to its last)."""
+    path = USD_DATA / USD_FILES[name]
+    rig = read_usd(path)
+    (clip,) = read_usd_animations(path, rig)
+    stage = Usd.Stage.Open(str(path))
+    codes = np.arange(stage.GetStartTimeCode(), stage.GetEndTimeCode() + 1)
+    assert stage.GetTimeCodesPerSecond() == blender(name, USD_DATA)["fps"] == 24.0
+    for track in clip.tracks:
+        np.testing.assert_allclose(track.times, codes * SECONDS_PER_CODE, rtol=1e-12)
+    return path, rig, clip, codes
+
+
+@pytest.mark.parametrize("name", FIXTURES)
+def test_blenders_clip_skins_as_bake_skinning_at_every_sample(tmp_path, name):
+    path, rig, clip, codes = blender_clip(name)
+    assert clip.end - clip.start == pytest.approx((len(codes) - 1) * SECONDS_PER_CODE)
+    for code, baked in zip(codes, baked_points(path, tmp_path, codes.tolist()), strict=True):
+        expected = np.concatenate([baked[part.name] for part in rig.mesh.parts])
+        ours = rig.skin(clip.sample(code * SECONDS_PER_CODE)).astype(np.float64)
+        diagonal = np.linalg.norm(np.ptp(expected, axis=0))
+        assert np.max(np.linalg.norm(ours - expected, axis=1)) <= TOLERANCE * diagonal, code
+
+
+# chain's leaf grows, which its stage cannot hold to 2e-5: see the test after this one
+@pytest.mark.parametrize("name", [name for name in FIXTURES if name != "chain"])
+def test_blenders_clip_skins_as_blender_at_its_frames(name):
+    _path, rig, clip, _codes = blender_clip(name)
+    ref, kept = blender(name, USD_DATA), weighted(rig, name)
+    rest = rig.skin(rig.skeleton.rest_pose())
+    errors = []
+    for k, frame in enumerate(ref["frames"]):  # the stage's time code is Blender's frame
+        ours = rig.skin(clip.sample(frame * SECONDS_PER_CODE))
+        expected = usd_blender_points(rig, ref, f"anim/{k}")
+        errors.append(relative_error(ours[kept], expected[kept]))
+    assert max(errors) <= BLENDER_TOLERANCE, errors
+    moved = np.linalg.norm(ours - rest, axis=1).max()
+    assert moved > 0.05 * np.linalg.norm(np.ptp(rest, axis=0))  # the last frame is no rest
+
+
+def test_blenders_chain_stage_keeps_its_growing_leafs_scale_to_half_precision():
+    # UsdSkel's scales are half3 (11 significant bits), and Blender 5.0 writes no scale
+    # sample at the action's first and last frames (the stage holds the next one's)
+    path, rig, clip, codes = blender_clip("chain")
+    stage = Usd.Stage.Open(str(path))  # kept: its prims expire with it
+    scales = stage.GetPrimAtPath("/root/Rig/Rig/RigAction").GetAttribute("scales")
+    assert str(scales.GetTypeName()) == "half3[]"
+    assert scales.GetTimeSamples() == codes[1:-1].tolist()
+    ref = blender("chain", USD_DATA)
+    inside = [k for k, frame in enumerate(ref["frames"]) if codes[0] < frame < codes[-1]]
+    assert len(inside) == 2
+    for k in inside:
+        ours = rig.skin(clip.sample(ref["frames"][k] * SECONDS_PER_CODE))
+        error = np.abs(ours - usd_blender_points(rig, ref, f"anim/{k}")).max()
+        # b2's scale (up to 1.3) rounded to half, over the 1.1 m its weights reach
+        assert error <= 2**-11 * 1.3 * 1.1
+
+
+def test_blenders_props_move_with_their_bone_in_the_clip():
+    _path, rig, clip, codes = blender_clip("prop")
+    parts = {part.name.split("/")[-1]: part for part in rig.mesh.parts}
+    prop, base = (slice(parts[n].vertex_start, parts[n].vertex_stop) for n in ("Prop", "Base"))
+    rest, last = rig.skin(rig.skeleton.rest_pose()), rig.skin(clip.sample(clip.end))
+    size = np.linalg.norm(np.ptp(rest, axis=0))
+    assert np.linalg.norm(last[prop] - rest[prop], axis=1).min() > 0.1 * size
+    np.testing.assert_allclose(last[base], rest[base], atol=1e-6 * size)  # on the armature
+    prop_node = rig.skeleton.names.index("Prop")
+    assert {t.joint for t in clip.tracks if t.joint == prop_node} == {prop_node}
+    assert rig.skeleton.names.index("Base") not in {t.joint for t in clip.tracks}
+    assert len(codes) == 16
 
 
 def test_a_stage_without_animation_has_no_clips(tmp_path):

@@ -1,6 +1,8 @@
 """USD rigs against Pixar's own skinning: stages authored with pxr (usd_reference),
 baked by ``UsdSkel.BakeSkinning`` on a copy, and our ``rig.skin`` compared with the baked
-points (in the world: the baked mesh's points through its own baked transform)."""
+points (in the world: the baked mesh's points through its own baked transform). Also
+the stages Blender wrote (tests/data/usd/, scripts/make_blender_fixtures.py), against
+BakeSkinning and against Blender's own deformation of the same characters."""
 
 from __future__ import annotations
 
@@ -8,6 +10,16 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from fbx_reference import (
+    FIXTURES,
+    USD_DATA,
+    USD_FILES,
+    blender,
+    relative_error,
+    usd_blender_points,
+    weighted,
+)
+from fbx_reference import TOLERANCE as BLENDER_TOLERANCE
 from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel  # usd-core, a dependency: never skipped
 from scipy.spatial.transform import Rotation
 from usd_reference import (
@@ -17,6 +29,7 @@ from usd_reference import (
     RigSpec,
     animation,
     author,
+    baked_points,
     baked_world_points,
     chain_rest,
     chain_spec,
@@ -156,6 +169,72 @@ def test_the_real_model1_written_to_usd_skins_as_bake_skinning(tmp_path, models_
     rig = read_usd(tmp_path / "rest.usdc")
     assert np.array_equal(rig.mesh.faces, source.mesh.faces)
     assert np.allclose(rig.rest_points, source.rest_points, atol=1e-5)
+
+
+def test_a_transform_with_only_time_samples_is_read_at_its_first(tmp_path):
+    # as Blender writes the SkelRoot's: at the default time it would be the identity
+    path = tmp_path / "sampled.usda"
+    author(path, chain_spec())
+    stage = Usd.Stage.Open(str(path))
+    scale = UsdGeom.Xformable(stage.GetPrimAtPath("/Root")).AddScaleOp()
+    scale.Set(Gf.Vec3f(0.01), 1.0)
+    scale.Set(Gf.Vec3f(0.02), 5.0)
+    stage.GetRootLayer().Save()
+    rig = read_usd(path)
+    np.testing.assert_allclose(rig.skeleton.rest_scales[0], 0.01, rtol=1e-6)
+    expected = baked_world_points(path, tmp_path, 1.0)
+    ours = rig.skin(rig.skeleton.rest_pose()).astype(np.float64)
+    diagonal = np.linalg.norm(np.ptp(expected, axis=0))
+    assert np.max(np.linalg.norm(ours - expected, axis=1)) <= TOLERANCE * diagonal
+
+
+# --- Blender's files -----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", FIXTURES)
+def test_blenders_stage_at_rest_skins_as_bake_skinning_and_as_blender(tmp_path, name):
+    path = USD_DATA / USD_FILES[name]
+    rig = read_usd(path)
+    ours = rig.skin(rig.skeleton.rest_pose()).astype(np.float64)
+    (baked,) = baked_points(path, tmp_path, [Usd.TimeCode.EarliestTime()], animated=False)
+    assert set(baked) == {part.name for part in rig.mesh.parts}  # every mesh of the stage
+    expected = np.concatenate([baked[part.name] for part in rig.mesh.parts])
+    diagonal = np.linalg.norm(np.ptp(expected, axis=0))
+    assert np.max(np.linalg.norm(ours - expected, axis=1)) <= TOLERANCE * diagonal
+    theirs, kept = usd_blender_points(rig, blender(name, USD_DATA), "rest"), weighted(rig, name)
+    assert relative_error(ours[kept], theirs[kept]) <= BLENDER_TOLERANCE
+
+
+def test_blenders_props_are_rigid_nodes_under_the_stage():
+    rig = read_usd(USD_DATA / "prop.usda")
+    skeleton = rig.skeleton
+    parent = {
+        n: skeleton.names[p] if p >= 0 else None
+        for n, p in zip(skeleton.names, skeleton.parents, strict=True)
+    }
+    expected = {"Rig": "stage", "b0": "Rig", "b1": "b0", "b2": "b1", "Prop": "stage"}
+    assert parent == {**expected, "Base": "stage", "stage": None}
+    joints = {n for n, j in zip(skeleton.names, skeleton.is_joint, strict=True) if j}
+    assert joints == {"b0", "b1", "b2"}
+    weights = rig.weights.toarray()
+    names = {part.name: part for part in rig.mesh.parts}
+    assert rig.mesh.parts[0].name == "/root/Rig/Ribbon/Ribbon"  # the skinned, then the rigid
+    assert set(names) == {f"/root/Rig/{n}/{n}" for n in ("Ribbon", "Prop", "Base")}
+    for node in ("Prop", "Base"):
+        part = names[f"/root/Rig/{node}/{node}"]
+        rows = weights[part.vertex_start : part.vertex_stop]
+        assert part.vertex_stop - part.vertex_start == 8
+        np.testing.assert_array_equal(rows[:, skeleton.names.index(node)], 1.0)
+        assert np.count_nonzero(rows) == 8
+
+
+def test_blenders_mixamo_stage_is_y_up_in_centimetres():
+    rig = read_usd(USD_DATA / "mixamo.usda")
+    assert (rig.up_axis, rig.meters_per_unit) == ("y", 0.01)
+    joints = [n for n, j in zip(rig.skeleton.names, rig.skeleton.is_joint, strict=True) if j]
+    assert joints == ["mixamorig_Hips", "mixamorig_Spine", "mixamorig_Head"]  # ':' is no USD name
+    size = np.ptp(rig.rest_points, axis=0)
+    assert size[1] == pytest.approx(80.0, rel=1e-5)  # the 0.8 m body, upright
 
 
 # --- what the reader keeps, and refuses ---------------------------------------------------------
