@@ -81,8 +81,8 @@ def _xform_tracks(pxr, path, stage, rig: Rig, seconds: float, interpolation: str
         if not prim or (parents[node] >= 0 and rig.source_joints[parents[node]][0]):
             continue  # not a prim's node, or one below another (not read so)
         codes = _world_time_samples(pxr, prim)
-        if not codes:
-            continue
+        if len(codes) < 2:
+            continue  # still: the rig was read at its one sample
         xform = pxr.UsdGeom.Xformable(prim)
         worlds = np.stack(
             [_columns(xform.ComputeLocalToWorldTransform(pxr.Usd.TimeCode(c)))[0] for c in codes]

@@ -8,9 +8,9 @@
   children), and a node "stage" above several top nodes.
 - Every other visible Mesh of the stage (not skinned, e.g. Blender's bone-parented
   props) is a rigid part on a node of its own carrying its local-to-world transform.
-- Transforms are read at the stage's start time code when it authors one (usdview
-  opens there; Blender writes animated prims' xformOps as time samples only, whose
-  value at the default time is the identity), else at the default time.
+- Values are read at the earliest time code: a value's first time sample where it has
+  some, else its default (Blender writes animated prims' xformOps as time samples
+  only, whose value at the default time is the identity: its 0.01-scaled armatures).
 - UsdSkel skins in skeleton space, then the Skeleton prim's transform places the
   points (the mesh's own transform is ignored, as BakeSkinning's result shows):
 
@@ -73,10 +73,9 @@ def read_usd(path: str | os.PathLike, skin: int | None = None) -> Rig:
 
 
 def reading_time(pxr, stage):
-    """The time code the rig is read at: the stage's start when it authors a range."""
-    if stage.HasAuthoredTimeCodeRange():
-        return pxr.Usd.TimeCode(stage.GetStartTimeCode())
-    return pxr.Usd.TimeCode.Default()
+    """The time code the rig is read at: the earliest, which is each value's first time
+    sample where it has some, else its default."""
+    return pxr.Usd.TimeCode.EarliestTime()
 
 
 def _import_pxr(path: str | os.PathLike):
