@@ -29,6 +29,7 @@ from .io import (
     write_obj,
     write_pose,
     write_skel,
+    write_usd,
 )
 from .model import MatrixStack, Mesh, MeshPart, Pose, Rig, Skeleton, SkeletonError, WeightsReport
 from .model.bone_boxes import BoneBoxes
@@ -70,4 +71,5 @@ __all__ = [
     "write_obj",
     "write_pose",
     "write_skel",
+    "write_usd",
 ]

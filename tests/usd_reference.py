@@ -1,6 +1,7 @@
 """USD stages authored with pxr for the USD reader's tests, and Pixar's skinning of
 them: specs of a Skeleton and its meshes, ``author`` to write one, ``baked_world_points``
-for what ``UsdSkel.BakeSkinning`` makes of it, and a small joint chain inside a tube."""
+for what ``UsdSkel.BakeSkinning`` makes of it, ``validation_errors`` for what Pixar's
+validators say of a file, and a small joint chain inside a tube."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import shutil
 from dataclasses import dataclass, field
 
 import numpy as np
-from pxr import Gf, Usd, UsdGeom, UsdSkel, Vt  # usd-core, a dependency: never skipped
+from pxr import Gf, Usd, UsdGeom, UsdSkel, UsdValidation, Vt  # usd-core: never skipped
 from scipy.spatial.transform import Rotation
 
 from skeleton_core import Pose
@@ -140,17 +141,40 @@ def author_animation(stage, skel, spec: RigSpec) -> None:
 def baked_world_points(path, tmp_path, time) -> np.ndarray:
     """BakeSkinning on a copy of ``path``: every mesh's points at ``time`` in the world,
     (N, 3), meshes in stage order."""
+    return baked_frames(path, tmp_path, [time])[0]
+
+
+def baked_frames(path, tmp_path, times) -> list[np.ndarray]:
+    """BakeSkinning once on a copy of ``path`` (a .usda, .usdc or .usdz; the bake is
+    kept in memory): every mesh's points in the world, (N, 3), at each of ``times``."""
     copy = tmp_path / f"baked_{path.name}"
     shutil.copy(path, copy)
     stage = Usd.Stage.Open(str(copy))
     assert UsdSkel.BakeSkinning(stage.Traverse())
-    out = []
-    for prim in stage.Traverse():
-        if prim.IsA(UsdGeom.Mesh):
+    meshes = [prim for prim in stage.Traverse() if prim.IsA(UsdGeom.Mesh)]
+    frames = []
+    for time in times:
+        out = []
+        for prim in meshes:
             points = np.array(UsdGeom.Mesh(prim).GetPointsAttr().Get(time), dtype=np.float64)
             to_world = np.array(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(time))
             out.append(points @ to_world[:3, :3] + to_world[3, :3])
-    return np.concatenate(out)
+        frames.append(np.concatenate(out))
+    return frames
+
+
+def validation_errors(path) -> list[str]:
+    """Every error that all the registered validators report of the file, as
+    ``usdchecker`` runs them (usd-core 26 replaced the Python ``UsdUtils.ComplianceChecker``
+    with the ``UsdValidation`` framework)."""
+    registry = UsdValidation.ValidationRegistry()
+    context = UsdValidation.ValidationContext(registry.GetOrLoadAllValidators())
+    errors = context.Validate(Usd.Stage.Open(str(path)))
+    return [
+        error.GetErrorAsString()
+        for error in errors
+        if error.GetType() == UsdValidation.ValidationErrorType.Error
+    ]
 
 
 def usd_pose(rig, path, time) -> Pose:

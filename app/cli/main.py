@@ -10,7 +10,7 @@ from pathlib import Path
 from app.cli import lint
 from app.cli.usage import Parser, UsageError
 from app.model.state import UP_AXES, DisplayMode
-from app.render.mesh_formats import EXPORT_SUFFIXES, FRAME_MESH_FORMATS
+from app.render.mesh_formats import EXPORT_SUFFIXES, FRAME_MESH_FORMATS, holds_rig
 
 USAGE_ERROR = 2
 CANCELLED = 130  # as a shell reports a command stopped by Ctrl+C
@@ -75,7 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--export",
         metavar="OUT",
         help="write the posed mesh (.obj, .ply, .stl or .vtp) or the posed rig (.glb, "
-        "binary glTF) and exit",
+        "binary glTF; .usda, .usdc or .usdz, UsdSkel) and exit",
     )
     _add_view_arguments(parser)
     _add_clip_arguments(parser)
@@ -277,16 +277,20 @@ def _check_outputs(args: argparse.Namespace, movie_suffixes: tuple[str, ...]) ->
     has_clip = args.animation is not None or args.clip
     if plays and not has_clip:
         raise UsageError("--movie, --frames and --export-frames need --animation or --clip")
-    if has_clip and args.export and Path(args.export).suffix.lower() != ".glb":
-        raise UsageError("--export: only a .glb holds the clip; use --export-frames DIR for meshes")
+    if has_clip and args.export and not holds_rig(args.export):
+        raise UsageError(
+            "--export: only a .glb or USD file holds the clip; use --export-frames DIR for meshes"
+        )
     if args.movie and args.transparent:
         raise UsageError("--transparent: a movie has no transparency; use --frames DIR")
     if args.save_weights and Path(args.save_weights).suffix.lower() != ".attach":
         raise UsageError("--save-weights: the weights file must be a .attach file")
     if args.json and not args.report:
         raise UsageError("--json: writes the report; add --report")
-    if args.skinning not in (None, "lbs") and Path(args.export or "").suffix.lower() == ".glb":
-        raise UsageError("--skinning: a .glb holds the rig, which glTF skins by LBS")
+    if args.skinning not in (None, "lbs") and args.export and holds_rig(args.export):
+        raise UsageError(
+            "--skinning: a .glb or USD file holds the rig, which glTF and UsdSkel skin by LBS"
+        )
     return bool(has_clip)
 
 

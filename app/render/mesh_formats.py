@@ -1,9 +1,9 @@
 """The posed-mesh export formats, one entry a suffix: what the window's Export Posed Mesh
 dialog offers, what ``rigscope --export`` and ``--export-frames`` accept, and how each is
-written. Another format (FBX, USD) is one more entry of ``MESH_FORMATS``.
+written. Another format (FBX) is one more entry of ``MESH_FORMATS``.
 
 Light to import (the command line checks its flags with it): pyvista only once a PLY,
-STL or VTP is written.
+STL or VTP is written, pxr once a USD file is.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from app.model.state import ViewerState
-from skeleton_core import Clip, Mesh, Rig, write_glb, write_obj
+from skeleton_core import Clip, Mesh, Rig, write_glb, write_obj, write_usd
 
 SkinWriter = Callable[[Rig, np.ndarray, Path], None]
 RigWriter = Callable[[ViewerState, Path, Clip | None], None]
@@ -59,14 +59,27 @@ def write_shown_glb(state: ViewerState, path: Path, clip: Clip | None) -> None:
     write_glb(path, state.rig, shown.pose, clip=clip, morph_weights=shown.morph_weights)
 
 
+def write_shown_usd(state: ViewerState, path: Path, clip: Clip | None) -> None:
+    """The whole rig as a UsdSkel asset (.usda, .usdc or .usdz by ``path``'s suffix):
+    the shown pose and morph weights as its animation's default, ``clip`` as its time
+    samples if given."""
+    shown = state.shown()
+    write_usd(path, state.rig, shown.pose, clip=clip, morph_weights=shown.morph_weights)
+
+
 MESH_FORMATS: dict[str, MeshFormat] = {
     ".obj": MeshFormat("Wavefront OBJ", write_skin=write_obj_skin, frames=True),
     ".ply": MeshFormat("Stanford PLY", write_skin=write_polydata_skin, frames=True),
     ".stl": MeshFormat("STL", write_skin=write_polydata_skin),
     ".vtp": MeshFormat("VTK PolyData", write_skin=write_polydata_skin, frames=True),
     ".glb": MeshFormat("Binary glTF", write_rig=write_shown_glb),
+    ".usda": MeshFormat("USD text", write_rig=write_shown_usd),
+    ".usdc": MeshFormat("USD binary", write_rig=write_shown_usd),
+    ".usdz": MeshFormat("USD package", write_rig=write_shown_usd),
 }
 EXPORT_SUFFIXES = tuple(MESH_FORMATS)
+# The suffixes that hold the whole rig, and so a clip: .glb and USD.
+RIG_EXPORT_SUFFIXES = tuple(s for s, f in MESH_FORMATS.items() if f.write_rig is not None)
 # --export-frames' --format choices: the suffixes without their dot.
 FRAME_MESH_FORMATS = tuple(s.removeprefix(".") for s, f in MESH_FORMATS.items() if f.frames)
 
@@ -77,6 +90,11 @@ def mesh_format(path: str | os.PathLike) -> MeshFormat:
     if found is None:
         raise ValueError(f"cannot export {Path(path).name}: use one of {', '.join(MESH_FORMATS)}")
     return found
+
+
+def holds_rig(path: str | os.PathLike) -> bool:
+    """Whether an export to ``path`` writes the whole rig (and so can hold a clip)."""
+    return Path(path).suffix.lower() in RIG_EXPORT_SUFFIXES
 
 
 def frame_mesh_format(name: str) -> MeshFormat:

@@ -94,17 +94,20 @@ def export_posed_mesh(
 ) -> None:
     """Write the skin on screen (``state.posed_points()``: the shown pose, a clip frame's
     translations, scales and morph weights included, skinned by the state's method) as
-    OBJ (original vertex order and faces), PLY, STL or VTP; or, as .glb, the whole rig
-    (skeleton, skin, weights) in the shown pose, the shown morph weights applied to its
-    vertices, with ``clip`` as its animation if given (only a .glb holds one; a glTF
-    viewer skins it by LBS, as the format defines)."""
+    OBJ (original vertex order and faces), PLY, STL or VTP; or, as .glb or USD (.usda,
+    .usdc, .usdz), the whole rig (skeleton, skin, weights) in the shown pose, the shown
+    morph weights applied (.glb) or as its blend shape weights (USD), with ``clip`` as its
+    animation if given (only those hold one; their viewers skin by LBS, as the formats
+    define)."""
     path = Path(path)
     chosen = mesh_format(path)
     if chosen.write_rig is not None:
         chosen.write_rig(state, path, clip)
         return
     if clip is not None:
-        raise ValueError(f"cannot put an animation in {path.name}: only a .glb holds one")
+        raise ValueError(
+            f"cannot put an animation in {path.name}: only a .glb or USD file holds one"
+        )
     chosen.write_skin(state.rig, state.posed_points(), path)
 
 

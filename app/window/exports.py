@@ -12,7 +12,7 @@ from PySide6 import QtCore, QtWidgets
 from app.document.document import RigDocument
 from app.model.state import ViewerState
 from app.render import offscreen
-from app.render.mesh_formats import MESH_FORMATS
+from app.render.mesh_formats import MESH_FORMATS, holds_rig
 from app.widgets import movie_dialog
 from app.widgets.image_dialog import ImageOptionsDialog
 from app.widgets.viewport import Viewport
@@ -61,21 +61,21 @@ class Exports(QtCore.QObject):
             self.export_mesh(with_filter_suffix(path, chosen))
 
     def export_mesh(self, path: str | os.PathLike) -> bool:
-        """The posed skin; as .glb, the whole rig with the timeline's clip, if it has keys."""
+        """The posed skin; as .glb or USD, the whole rig with the timeline's clip, if it
+        has keys."""
         clip = None
         playback = getattr(self.window, "playback", None)
-        if Path(path).suffix.lower() == ".glb" and playback is not None:
+        if holds_rig(path) and playback is not None:
             clip = playback.clip() if playback.clip().tracks else None
         try:
             offscreen.export_posed_mesh(self.state, path, clip)
         except (OSError, ValueError) as error:
             QtWidgets.QMessageBox.critical(self.window, "Cannot export", f"{path}: {error}")
             return False
-        if Path(path).suffix.lower() == ".glb" and any(
-            part.name == "weights" for part in self.document.parts
-        ):
-            # The .glb holds the rig's weights: a place they are saved (a glTF rig's
-            # cannot go into a 6.837 .attach, whose root is joint 0 with no weight).
+        if holds_rig(path) and any(part.name == "weights" for part in self.document.parts):
+            # The .glb or USD file holds the rig's weights: a place they are saved (a
+            # glTF rig's cannot go into a 6.837 .attach, whose root is joint 0 with no
+            # weight).
             self.document.mark_saved("weights")
         self.status_message.emit(f"Exported {path}")
         return True

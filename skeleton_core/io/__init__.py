@@ -16,12 +16,14 @@ from .pose_file import read_pose, write_pose
 from .rig_files import RIG_SUFFIXES, load_rig, rig_paths
 from .skel_format import read_skel, write_skel
 from .usd_animation import read_usd_animations
+from .usd_export import USD_EXPORT_SUFFIXES, write_usd
 from .usd_format import USD_SUFFIXES, is_usd, read_usd
 
 __all__ = [
     "ANIMATION_LOADERS",
     "GLTF_SUFFIXES",
     "RIG_SUFFIXES",
+    "USD_EXPORT_SUFFIXES",
     "USD_SUFFIXES",
     "GltfSkin",
     "gltf_skins",
@@ -46,4 +48,5 @@ __all__ = [
     "write_obj",
     "write_pose",
     "write_skel",
+    "write_usd",
 ]

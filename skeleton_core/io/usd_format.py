@@ -5,7 +5,9 @@
   meshes merge into one Mesh whose ``parts`` are named by their prim paths.
 - The Rig's skeleton: one node per Skeleton prim (not a joint) carrying the prim's
   local-to-world transform at the default time, its joints below it (the roots of
-  the joint paths as its children), and a node "stage" above several skeletons.
+  the joint paths as its children), and a node "stage" above several skeletons. A
+  joint's name is its ``jointNames`` entry where the Skeleton has one per joint, else
+  the last name of its path.
 - UsdSkel skins in skeleton space, then the Skeleton prim's transform places the
   points (the mesh's own transform is ignored, as BakeSkinning's result shows):
 
@@ -279,10 +281,12 @@ class _UsdReader:
                 f"{len(rest)} rest and {len(bind)} bind transforms"
             )
         first = len(nodes.names)
+        names = [str(name) for name in query.GetSkeleton().GetJointNamesAttr().Get() or []]
+        if len(names) != len(joints):  # none, or not one a joint: the paths' last names
+            names = [joint.rsplit("/", 1)[-1] for joint in joints]
         for k, joint in enumerate(joints):
             parent = skel_node if parents[k] < 0 else first + parents[k]
-            name = joint.rsplit("/", 1)[-1]
-            nodes.add(name, parent, rest[k], world @ bind[k], (skel_path, joint))
+            nodes.add(names[k], parent, rest[k], world @ bind[k], (skel_path, joint))
         nodes.settle()  # a joint that is no TRS is refused before its meshes are read
         return first, world
 

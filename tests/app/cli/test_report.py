@@ -315,7 +315,8 @@ def test_the_json_is_written_atomically(capsys, models_dir, monkeypatch, tmp_pat
     ("flags", "message"),
     [
         (["--json", "r.json"], "--json: writes the report; add --report"),
-        (["--skinning", "dqs", "--export", "x.glb"], "glTF skins by LBS"),
+        (["--skinning", "dqs", "--export", "x.glb"], "glTF and UsdSkel skin by LBS"),
+        (["--skinning", "dqs", "--export", "x.usdz"], "glTF and UsdSkel skin by LBS"),
         (["--skinning", "nope", "--report"], "invalid choice: 'nope'"),
     ],
 )

@@ -1,6 +1,6 @@
 """Every output of the posed skin holds what the viewport shows: on a clip frame that
 moves translations, scales and morph weights, Export Posed Mesh (OBJ, PLY, STL, VTP,
-.glb), Save Image, the report, movie frames and --export-frames equal the viewport's
+.glb, USD), Save Image, the report, movie frames and --export-frames equal the viewport's
 mesh, which is itself the spec's skinning of the file at that frame."""
 
 from __future__ import annotations
@@ -156,6 +156,42 @@ def test_a_glb_export_holds_the_frame_with_its_morph_weights(clip_window, tmp_pa
     np.testing.assert_allclose(rest, shown_points(window), atol=2e-6)
     (carried,) = load_animations(out, loaded)
     assert {track.path for track in carried.tracks} == {"rotation", "scale", "translation"}
+
+
+def test_a_usd_export_holds_the_frame_and_carries_the_clip(clip_window, tmp_path, dialogs):
+    from pxr import Usd, UsdSkel
+
+    from skeleton_core.io import read_usd, read_usd_animations
+
+    window = clip_window()
+    out = tmp_path / "shown.usda"
+    assert window.export_mesh(out), dialogs
+    stage = Usd.Stage.Open(str(out))
+    (skel,) = [p for p in stage.Traverse() if p.IsA(UsdSkel.Skeleton)]
+    (animation,) = [UsdSkel.Animation(p) for p in stage.Traverse() if p.IsA(UsdSkel.Animation)]
+    # At the default time, the frame on screen: its joints (scales as UsdSkel's half
+    # floats) and its morph weights.
+    state, rig = window.state, window.state.rig
+    shown = state.shown()
+    query = UsdSkel.Cache().GetSkelQuery(UsdSkel.Skeleton(skel))
+    default = Usd.TimeCode.Default()
+    local = np.array(query.ComputeJointLocalTransforms(default)).transpose(0, 2, 1)
+    names = list(UsdSkel.Skeleton(skel).GetJointNamesAttr().Get())
+    expected = rig.skeleton.local_transforms(shown.pose)
+    order = [rig.skeleton.names.index(name) for name in names]
+    np.testing.assert_allclose(local, expected[order], atol=2e-3)  # half-float scales
+    weights = np.array(animation.GetBlendShapeWeightsAttr().Get(default))
+    np.testing.assert_allclose(weights, shown.morph_weights[0], atol=1e-7)
+    # Its time samples, the clip's keys: our reader plays them back.
+    back = read_usd(out)
+    (carried,) = read_usd_animations(out, back)
+    assert carried.name == "everything" and (carried.start, carried.end) == (0.0, 1.0)
+    assert carried.morph_tracks
+    frame = back.skin(
+        carried.sample(KEY_TIMES[FRAME]),
+        morph_weights=carried.sample_morph_weights(KEY_TIMES[FRAME]),
+    )
+    np.testing.assert_allclose(frame, shown_points(window), atol=2e-3)
 
 
 class _RecordingScene(Scene):
