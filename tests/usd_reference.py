@@ -1,7 +1,8 @@
 """USD stages authored with pxr for the USD reader's tests, and Pixar's skinning of
 them: specs of a Skeleton and its meshes, ``author`` to write one, ``baked_world_points``
-and ``baked_points`` for what ``UsdSkel.BakeSkinning`` makes of it (or of any stage),
-and a small joint chain inside a tube."""
+and ``baked_points`` / ``baked_frames`` for what ``UsdSkel.BakeSkinning`` makes of it (or
+of any stage), ``validation_errors`` for what Pixar's validators say of a file, and a
+small joint chain inside a tube."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import shutil
 from dataclasses import dataclass, field
 
 import numpy as np
-from pxr import Gf, Usd, UsdGeom, UsdSkel, Vt  # usd-core, a dependency: never skipped
+from pxr import Gf, Usd, UsdGeom, UsdSkel, UsdValidation, Vt  # usd-core: never skipped
 from scipy.spatial.transform import Rotation
 
 from skeleton_core import Pose
@@ -166,6 +167,26 @@ def baked_points(path, tmp_path, times, animated: bool = True) -> list[dict[str,
             found[str(mesh.GetPath())] = points @ to_world[:3, :3] + to_world[3, :3]
         out.append(found)
     return out
+
+
+def baked_frames(path, tmp_path, times) -> list[np.ndarray]:
+    """BakeSkinning once on a copy of ``path`` (a .usda, .usdc or .usdz): every mesh's
+    points in the world, (N, 3), meshes in stage order, at each of ``times``."""
+    return [np.concatenate(list(found.values())) for found in baked_points(path, tmp_path, times)]
+
+
+def validation_errors(path) -> list[str]:
+    """Every error that all the registered validators report of the file, as
+    ``usdchecker`` runs them (usd-core 26 replaced the Python ``UsdUtils.ComplianceChecker``
+    with the ``UsdValidation`` framework)."""
+    registry = UsdValidation.ValidationRegistry()
+    context = UsdValidation.ValidationContext(registry.GetOrLoadAllValidators())
+    errors = context.Validate(Usd.Stage.Open(str(path)))
+    return [
+        error.GetErrorAsString()
+        for error in errors
+        if error.GetType() == UsdValidation.ValidationErrorType.Error
+    ]
 
 
 def usd_pose(rig, path, time) -> Pose:

@@ -5,7 +5,9 @@
   meshes merge into one Mesh whose ``parts`` are named by their prim paths.
 - The Rig's skeleton: one node per Skeleton prim (not a joint) carrying the prim's
   local-to-world transform, its joints below it (the roots of the joint paths as its
-  children), and a node "stage" above several top nodes.
+  children), and a node "stage" above several top nodes. A joint's name is its
+  ``jointNames`` entry where the Skeleton has one per joint, else the last name of its
+  path.
 - Every other visible Mesh of the stage (not skinned, e.g. Blender's bone-parented
   props) is a rigid part on a node of its own carrying its local-to-world transform.
 - Values are read at the earliest time code: a value's first time sample where it has
@@ -310,10 +312,12 @@ class _UsdReader:
                 f"{len(rest)} rest and {len(bind)} bind transforms"
             )
         first = len(nodes.names)
+        names = [str(name) for name in query.GetSkeleton().GetJointNamesAttr().Get() or []]
+        if len(names) != len(joints):  # none, or not one a joint: the paths' last names
+            names = [joint.rsplit("/", 1)[-1] for joint in joints]
         for k, joint in enumerate(joints):
             parent = skel_node if parents[k] < 0 else first + parents[k]
-            name = joint.rsplit("/", 1)[-1]
-            nodes.add(name, parent, rest[k], world @ bind[k], (skel_path, joint))
+            nodes.add(names[k], parent, rest[k], world @ bind[k], (skel_path, joint))
         nodes.settle()  # a joint that is no TRS is refused before its meshes are read
         return first, world
 
