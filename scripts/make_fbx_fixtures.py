@@ -266,6 +266,117 @@ def prop(out: Path) -> None:
     export(arm, POSE, out / "prop.fbx")
 
 
+# --- shape keys, a DQS skin, a skeleton without a mesh ---
+
+
+def shapes(out: Path) -> None:
+    """The chain with two shape keys on its ribbon: "Bulge" at 0.4 (limited by a vertex
+    group, so its FBX weights vary per point) and "Wave" at 0 at rest, keyed 0 -> 1 ->
+    0.3 alongside the chain's action (a DeformPercent curve)."""
+    reset()
+    arm = armature("Rig", CHAIN)
+    body = ribbon("Ribbon", (0.0, 3.0), 0.2, 12, 2)
+    skin(body, arm, SPANS, 2)
+    heights = np.array([v.co[2] for v in body.data.vertices])
+    mask = body.vertex_groups.new(name="BulgeMask")
+    for v, h in enumerate(heights):
+        mask.add([v], float(min(1.0, h / 2.0)), "REPLACE")
+    body.shape_key_add(name="Basis")
+    for name, value, move in (
+        ("Bulge", 0.4, lambda co, h: (co[0] * 1.8, co[1] + 0.15 * math.sin(2 * h), co[2])),
+        ("Wave", 0.0, lambda co, h: (co[0] + 0.2 * math.sin(3 * h), co[1], co[2] + 0.1)),
+    ):
+        key = body.shape_key_add(name=name)
+        for point, h in zip(key.data, heights, strict=True):
+            point.co = move(point.co, h)
+        key.value = value
+    body.data.shape_keys.key_blocks["Bulge"].vertex_group = "BulgeMask"
+    wave = body.data.shape_keys.key_blocks["Wave"]
+    for frame, value in ((1, 0.0), (8, 1.0), (16, 0.3)):
+        wave.value = value
+        wave.keyframe_insert("value", frame=frame)
+    bpy.context.scene.frame_set(1)  # the keyed value, not the last one set, at rest
+    export(arm, POSE, out / "shapes.fbx", CHAIN_ACTION, CHAIN_FRAMES)
+
+
+def _fbx_skin_type(kind: bytes):
+    """A context in which Blender's exporter gives each Skin deformer a SkinningType
+    (FBX 7's "Linear", "Rigid", "DualQuaternion", "Blend"; Blender writes none): after
+    its Link_DeformAcuracy, through the exporter's own element writer."""
+    import contextlib
+
+    from io_scene_fbx import export_fbx_bin
+
+    @contextlib.contextmanager
+    def patched():
+        original = export_fbx_bin.elem_data_single_float64
+
+        def write(elem, name, value):
+            made = original(elem, name, value)
+            if name == b"Link_DeformAcuracy":
+                export_fbx_bin.elem_data_single_string(elem, b"SkinningType", kind)
+            return made
+
+        export_fbx_bin.elem_data_single_float64 = write
+        try:
+            yield
+        finally:
+            export_fbx_bin.elem_data_single_float64 = original
+
+    return patched()
+
+
+def dqs(out: Path) -> None:
+    """The chain skinned with Blender's "Preserve Volume" (dual quaternions) and a pose
+    that twists, written with SkinningType "DualQuaternion": ``posed/`` is Blender's DQS."""
+    reset()
+    arm = armature("Rig", CHAIN)
+    body = ribbon("Ribbon", (0.0, 3.0), 0.6, 12, 2)
+    skin(body, arm, SPANS, 2)
+    body.modifiers["Armature"].use_deform_preserve_volume = True
+    twist = {"b0": (0.3, 0.0, 0.2), "b1": (0.9, 0.2, 1.4), "b2": (-0.6, 0.3, -1.2)}
+    with _fbx_skin_type(b"DualQuaternion"):
+        export(arm, twist, out / "dqs.fbx")
+
+
+CLIP_BONES = [
+    ("mixamorig:Hips", (0, 100, 0), (0, 115, 0), None),
+    ("mixamorig:Spine", (0, 115, 0), (0, 150, 10), "mixamorig:Hips"),
+    ("mixamorig:Head", (0, 150, 10), (0, 185, 5), "mixamorig:Spine"),
+    ("mixamorig:Tail", (0, 185, 5), (0, 185, -20), "mixamorig:Head"),
+]
+
+
+def mixamo_clip(out: Path) -> None:
+    """A Mixamo animation "without skin": an armature scaled 0.01 and turned as in
+    ``mixamo`` with no mesh, its bones named ``mixamorig:`` + the mixamo fixture's (and
+    a Tail it lacks), longer and bent otherwise. Besides ``export``'s arrays,
+    ``anim_bones/<k>/<bone>`` (4, 4): each bone's world matrix at ``frames[k]``."""
+    reset()
+    arm = armature("Armature", CLIP_BONES)
+    arm.scale = (0.01, 0.01, 0.01)
+    arm.rotation_euler = (math.pi / 2, 0, 0)
+    action: Action = {
+        "mixamorig:Hips": {
+            "location": [(1, ZERO), (12, (0.0, 8.0, 15.0))],
+            "rotation_euler": [(1, ZERO), (8, (0.0, 0.5, 0.2))],
+        },
+        "mixamorig:Spine": {
+            "rotation_euler": [(1, ZERO), (6, (0.5, 0.1, 0.3)), (12, (0.2, -0.4, 0.0))]
+        },
+        "mixamorig:Head": {"rotation_euler": [(1, ZERO), (12, (-0.3, 0.6, 0.1))]},
+        "mixamorig:Tail": {"rotation_euler": [(1, ZERO), (12, (0.0, 0.0, 0.8))]},
+    }
+    frames = (1, 3, 8, 12)
+    path = out / "mixamo_clip.fbx"
+    export(arm, {}, path, action, frames)
+    arrays = dict(np.load(path.with_suffix(".npz")))
+    for k, frame in enumerate(frames):
+        bpy.context.scene.frame_set(frame)
+        arrays.update({f"anim_bones/{k}/{b}": m for b, m in snapshot(arm)[1].items()})
+    np.savez_compressed(path.with_suffix(".npz"), **arrays)
+
+
 MODEL_BONES, MODEL_RINGS, MODEL_AROUND = 18, 1_667, 8  # 13,336 vertices
 
 
@@ -316,5 +427,6 @@ if __name__ == "__main__":
     folder = Path(sys.argv[1] if len(sys.argv) > 1 else "tests/data/fbx")
     folder.mkdir(parents=True, exist_ok=True)
     makers = {"chain": chain, "mixamo": mixamo, "prop": prop, "model_sized": model_sized}
+    makers.update(shapes=shapes, dqs=dqs, mixamo_clip=mixamo_clip)
     for name in sys.argv[2:] or makers:  # the fixtures named, else all
         makers[name](folder)

@@ -8,7 +8,9 @@ from pathlib import Path
 import numpy as np
 
 DATA = Path(__file__).parent / "data" / "fbx"
-FIXTURES = ("chain", "mixamo", "prop")
+# Skinned by LBS in Blender; dqs.fbx (Blender's "Preserve Volume", SkinningType
+# "DualQuaternion") is tested on its own.
+FIXTURES = ("chain", "mixamo", "prop", "shapes")
 TOLERANCE = 2e-5  # of the bounding box's diagonal
 
 

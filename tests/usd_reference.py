@@ -33,6 +33,7 @@ class MeshSpec:
     geom_bind: np.ndarray | None = None  # (4, 4) column-vector matrix
     # (name, (k, 3) offsets, (k,) point indices or None for every point)
     blend_shapes: list[tuple[str, np.ndarray, np.ndarray | None]] = field(default_factory=list)
+    skinning_method: str | None = None  # skel:skinningMethod, unauthored if None
 
 
 @dataclass
@@ -94,6 +95,8 @@ def author(path, spec: RigSpec) -> None:
             binding.CreateGeomBindTransformAttr(Gf.Matrix4d(mesh_spec.geom_bind.T.tolist()))
         if mesh_spec.blend_shapes:
             author_blend_shapes(stage, binding, mesh, mesh_spec)
+        if mesh_spec.skinning_method is not None:
+            binding.CreateSkinningMethodAttr(mesh_spec.skinning_method)
     stage.GetRootLayer().Save()
 
 

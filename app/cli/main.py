@@ -234,8 +234,7 @@ def load_state(args: argparse.Namespace):
         rig = lint.repaired(rig, getattr(args, "repairs", []), report)
         state = ViewerState()
         state.set_rig(rig)
-        if getattr(args, "skinning", None):
-            state.set_skinning_method(args.skinning)
+        _set_skinning(state, getattr(args, "skinning", None), report)
         if args.pose:
             state.set_pose(to_radians(read_pose(args.pose, rig.skeleton)))
     except RigFormatError as error:
@@ -250,6 +249,20 @@ def load_state(args: argparse.Namespace):
     if getattr(args, "up", None):
         state.set_up_axis(args.up)
     return state
+
+
+def _set_skinning(state, chosen: str | None, report) -> None:
+    """Skin by ``chosen`` (--skinning), else by what the rig's file asks for (DQS), else
+    LBS; ``report`` (or None) gets the line saying what the file asked for."""
+    from app.model.state import file_skinning, method_label
+
+    asked, text = file_skinning(state.rig)
+    method = chosen or asked
+    if method:
+        state.set_skinning_method(method)
+    if text and report is not None:
+        shown = method_label(state.skinning_method) + (" (--skinning)" if chosen else "")
+        report(f"{state.rig.name}: {text}; skinned by {shown}")
 
 
 def _batch(args: argparse.Namespace) -> int:

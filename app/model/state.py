@@ -97,6 +97,22 @@ def check_method(method: str) -> str:
     return method
 
 
+# What a rig's file asks of its skinning (``Rig.skinning_method``) that LBS is not: the
+# method to start in (None: keep the one chosen) and what to tell the user.
+_FILE_METHODS = {
+    "dqs": ("dqs", "the file asks for dual quaternions (DQS)"),
+    "blended": (None, "the file asks for a per-point blend of DQS and LBS, which is not read"),
+    "mixed": (None, "the file's meshes ask for different skinning methods"),
+}
+
+
+def file_skinning(rig: Rig) -> tuple[str | None, str]:
+    """The method ``rig``'s file asks to be skinned by, where it is one of ours and not
+    LBS (the default), else None; and a line saying so ("" when there is nothing to say:
+    the file asks for LBS or says nothing)."""
+    return _FILE_METHODS.get(rig.skinning_method, (None, ""))
+
+
 def to_radians(degrees) -> np.ndarray:
     """Degrees (spin boxes, pose files) to the core's radians: the one conversion."""
     return np.radians(np.asarray(degrees, dtype=np.float64))

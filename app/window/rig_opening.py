@@ -80,6 +80,8 @@ class RigOpening(QtCore.QObject):
         self.preferences.add_recent_model(str(path))
         self.opened.emit()
         opened = f"Opened {rig.name}: {rig.num_joints} joints, {rig.num_vertices} vertices"
+        asked = self.skinning.follow_file(rig)  # e.g. a file that asks for DQS
+        opened += f"; {asked}" if asked else ""
         self.status_message.emit(f"{opened}{self._load_animations(path, rig)}")
         self.document.offer_recovery()
         return True

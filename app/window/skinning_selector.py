@@ -11,7 +11,14 @@ from __future__ import annotations
 
 from PySide6 import QtCore, QtGui, QtWidgets
 
-from app.model.state import METHOD_LABELS, METHOD_NAMES, ViewerState, check_method, method_label
+from app.model.state import (
+    METHOD_LABELS,
+    METHOD_NAMES,
+    ViewerState,
+    check_method,
+    file_skinning,
+    method_label,
+)
 from app.render.offscreen import cache_folder  # one for the window and the command line
 from app.widgets.progress import run_with_progress
 from skeleton_core import Rig
@@ -48,6 +55,8 @@ class SkinningSelector(QtCore.QObject):
         self.method_box = self._combo("skinningMethod", self.choose_method)
         self.reference_box = self._combo("referenceMethod", self.choose_reference)
         self._menu: dict[str, dict[str, QtGui.QAction]] = {}
+        # (the method a file started its rig in, the one it replaced), until another opens
+        self._file_set: tuple[str, str] | None = None
         state.events.skinning_method.connect(self._show_choices)
         state.events.reference_method.connect(self._show_choices)
         self._show_choices()
@@ -73,7 +82,12 @@ class SkinningSelector(QtCore.QObject):
 
     def choose_method(self, method: str) -> bool:
         """Skin by ``method`` (binding it first). False, the method unchanged, if that
-        was cancelled or failed."""
+        was cancelled or failed. The user's choice: a file's (``follow_file``) is
+        forgotten."""
+        self._file_set = None
+        return self._skin_by(method)
+
+    def _skin_by(self, method: str) -> bool:
         return self._choose(method, self.state.set_skinning_method, self.state.skinning_method)
 
     def choose_reference(self, method: str) -> bool:
@@ -116,6 +130,27 @@ class SkinningSelector(QtCore.QObject):
                     return False
                 apply("lbs")
         return True
+
+    def follow_file(self, rig: Rig) -> str:
+        """Once ``rig`` is shown: skin it by the method its file asks for (DQS; LBS is
+        the default and asks nothing). A rig whose file asks for none, after one whose
+        file switched the method (and the user has not changed it since), goes back to
+        the method before. What to add to the status line ("" if nothing)."""
+        asked, text = file_skinning(rig)
+        before = None
+        if self._file_set is not None and self.state.skinning_method == self._file_set[0]:
+            before = self._file_set[1]
+        self._file_set = None
+        if asked is None:
+            if before is not None:
+                self._skin_by(before)
+            return text
+        current = before or self.state.skinning_method
+        if not self._skin_by(asked):
+            return f"{text}; kept {method_label(self.state.skinning_method)}"
+        if asked != current:
+            self._file_set = (asked, current)
+        return f"{text}: skinned by {method_label(asked)}"
 
     def prepare(self, rig: Rig, method: str) -> bool:
         """Bind ``rig``'s deformer for ``method`` on a worker thread, under a progress

@@ -10,6 +10,11 @@
   the rig's rest (``fbx_format``: a top node's local is its world, ufbx's root being an
   identity). Nodes the stack does not animate, and "scene", stay at rest.
 - Times are seconds from the stack's start.
+- A blend channel's baked DeformPercent becomes a LINEAR morph track of its mesh's
+  morph targets (``fbx_format``): its one shape's weight is the channel's weight over
+  the shape's target weight, as ufbx's effective weight is. A channel with in-between
+  shapes (ufbx's weights are piecewise linear in the channel's, not one target's) keeps
+  its default weights, as do the channels the stack does not animate.
 - As in ``fbx_format``, every ufbx wrapper is kept until the scene is freed and none
   leaves the reader; the bakes are freed first.
 """
@@ -21,10 +26,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..animation.clip import Clip, Track
+from ..animation.clip import Clip, MorphTrack, Track
 from ..errors import RigFormatError
 from ..model.rig import Rig
-from .fbx_format import FBX_SUFFIXES, read_scene
+from .fbx_format import FBX_SUFFIXES, blend_channels, read_scene
 from .files import UnreadableFile
 
 # ufbx's key paths and their track path and width.
@@ -49,20 +54,26 @@ def load_fbx_animations(path: str | os.PathLike, rig: Rig) -> list[Clip]:
         raise RigFormatError(path, None, "the rig was not read from an FBX file")
     joint_of_node = {node: joint for joint, node in enumerate(nodes) if node >= 0}
     names, stacks = read_scene(path, lambda scene, keep: _copy_stacks(scene, keep, joint_of_node))
+    set_of_part = {targets.node: k for k, targets in enumerate(rig.morph_targets)}
     for node, joint in joint_of_node.items():
         if node >= len(names) or not rig.skeleton.names[joint].startswith(names[node]):
             raise RigFormatError(path, None, "the rig was not read from this FBX file")
     skeleton = rig.skeleton
     rest = (skeleton.offsets, skeleton.rest_rotations, skeleton.rest_scales)
     clips = []
-    for name, begin, keys in stacks:
+    for name, begin, keys, channels in stacks:
         tracks = [
             Track(joint_of_node[node], track_path, "LINEAR", *_increasing(times - begin, values))
             for node, paths in keys
             for track_path, (times, values) in paths.items()
         ]
+        morphs = [
+            _morph_track(set_of_part[mesh], rig.morph_targets[set_of_part[mesh]], found, begin)
+            for mesh, found in channels
+            if mesh in set_of_part and found
+        ]
         try:
-            clips.append(Clip(name, rest, tracks))
+            clips.append(Clip(name, rest, tracks, morphs))
         except ValueError as error:  # values the clip refuses (not finite, ...)
             raise RigFormatError(path, None, f"anim stack {name!r}: {error}") from None
     return clips
@@ -74,8 +85,29 @@ def _increasing(times: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.n
     return times[last], values[last]
 
 
-# One stack: its name, start (seconds) and, per animated node, path -> (times, values).
-Stack = tuple[str, float, list[tuple[int, dict[str, tuple[np.ndarray, np.ndarray]]]]]
+def _morph_track(index: int, targets, channels: list, begin: float) -> MorphTrack:
+    """Morph track ``index`` (of ``targets``) from its mesh's animated channels (column,
+    target weight, (K,) times, (K,) weights): keyed at every channel's keys, a channel
+    linear between its own (as the track is), the others at their defaults."""
+    shifted = [
+        (column, target, *_increasing(times - begin, values))
+        for column, target, times, values in channels
+    ]
+    times = np.unique(np.concatenate([times for _, _, times, _ in shifted]))
+    values = np.tile(targets.default_weights, (len(times), 1))
+    for column, target, keys, weights in shifted:
+        values[:, column] = np.interp(times, keys, weights) / target
+    return MorphTrack(index, "LINEAR", times, values)
+
+
+# One stack: its name, start (seconds), per animated node path -> (times, values), and
+# per mesh (its index among the file's meshes) its animated channels (see _morph_track).
+Stack = tuple[
+    str,
+    float,
+    list[tuple[int, dict[str, tuple[np.ndarray, np.ndarray]]]],
+    list[tuple[int, list[tuple[int, float, np.ndarray, np.ndarray]]]],
+]
 
 
 def _copy_stacks(scene, keep: list, joint_of_node: dict[int, int]) -> tuple[list[str], list[Stack]]:
@@ -86,6 +118,7 @@ def _copy_stacks(scene, keep: list, joint_of_node: dict[int, int]) -> tuple[list
     keep.extend(nodes)
     names = [node.name or f"node {k}" for k, node in enumerate(nodes)]
     index = {node.typed_id: k for k, node in enumerate(nodes)}
+    channels = _channel_columns(nodes, keep)
     stacks = list(scene.anim_stacks)
     keep.extend(stacks)
     out = []
@@ -99,7 +132,9 @@ def _copy_stacks(scene, keep: list, joint_of_node: dict[int, int]) -> tuple[list
             step_custom_duration=STEP_SECONDS,
         )
         try:
-            out.append((stack.name, stack.time_begin, _copy_bake(bake, keep, index, joint_of_node)))
+            moved = _copy_bake(bake, keep, index, joint_of_node)
+            weights = _copy_weights(bake, keep, channels)
+            out.append((stack.name, stack.time_begin, moved, weights))
         finally:
             bake.free()
     return names, out
@@ -122,6 +157,55 @@ def _copy_bake(bake, keep: list, index: dict[int, int], joint_of_node: dict[int,
             times = np.array([key.time for key in keys], dtype=np.float64)
             paths[track_path] = (times, np.array(values, dtype=np.float64).reshape(len(keys), -1))
         out.append((file_node, paths))
+    return out
+
+
+def _channel_columns(nodes: list, keep: list) -> list[list[tuple[int, int, float | None]]]:
+    """Per mesh (in the file's node order, as ``fbx_format`` numbers its parts): per
+    blend channel, (its element id, its first morph target column, its one shape's
+    target weight or None: in-betweens)."""
+    out = []
+    for node in nodes:
+        mesh = node.mesh
+        keep.append(mesh)
+        if mesh is None:
+            continue
+        column, found = 0, []
+        for channel in blend_channels(mesh, keep):
+            keyframes = list(channel.keyframes)
+            keep.extend(keyframes)
+            target = keyframes[0].target_weight if len(keyframes) == 1 else None
+            found.append((channel.element_id, column, target))
+            column += len(keyframes)
+        out.append(found)
+    return out
+
+
+def _copy_weights(bake, keep: list, channels: list) -> list:
+    """Per mesh, its channels' baked weights: (column, target weight, (K,) times, (K,)
+    weights, DeformPercent / 100)."""
+    elements = list(bake.elements)
+    keep.extend(elements)
+    by_id = {element.element_id: element for element in elements}
+    out = []
+    for mesh, found in enumerate(channels):
+        animated = []
+        for element_id, column, target in found:
+            element = by_id.get(element_id)
+            if element is None or not target:
+                continue  # not animated, or in-betweens (see the notes)
+            props = list(element.props)
+            keep.extend(props)
+            for prop in props:
+                if prop.name == "DeformPercent":
+                    keys = list(prop.keys)
+                    keep.extend(keys)
+                    times = np.array([key.time for key in keys], dtype=np.float64)
+                    values = [key.value for key in keys]
+                    keep.extend(values)
+                    weights = np.array([value.x for value in values], dtype=np.float64) / 100
+                    animated.append((column, target, times, weights))
+        out.append((mesh, animated))
     return out
 
 

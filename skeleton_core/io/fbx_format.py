@@ -12,6 +12,14 @@
   points v. The mesh's points are its bind-time world points ``G v`` (G: its first
   cluster's ``geometry_to_world``, which includes the node's geometry transform), so
   ``IBM_j = geometry_to_bone_j inv(G)``. A rigid mesh is ``W_node geometry_to_node v``.
+- Blend shapes become ``rig.morph_targets``: one set per mesh that has any, ``node`` its
+  part's index, one target per shape of each channel (in the file's order), its offsets
+  (times the shape's per-point weights) moved by the mesh's to-world linear part. The
+  default weights are ufbx's effective weights at each channel's DeformPercent (a
+  channel's in-between shapes included), and are in the rest points.
+- ``rig.skinning_method`` is what the skin deformers ask for (FBX's SkinningType:
+  "Linear" and "Rigid" are "lbs", "DualQuaternion" "dqs", "Blend" (a per-point mix of
+  the two, not read) "blended"); None for a file of rigid meshes only.
 - ``rig.source_nodes`` holds each skeleton node's index in ufbx's ``scene.nodes``
   (-1: "scene"), by which ``fbx_animation`` finds the nodes its stacks move.
 - ufbx's Python objects may not outlive their scene, nor be dropped while a parent
@@ -32,7 +40,8 @@ import numpy as np
 
 from ..errors import RigFormatError
 from ..model.mesh import Mesh, MeshPart
-from ..model.rig import Rig
+from ..model.morph import MorphTargets
+from ..model.rig import Rig, file_skinning_method
 from ..model.skeleton import Skeleton
 from ..model.transforms import matrix_to_quaternion
 from .files import UnreadableFile
@@ -68,14 +77,36 @@ class FbxCluster:
 
 
 @dataclass
+class FbxShape:
+    """One blend shape, a keyframe of a blend channel: (n, 3) offsets of the mesh's
+    geometry points (its per-point weights applied; zero where it moves none), its
+    default weight (ufbx's effective weight at the channel's DeformPercent), and whether
+    it is one of several shapes of its channel (in-betweens)."""
+
+    offsets: np.ndarray
+    default: float
+    in_between: bool
+
+
+@dataclass
 class FbxMesh:
     """One mesh node: (n, 3) geometry points, (T, 3) triangles, its clusters (none:
-    rigid)."""
+    rigid), its blend shapes and its skin deformers' method (None: no skin)."""
 
     node: int
     points: np.ndarray
     triangles: np.ndarray
     clusters: list[FbxCluster]
+    shapes: list[FbxShape] = field(default_factory=list)
+    skinning: str | None = None
+
+    def rest_geometry(self) -> np.ndarray:
+        """(n, 3) geometry points with the default blend shape weights applied."""
+        points = self.points
+        for shape in self.shapes:
+            if shape.default != 0:
+                points = points + shape.default * shape.offsets
+        return points
 
     def unweighted(self) -> np.ndarray:
         """(n,) bool: the points no cluster weights, which stay with the mesh's node (as
@@ -192,6 +223,11 @@ def _array(values, dtype: type, keep: list) -> np.ndarray:
         return np.fromiter(values, dtype=dtype, count=len(values))
 
 
+# ufbx's skinning methods (``ufbx.SkinningMethod``, by value) as ``Rig.skinning_method``
+# names: FBX's "Rigid" is linear blending of one bone per point, which LBS is.
+SKINNING_METHODS = {0: "lbs", 1: "lbs", 2: "dqs", 3: "blended"}
+
+
 def _copy_mesh(node: int, mesh, index: dict[int, int], keep: list) -> FbxMesh:
     points = _array(mesh.vertices, np.float64, keep).reshape(-1, 3)
     corners = _array(mesh.vertex_indices, np.int64, keep)
@@ -199,6 +235,7 @@ def _copy_mesh(node: int, mesh, index: dict[int, int], keep: list) -> FbxMesh:
     clusters = []
     deformers = list(mesh.skin_deformers)
     keep.extend(deformers)
+    methods = [SKINNING_METHODS.get(int(d.skinning_method), "lbs") for d in deformers]
     for deformer in deformers:
         found = list(deformer.clusters)
         keep.extend(found)
@@ -217,7 +254,48 @@ def _copy_mesh(node: int, mesh, index: dict[int, int], keep: list) -> FbxMesh:
                     _matrix(cluster.geometry_to_world),
                 )
             )
-    return FbxMesh(node, points, _triangles(corners, faces, len(points)), clusters)
+    shapes = _copy_shapes(mesh, len(points), keep)
+    triangles = _triangles(corners, faces, len(points))
+    method = file_skinning_method(methods) if clusters else None
+    return FbxMesh(node, points, triangles, clusters, shapes, method)
+
+
+def blend_channels(mesh, keep: list) -> list:
+    """The mesh's blend channels, in the order its blend deformers list them."""
+    channels = []
+    deformers = list(mesh.blend_deformers)
+    keep.extend(deformers)
+    for deformer in deformers:
+        found = list(deformer.channels)
+        keep.extend(found)
+        channels.extend(found)
+    return channels
+
+
+def _copy_shapes(mesh, count: int, keep: list) -> list[FbxShape]:
+    """Every shape of every blend channel of ``mesh`` (``count`` points)."""
+    out = []
+    for channel in blend_channels(mesh, keep):
+        keyframes = list(channel.keyframes)
+        keep.extend(keyframes)
+        for keyframe in keyframes:
+            shape = keyframe.shape
+            keep.append(shape)
+            offsets = np.zeros((count, 3))
+            vertices = _array(shape.offset_vertices, np.int64, keep)
+            moved = _array(shape.position_offsets, np.float64, keep).reshape(-1, 3)
+            weights = _array(shape.offset_weights, np.float64, keep)
+            if len(weights) == len(moved):  # per-point weights (a Blender key's group)
+                moved = moved * weights[:, None]
+            if (
+                len(vertices) != len(moved)
+                or len(weights) not in (0, len(moved))
+                or (len(vertices) and (vertices.min() < 0 or vertices.max() >= count))
+            ):
+                raise ValueError(f"the blend shape {shape.name!r} names a vertex the mesh lacks")
+            offsets[vertices] = moved
+            out.append(FbxShape(offsets, float(keyframe.effective_weight), len(keyframes) > 1))
+    return out
 
 
 def _triangles(corners: np.ndarray, faces: np.ndarray, count: int) -> np.ndarray:
@@ -326,17 +404,21 @@ class _Builder:
         world = self._rest_world()
         skeleton = self._skeleton(world)
         ibms = np.linalg.inv(skeleton.rest_world_transforms)
-        points, faces, parts, rows, columns, values = [], [], [], [], [], []
+        points, faces, parts, rows, columns, values, morphs = [], [], [], [], [], [], []
         start = face_start = 0
-        for mesh in self.scene.meshes:
-            moved = self._bind_mesh(mesh, world, ibms, rows, columns, values, start)
-            points.append(moved)
+        for index, mesh in enumerate(self.scene.meshes):
+            to_world = self._mesh_to_world(mesh, world)
+            geometry = mesh.rest_geometry()
+            self._bind_mesh(mesh, ibms, to_world, rows, columns, values, start)
+            points.append(geometry @ to_world[:3, :3].T + to_world[:3, 3])
             faces.append(mesh.triangles + start)
-            count, triangles = len(moved), len(mesh.triangles)
+            count, triangles = len(geometry), len(mesh.triangles)
             node_name = self.scene.nodes[mesh.node].name or f"node {mesh.node}"
             parts.append(
                 MeshPart(node_name, start, start + count, face_start, face_start + triangles)
             )
+            if mesh.shapes:
+                morphs.append(_morph_targets(mesh.shapes, index, start, to_world))
             start, face_start = start + count, face_start + triangles
         import scipy.sparse  # here, not at import: start-up does without it
 
@@ -348,20 +430,25 @@ class _Builder:
         rig = Rig(skeleton, mesh, weights, name, inverse_bind_matrices=ibms)
         # The file node of each skeleton node (-1: "scene", ours), for its animations.
         rig.source_nodes = (*self.order, *[-1] * (skeleton.num_joints - len(self.order)))
+        rig.morph_targets = tuple(morphs)
+        rig.skinning_method = file_skinning_method(mesh.skinning for mesh in self.scene.meshes)
         return rig
 
-    def _bind_mesh(self, mesh: FbxMesh, world, ibms, rows, columns, values, start: int):
-        """The mesh's rest points; appends its weights (rows offset by ``start``) and
-        sets its bones' IBMs (the first mesh's, for a bone several weight)."""
+    def _mesh_to_world(self, mesh: FbxMesh, world: np.ndarray) -> np.ndarray:
+        """(4, 4): the mesh's geometry points to its rest points in the world."""
+        if mesh.clusters:
+            return mesh.clusters[0].geometry_to_world
+        return world[self.position[mesh.node]] @ self.scene.nodes[mesh.node].geometry
+
+    def _bind_mesh(self, mesh: FbxMesh, ibms, to_world, rows, columns, values, start: int):
+        """Append the mesh's weights (rows offset by ``start``) and set its bones' IBMs
+        (the first mesh's, for a bone several weight)."""
         geometry = mesh.points
         if not mesh.clusters:
-            column = self.position[mesh.node]
-            to_world = world[column] @ self.scene.nodes[mesh.node].geometry
             rows.append(start + np.arange(len(geometry)))
-            columns.append(np.full(len(geometry), column))
+            columns.append(np.full(len(geometry), self.position[mesh.node]))
             values.append(np.ones(len(geometry)))
-            return geometry @ to_world[:3, :3].T + to_world[:3, 3]
-        to_world = mesh.clusters[0].geometry_to_world
+            return
         from_world = np.linalg.inv(to_world)
         unweighted = np.flatnonzero(mesh.unweighted())
         if len(unweighted):  # on the mesh's node, whose IBM is its rest's inverse
@@ -381,7 +468,15 @@ class _Builder:
             rows.append(start + cluster.vertices)
             columns.append(np.full(len(cluster.vertices), column))
             values.append(cluster.weights)
-        return geometry @ to_world[:3, :3].T + to_world[:3, 3]
+
+
+def _morph_targets(shapes: list[FbxShape], part: int, start: int, to_world) -> MorphTargets:
+    """The morph targets of one mesh's shapes, vertices from ``start``, offsets moved by
+    ``to_world``'s (4, 4) linear part."""
+    deltas = np.stack([shape.offsets for shape in shapes]) @ to_world[:3, :3].T
+    count = deltas.shape[1]
+    defaults = np.array([shape.default for shape in shapes])
+    return MorphTargets(part, start, start + count, deltas.astype(np.float32), defaults)
 
 
 # This module's entries of the rig loaders (``rig_files.RIG_LOADERS``), by suffix.

@@ -28,8 +28,9 @@
   ``skel:blendShapes`` order, default weights 0: UsdSkel's weights come only from an
   animation), their offsets moved by X_skel G's linear part; a shape with inbetweens
   is left out (zero offsets), normal offsets are not read.
-- Not read: ``skinningMethod = dualQuaternion`` (skinned linearly), animated Skeleton prim
-  transforms, skinned prims that are not meshes.
+- ``rig.skinning_method`` is the meshes' ``skel:skinningMethod``: "lbs" for
+  ``classicLinear`` (the fallback), "dqs" for ``dualQuaternion``, "mixed" if they differ.
+- Not read: animated Skeleton prim transforms, skinned prims that are not meshes.
 
 ``pxr`` (the usd-core package) is imported when a file is read, not before.
 """
@@ -46,7 +47,7 @@ import numpy as np
 from ..errors import RigFormatError
 from ..model.mesh import Mesh, MeshPart
 from ..model.morph import MorphTargets
-from ..model.rig import Rig
+from ..model.rig import Rig, file_skinning_method
 from ..model.skeleton import Skeleton, SkeletonError
 from ..model.skin_weights import Influences
 from ..model.transforms import matrix_to_quaternion
@@ -54,6 +55,8 @@ from .files import UnreadableFile
 from .gltf_scene import _unique, joined, padded
 
 USD_SUFFIXES = (".usd", ".usda", ".usdc", ".usdz")
+# ``skel:skinningMethod`` tokens as ``Rig.skinning_method`` names.
+_SKINNING_METHODS = {"classicLinear": "lbs", "dualQuaternion": "dqs"}
 
 
 def read_usd(path: str | os.PathLike, skin: int | None = None) -> Rig:
@@ -256,6 +259,7 @@ class _UsdReader:
         rig.meters_per_unit = float(UsdGeom.GetStageMetersPerUnit(self.stage))
         rig.source_joints = tuple(nodes.sources)
         rig.morph_targets = morphs
+        rig.skinning_method = file_skinning_method(part.skinning for part in parts)
         return rig
 
     def _add_skeleton(self, nodes: _Nodes, query, above: int) -> tuple[int, np.ndarray]:
@@ -322,7 +326,9 @@ class _UsdReader:
         if deltas is not None:  # offsets in the mesh's space: only the linear part moves them
             deltas = (deltas @ placed[:3, :3].T).astype(np.float32)
         points = points @ placed[:3, :3].T + placed[:3, 3]
-        return _Part(name, points, faces, columns[indices] + first, weights, deltas)
+        method = self.pxr.UsdSkel.BindingAPI(prim).GetSkinningMethodAttr().Get()
+        skinning = _SKINNING_METHODS.get(str(method), "lbs")  # UsdSkel's fallback: linear
+        return _Part(name, points, faces, columns[indices] + first, weights, deltas, skinning)
 
     def _faces(self, mesh, name: str, count: int) -> np.ndarray:
         """(T, 3) triangle fans of the mesh's polygons."""
@@ -349,7 +355,7 @@ class _UsdReader:
 @dataclass
 class _Part:
     """One mesh as read: (n, 3) points, (T, 3) faces, (n, K) joint columns and weights,
-    (M, n, 3) blend shape offsets or None."""
+    (M, n, 3) blend shape offsets or None, the skinning it asks for."""
 
     name: str
     points: np.ndarray
@@ -357,6 +363,7 @@ class _Part:
     columns: np.ndarray
     weights: np.ndarray
     deltas: np.ndarray | None
+    skinning: str = "lbs"
 
 
 def _blend_shapes(reader: _UsdReader, target, name: str, count: int) -> np.ndarray | None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import copy
 import os
 import weakref
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -27,6 +27,24 @@ from .skin_weights import (
     rows_off_one,
 )
 from .transforms import rigid_inverse
+
+# What a reader records of its file on the rig, shared by a rig with other weights.
+_FILE_FACTS = (
+    "source_nodes",
+    "morph_targets",
+    "skinning_method",
+    "up_axis",
+    "meters_per_unit",
+    "source_joints",
+)
+
+
+def file_skinning_method(asked: Iterable[str | None]) -> str | None:
+    """A rig's ``skinning_method`` of its meshes' ("lbs", "dqs", "blended"; None: a mesh
+    that asks nothing, a rigid one): the one they all ask for, "mixed" if they differ,
+    None if none asks."""
+    methods = set(asked) - {None}
+    return methods.pop() if len(methods) == 1 else ("mixed" if methods else None)
 
 
 @dataclass(frozen=True)
@@ -102,8 +120,12 @@ class Rig:
         # For a rig read from glTF or FBX, the file's node index of each skeleton joint (the
         # reader sets it; animations of the same file find their joints through it).
         self.source_nodes: tuple[int, ...] | None = None
-        # A glTF rig's morph targets, their default weights already in rest_points.
+        # A glTF, FBX or USD rig's morph targets, their default weights already in rest_points.
         self.morph_targets: tuple[MorphTargets, ...] = ()
+        # The skinning the file asks for, where its format says (FBX, USD): "lbs", "dqs"
+        # (deformer names), "blended" (FBX's per-point mix of the two), "mixed" (meshes
+        # asking differently); None: the file says nothing (the deformers are ours to pick).
+        self.skinning_method: str | None = None
         # The file's up axis ("y", "z") and metres per unit, when its format says (USD).
         self.up_axis: str | None = None
         self.meters_per_unit: float | None = None
@@ -261,7 +283,8 @@ class Rig:
     def with_weights(self, weights, changed_rows: np.ndarray | None = None) -> Rig:
         """A new rig with (N, J) ``weights`` (dense, scipy.sparse or Influences, root
         column included) in place of this one's, and all else shared: skeleton, mesh,
-        name, inverse bind matrices, rest points, source nodes and morph targets.
+        name, inverse bind matrices, rest points, what the reader recorded of the file
+        (source nodes, morph targets, skinning method, up axis, units).
         ValueError for weights of another shape or that the kernels cannot bind.
 
         ``changed_rows``: the (K,) sorted vertices whose rows differ from this rig's (a
@@ -284,8 +307,8 @@ class Rig:
         if layout is not weights and not isinstance(weights, Influences):
             rig._weights = weights if issparse(weights) else np.asarray(weights, np.float64)
         rig.rest_points = self.rest_points  # as a reader left them (morph defaults in)
-        rig.source_nodes = self.source_nodes
-        rig.morph_targets = self.morph_targets
+        for attribute in _FILE_FACTS:
+            setattr(rig, attribute, getattr(self, attribute))
         if "vertex_normals" in self.__dict__:  # the same mesh: its normals' index sets
             rig.vertex_normals = self.vertex_normals
         if changed_rows is not None:

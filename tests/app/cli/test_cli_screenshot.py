@@ -19,7 +19,7 @@ from real_rigs import cached_rig
 from app.cli.main import main
 from app.model.state import ViewerState
 from app.render.scene import Scene
-from skeleton_core import Rig, read_obj, write_pose
+from skeleton_core import Rig, load_rig, read_obj, write_pose
 
 ENV_WINDOW = "VTK_DEFAULT_OPENGL_WINDOW"
 
@@ -174,6 +174,36 @@ def test_a_pose_file_poses_the_picture_and_the_export(capsys, model, tmp_path):
     mesh = read_obj(exported)
     np.testing.assert_allclose(mesh.vertices, rig.skin(np.radians(degrees)), atol=1e-5)
     np.testing.assert_array_equal(mesh.faces, rig.mesh.faces)
+
+
+def test_a_file_that_asks_for_dual_quaternions_is_skinned_by_dqs(capsys, tmp_path):
+    """dqs.fbx asks for DQS: the export of a pose is its DQS skin, and stderr says why;
+    --skinning overrides it; chain.fbx (Linear) is skinned by LBS, nothing said."""
+    from fbx_reference import DATA
+
+    outputs = {}
+    for name, flags in (("dqs", []), ("dqs", ["--skinning", "lbs"]), ("chain", [])):
+        rig = load_rig(DATA / f"{name}.fbx")
+        degrees = np.zeros((rig.num_joints, 3))
+        for bone, angles in (("b0", (20, 0, 10)), ("b1", (50, 10, 80)), ("b2", (-30, 20, -70))):
+            degrees[rig.skeleton.joint_index(bone)] = angles
+        pose, exported = tmp_path / f"{name}.json", tmp_path / f"{name}{len(flags)}.obj"
+        write_pose(pose, rig.skeleton, degrees)
+        code, _, err = shoot(
+            capsys, DATA / f"{name}.fbx", "--pose", pose, "--export", exported, *flags
+        )
+        assert code == 0, err
+        outputs[name, len(flags)] = (err, read_obj(exported).vertices, rig, np.radians(degrees))
+    err, points, rig, pose = outputs["dqs", 0]
+    assert err == "dqs: the file asks for dual quaternions (DQS); skinned by DQS\n"
+    np.testing.assert_allclose(points, rig.skin(pose, method="dqs"), atol=1e-5)
+    assert np.abs(points - rig.skin(pose)).max() > 1e-2
+    err, points, rig, pose = outputs["dqs", 2]
+    assert err == "dqs: the file asks for dual quaternions (DQS); skinned by LBS (--skinning)\n"
+    np.testing.assert_allclose(points, rig.skin(pose), atol=1e-5)
+    err, points, rig, pose = outputs["chain", 0]
+    assert err == ""
+    np.testing.assert_allclose(points, rig.skin(pose), atol=1e-5)
 
 
 def test_transparent_background(capsys, model, tmp_path):

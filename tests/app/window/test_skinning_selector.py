@@ -55,6 +55,39 @@ def wait_drawn(qtbot, window) -> None:
 # --- the selector -------------------------------------------------------------------------
 
 
+def test_a_file_that_asks_for_dual_quaternions_opens_in_dqs(qtbot, make_window):
+    """dqs.fbx's Skin says SkinningType "DualQuaternion": the window starts it in DQS and
+    says why; chain.fbx (Linear) then goes back to LBS, as the file switched it. Chosen
+    by the user, a method stays when an LBS file opens."""
+    from fbx_reference import DATA
+
+    window = make_window(DATA / "dqs.fbx")
+    state, combo = window.state, window.findChild(QtWidgets.QComboBox, "skinningMethod")
+    message = window.statusBar().currentMessage()
+    assert "the file asks for dual quaternions (DQS): skinned by DQS" in message
+    assert state.skinning_method == "dqs" and combo.currentText() == "DQS"
+    assert group_actions(window.menu_actions, "skinning")["dqs"].isChecked()
+    state.set_rotation(2, [0.9, 0.2, 1.4])
+    window.viewport.render_now()
+    np.testing.assert_array_equal(shown_points(window), state.rig.skin(state.pose, method="dqs"))
+    assert window.open_rig(DATA / "chain.fbx")
+    assert state.skinning_method == "lbs" and combo.currentText() == "LBS"
+    assert "asks" not in window.statusBar().currentMessage()
+    assert window.open_rig(DATA / "dqs.fbx") and state.skinning_method == "dqs"
+    window.skinning.choose_method("lbs")
+    window.skinning.choose_method("dqs")  # the user's own choice now
+    assert window.open_rig(DATA / "chain.fbx") and state.skinning_method == "dqs"
+
+
+def test_a_linear_file_opens_in_lbs(qtbot, make_window):
+    from fbx_reference import DATA
+
+    window = make_window(DATA / "chain.fbx")
+    assert window.state.skinning_method == "lbs"
+    assert window.findChild(QtWidgets.QComboBox, "skinningMethod").currentText() == "LBS"
+    assert "asks" not in window.statusBar().currentMessage()
+
+
 def test_the_selector_switches_the_skin_on_screen(qtbot, make_window, models_dir, tmp_path):
     window = model1_window(make_window, models_dir, tmp_path)
     state, rig = window.state, window.state.rig

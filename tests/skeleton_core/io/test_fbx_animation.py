@@ -1,8 +1,9 @@
 """FBX anim stacks as Clips, against Blender's deformation at frames of its action and
 against ufbx's own evaluation of the stack.
 
-tests/data/fbx/{chain,mixamo}.fbx hold one stack each, baked by Blender's exporter from
-an action of Bezier keys (scripts/make_fbx_fixtures.py); their .npz hold ``fps``,
+tests/data/fbx/{chain,mixamo,shapes}.fbx hold one stack each, baked by Blender's exporter
+from an action of Bezier keys (scripts/make_fbx_fixtures.py; shapes.fbx keys a shape
+key's value too, a DeformPercent curve); their .npz hold ``fps``,
 ``frames`` (the first is the stack's start) and ``anim/<k>/<object>``, Blender's
 evaluated world vertices at ``frames[k]`` (one frame lies between the action's keys).
 """
@@ -20,9 +21,9 @@ from fbx_reference import DATA, TOLERANCE, blender, in_file_space, relative_erro
 
 from skeleton_core import RigFormatError, load_animations, load_rig
 
-ANIMATED = ("chain", "mixamo")
+ANIMATED = ("chain", "mixamo", "shapes")
 # Blender's keys (scripts/make_fbx_fixtures.py): the last frame of each action.
-LAST_FRAME = {"chain": 16, "mixamo": 12}
+LAST_FRAME = {"chain": 16, "mixamo": 12, "shapes": 16}
 
 
 def clip_of(name: str):
@@ -48,7 +49,8 @@ def test_the_skin_follows_blenders_action(name):
     for k, frame in enumerate(ref["frames"]):
         time = (frame - ref["frames"][0]) / ref["fps"]
         points = np.concatenate([ref[f"anim/{k}/{part.name}"] for part in rig.mesh.parts])
-        errors.append(relative_error(rig.skin(clip.sample(time)), in_file_space(points, ref["C"])))
+        skin = rig.skin(clip.sample(time), morph_weights=clip.sample_morph_weights(time))
+        errors.append(relative_error(skin, in_file_space(points, ref["C"])))
     assert max(errors) <= TOLERANCE, errors
 
 
@@ -98,6 +100,44 @@ def test_the_clip_is_ufbxs_evaluation_at_its_keys(name):
     np.testing.assert_allclose(dots, 1.0, atol=1e-9)
 
 
+def test_a_keyed_shape_is_a_morph_track_of_ufbxs_weights():
+    """Wave's weight in the clip is ufbx's evaluation of its channel at the keys; Bulge,
+    keyed constant by Blender, stays 0.4."""
+    _rig, clip = clip_of("shapes")
+    (track,) = clip.morph_tracks
+    assert track.target == 0 and track.interpolation == "LINEAR"
+    expected = ufbx_channel_weights(DATA / "shapes.fbx", track.times)
+    np.testing.assert_allclose(track.values, expected, atol=1e-9)
+    assert np.ptp(track.values[:, 1]) == pytest.approx(1.0, abs=1e-6)  # Wave: 0 -> 1 -> 0.3
+    np.testing.assert_allclose(track.values[:, 0], 0.4, atol=1e-7)
+
+
+def ufbx_channel_weights(path: Path, times: np.ndarray) -> np.ndarray:
+    """(T, C) each blend channel's weight at ``times`` (seconds from the only stack's
+    start), ufbx's ``evaluate_blend_weight``."""
+    import ufbx
+
+    scene = ufbx.load_file(os.fspath(path))
+    keep: list = []
+    try:
+        (stack,) = keep_all(keep, scene.anim_stacks)
+        anim = stack.anim
+        keep.append(anim)
+        channels = []
+        for node in keep_all(keep, scene.nodes):
+            mesh = node.mesh
+            keep.append(mesh)
+            if mesh is not None:
+                for deformer in keep_all(keep, mesh.blend_deformers):
+                    channels.extend(keep_all(keep, deformer.channels))
+        return np.array(
+            [[c.evaluate_blend_weight(anim, stack.time_begin + t) for c in channels] for t in times]
+        )
+    finally:
+        scene.free()
+        keep.clear()
+
+
 def test_a_file_without_stacks_has_no_clips():
     path = DATA / "prop.fbx"
     assert load_animations(path, load_rig(path)) == []
@@ -130,4 +170,9 @@ def test_a_process_reading_animations_exits_cleanly():
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[3])}
     done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
-    assert done.stdout.split("\n")[:3] == ["chain ['Scene']", "mixamo ['Scene']", "prop []"]
+    assert done.stdout.split("\n")[:4] == [
+        "chain ['Scene']",
+        "mixamo ['Scene']",
+        "shapes ['Scene']",
+        "prop []",
+    ]

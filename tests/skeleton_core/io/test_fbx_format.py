@@ -72,6 +72,40 @@ def test_a_posed_skin_is_blenders_deformed_mesh(name):
     assert relative_error(rig.skin(blender_pose(rig, ref)), expected) <= TOLERANCE
 
 
+def test_blend_shapes_are_morph_targets_with_the_files_default_weights():
+    """shapes.fbx: "Bulge" at 0.4 and "Wave" at 0 (scripts/make_fbx_fixtures.py); the
+    rest skin above (Blender's mesh with its keys applied) holds them to Blender's."""
+    rig = load_rig(DATA / "shapes.fbx")
+    (targets,) = rig.morph_targets
+    (part,) = rig.mesh.parts
+    assert (targets.node, targets.start, targets.stop) == (0, 0, part.vertex_stop)
+    np.testing.assert_allclose(targets.default_weights, [0.4, 0.0], atol=1e-7)
+    # Bulge's vertex group: the bottom row (weight 0) does not move, the top does
+    bottom = rig.mesh.vertices[:, 1] < 1e-9
+    assert bottom.sum() == 2 and not targets.deltas[0, bottom].any()
+    assert np.abs(targets.deltas[:, ~bottom]).max() > 0.05
+    base = rig.morphed_rest_points({0: np.zeros(2)})
+    np.testing.assert_allclose(
+        base + 0.4 * targets.deltas[0], rig.rest_points, atol=1e-6 * np.ptp(base).max()
+    )
+
+
+def test_a_dual_quaternion_skin_asks_for_dqs_and_skins_as_blenders():
+    """dqs.fbx's Skin says SkinningType "DualQuaternion"; Blender deformed it with
+    "Preserve Volume" (its DQS). LBS is far from that pose's skin, DQS within tolerance."""
+    rig, ref = load_rig(DATA / "dqs.fbx"), blender("dqs")
+    assert rig.skinning_method == "dqs"
+    assert rig.normalized().skinning_method == "dqs"  # a repair keeps what the file asks
+    expected, pose = blender_points(rig, ref, "posed"), blender_pose(rig, ref)
+    assert relative_error(rig.skin(pose, method="dqs"), expected) <= TOLERANCE
+    assert relative_error(rig.skin(pose), expected) > 100 * TOLERANCE
+
+
+@pytest.mark.parametrize("name", FIXTURES)
+def test_a_linear_skin_asks_for_lbs(name):
+    assert load_rig(DATA / f"{name}.fbx").skinning_method == "lbs"
+
+
 def test_the_bones_and_their_ancestors_make_the_skeleton():
     rig = load_rig(DATA / "prop.fbx")
     names = rig.skeleton.names

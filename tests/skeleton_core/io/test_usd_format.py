@@ -30,11 +30,13 @@ from skeleton_core import RigFormatError, load_rig
 from skeleton_core.io.usd_format import read_usd
 
 
-def assert_matches_bake(spec: RigSpec, tmp_path, suffix: str = ".usda") -> float:
-    """Our skin against BakeSkinning's: ``spec`` without animation at rest (the default
-    time), then with its animation (else a random one) at the three sampled times,
-    where BakeSkinning skins (between samples it interpolates points). The largest
-    error relative to the bounding-box diagonal."""
+def assert_matches_bake(
+    spec: RigSpec, tmp_path, suffix: str = ".usda", method: str = "lbs"
+) -> float:
+    """Our skin (by ``method``) against BakeSkinning's: ``spec`` without animation at
+    rest (the default time), then with its animation (else a random one) at the three
+    sampled times, where BakeSkinning skins (between samples it interpolates points).
+    The largest error relative to the bounding-box diagonal."""
     posed = spec.animation or animation(len(spec.joints))
     worst = 0.0
     for label, samples in (("rest", {}), ("posed", posed)):
@@ -43,7 +45,7 @@ def assert_matches_bake(spec: RigSpec, tmp_path, suffix: str = ".usda") -> float
         rig = read_usd(path)
         for time in sorted(samples) or [Usd.TimeCode.Default()]:
             expected = baked_world_points(path, tmp_path, time)
-            ours = rig.skin(usd_pose(rig, path, time)).astype(np.float64)
+            ours = rig.skin(usd_pose(rig, path, time), method=method).astype(np.float64)
             diagonal = np.linalg.norm(np.ptp(expected, axis=0))
             error = np.max(np.linalg.norm(ours - expected, axis=1)) / diagonal
             assert error <= TOLERANCE, (label, time, error)
@@ -102,6 +104,46 @@ def test_two_meshes_merge_into_one_rig_as_bake_skinning(tmp_path):
     rig = read_usd(tmp_path / "rest.usda")
     assert [part.name for part in rig.mesh.parts] == ["/Root/Tube", "/Root/Ribbon"]
     assert rig.num_vertices == 7 * 6 + 3 * 5
+
+
+def dual_quaternion_chain(change: str) -> RigSpec:
+    """The chain's mesh with ``skel:skinningMethod = dualQuaternion``; "root": under a
+    0.01 SkelRoot scale, elementSize 4; "scaled": its middle joint's rest (and bind)
+    scaled unevenly, so that the posed skinning matrices S inv(B) carry scale."""
+    spec = chain_spec(4, root_scale=0.01) if change == "root" else chain_spec()
+    if change == "scaled":
+        spec.rest[1, :3, :3] = spec.rest[1, :3, :3] @ np.diag([1.5, 0.8, 1.2])
+        spec.bind = skel_space(spec.rest)
+    spec.meshes[0].skinning_method = "dualQuaternion"
+    return spec
+
+
+@pytest.mark.parametrize("change", ["plain", "root", "scaled"])
+def test_a_dual_quaternion_mesh_asks_for_dqs_and_skins_as_bake_skinning(tmp_path, change):
+    spec = dual_quaternion_chain(change)
+    assert_matches_bake(spec, tmp_path, method="dqs")
+    rig = read_usd(tmp_path / "posed.usda")
+    assert rig.skinning_method == "dqs"
+    # the bake is DQS's, not LBS's: the same pose skinned linearly is far from it
+    expected = baked_world_points(tmp_path / "posed.usda", tmp_path, 3.0)
+    linear = rig.skin(usd_pose(rig, tmp_path / "posed.usda", 3.0)).astype(np.float64)
+    assert np.abs(linear - expected).max() > 1e3 * TOLERANCE * np.ptp(expected, axis=0).max()
+
+
+def test_the_skinning_method_is_the_meshes(tmp_path):
+    path = tmp_path / "rig.usda"
+    spec = chain_spec()
+    author(path, spec)
+    assert read_usd(path).skinning_method == "lbs"  # unauthored: classicLinear
+    points, counts, indices = tube(rings=3, around=5)
+    second = MeshSpec("Ribbon", points, counts, indices, np.array([2]), np.array([1.0]), 1)
+    second.interpolation, second.skinning_method = "constant", "dualQuaternion"
+    spec.meshes.append(second)
+    author(tmp_path / "two.usda", spec)
+    assert read_usd(tmp_path / "two.usda").skinning_method == "mixed"
+    spec.meshes[0].skinning_method = "dualQuaternion"
+    author(tmp_path / "both.usda", spec)
+    assert read_usd(tmp_path / "both.usda").skinning_method == "dqs"
 
 
 def test_two_skel_roots_hang_under_one_stage_node_and_skin_as_bake_skinning(tmp_path):
