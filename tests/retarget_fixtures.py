@@ -1,13 +1,23 @@
 """glTF files for retargeting: a skinned character (Hips, Spine, Head, Hat) and a
 Mixamo-style animation "without skin" (no mesh, no skin) whose joints are named
 ``mixamorig:Hips`` ... ``mixamorig:Tail``, with other rest rotations and offsets twice
-as long."""
+as long. And the retargeted pose a clip should give, joint by joint from the formula
+(``reference``), with scipy's Rotation:
+
+    q_t = r_t r_s^-1 q_s,  s_t = rs_t s_s / rs_s,  t_root = o_t + k (t_s - o_s)
+
+k the ratio of the matched joints' rest bounding-box diagonals (target over source),
+each measured in its root-most matched joint's parent's space."""
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
 
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from skeleton_core import Clip, Skeleton
 from tests.exporter_fixtures import _animation
 from tests.gltf_reference import Builder, chain_document, strip_mesh
 
@@ -65,3 +75,67 @@ def animation_only(path: Path) -> Path:
         ],
     )
     return builder.write(path, glb=path.suffix == ".glb")
+
+
+def rest_world(skeleton: Skeleton) -> np.ndarray:
+    """(J, 4, 4) rest world transforms, composed joint by joint as T R S."""
+    world = [None] * skeleton.num_joints
+    for j in skeleton.order:
+        local = np.eye(4)
+        local[:3, :3] = Rotation.from_quat(skeleton.rest_rotations[j]).as_matrix() @ np.diag(
+            skeleton.rest_scales[j]
+        )
+        local[:3, 3] = skeleton.offsets[j]
+        parent = skeleton.parents[j]
+        world[j] = local if parent < 0 else world[parent] @ local
+    return np.array(world)
+
+
+def diagonal(points: np.ndarray) -> float:
+    return float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
+
+
+def size_below(skeleton: Skeleton, joints: list[int], root: int) -> float:
+    """The rest bounding-box diagonal of ``joints`` in the space of ``root``'s parent."""
+    world = rest_world(skeleton)
+    points = world[joints, :3, 3]
+    parent = skeleton.parents[root]
+    if parent >= 0:
+        inverse = np.linalg.inv(world[parent])
+        points = points @ inverse[:3, :3].T + inverse[:3, 3]
+    return diagonal(points)
+
+
+def reference(clip: Clip, source: Skeleton, target: Skeleton, pairs, t: float):
+    """The target's (rotations, translations, scales) at ``t``, joint by joint."""
+    pose = clip.sample(t)
+    rotations = target.rest_rotations.copy()
+    translations = target.offsets.copy()
+    scales = target.rest_scales.copy()
+    root = min((tj for _, tj in pairs), key=lambda j: target.depth[j])
+    root_source = next(s for s, tj in pairs if tj == root)
+    k = size_below(target, [tj for _, tj in pairs], root) / size_below(
+        source, [s for s, _ in pairs], root_source
+    )
+    for s, tj in pairs:
+        relative = Rotation.from_quat(source.rest_rotations[s]).inv() * Rotation.from_quat(
+            pose.rotations[s]
+        )
+        rotations[tj] = (Rotation.from_quat(target.rest_rotations[tj]) * relative).as_quat()
+        scales[tj] = target.rest_scales[tj] * pose.scales[s] / source.rest_scales[s]
+        if tj == root:
+            translations[tj] = target.offsets[tj] + k * (pose.translations[s] - source.offsets[s])
+    return rotations, translations, scales
+
+
+def assert_same_rotations(a: np.ndarray, b: np.ndarray) -> None:
+    np.testing.assert_allclose(
+        Rotation.from_quat(a).as_matrix(), Rotation.from_quat(b).as_matrix(), atol=1e-9
+    )
+
+
+def assert_pose_is(pose, expected) -> None:
+    rotations, translations, scales = expected
+    assert_same_rotations(pose.rotations, rotations)
+    np.testing.assert_allclose(pose.translations, translations, atol=1e-9)
+    np.testing.assert_allclose(pose.scales, scales, atol=1e-9)

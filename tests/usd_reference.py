@@ -140,6 +140,47 @@ def author_animation(stage, skel, spec: RigSpec) -> None:
     )
 
 
+def author_skeleton_only(
+    path,
+    joints: list[str],
+    rest: np.ndarray,
+    samples: dict[float, tuple[np.ndarray, np.ndarray]],
+    skel_root: bool = False,
+    bind: bool = True,
+) -> None:
+    """A stage of one Skeleton and its bound SkelAnimation, no mesh (a clip "without
+    skin"): at /Skel, or /Root/Skel under a SkelRoot; ``rest`` (J, 4, 4) column-vector
+    local rest transforms (and their skeleton-space bindTransforms if ``bind``);
+    ``samples`` {time: ((J, 3) translations, (J, 4) rotations (x, y, z, w))}, unit
+    scales, 24 time codes per second."""
+    stage = Usd.Stage.CreateNew(str(path))
+    stage.SetTimeCodesPerSecond(24)
+    if skel_root:
+        UsdSkel.Root.Define(stage, "/Root")
+    skel = UsdSkel.Skeleton.Define(stage, "/Root/Skel" if skel_root else "/Skel")
+    skel.CreateJointsAttr(joints)
+    skel.CreateRestTransformsAttr(row_matrices(rest))
+    if bind:
+        world = rest.copy()
+        topology = UsdSkel.Topology(joints)
+        for j, parent in enumerate(topology.GetParentIndices()):
+            if parent >= 0:
+                world[j] = world[parent] @ rest[j]
+        skel.CreateBindTransformsAttr(row_matrices(world))
+    animation = UsdSkel.Animation.Define(stage, skel.GetPath().AppendChild("Anim"))
+    animation.CreateJointsAttr(joints)
+    animation.CreateScalesAttr().Set(Vt.Vec3hArray([Gf.Vec3h(1, 1, 1)] * len(joints)))
+    translations, rotations = animation.CreateTranslationsAttr(), animation.CreateRotationsAttr()
+    for time, (moved, turned) in samples.items():
+        translations.Set(Vt.Vec3fArray.FromNumpy(moved.astype(np.float32)), time)
+        quats = [Gf.Quatf(float(q[3]), *map(float, q[:3])) for q in turned]
+        rotations.Set(Vt.QuatfArray(quats), time)
+    UsdSkel.BindingAPI.Apply(skel.GetPrim()).CreateAnimationSourceRel().SetTargets(
+        [animation.GetPath()]
+    )
+    stage.GetRootLayer().Save()
+
+
 def baked_world_points(path, tmp_path, time) -> np.ndarray:
     """BakeSkinning on a copy of ``path``: every mesh's points at ``time`` in the world,
     (N, 3), meshes in stage order."""
@@ -251,3 +292,40 @@ def animation(count: int, seed: int = 7) -> dict[float, np.ndarray]:
         float(time): Rotation.from_rotvec(rng.normal(scale=0.6, size=(count, 3))).as_quat()
         for time in (1, 2, 3)
     }
+
+
+# --- a clip "without skin": a Skeleton and its SkelAnimation, no mesh ---
+
+WALK_JOINTS = ["Hips", "Hips/Spine", "Hips/Spine/Head", "Hips/Spine/Head/Tail"]
+WALK_CODES = (0.0, 12.0, 24.0)  # time codes of the samples, 24 per second
+
+
+def walk_rest() -> np.ndarray:
+    """(4, 4, 4) local rests in metres: Hips 0.95 up, each next joint 0.3 up, Spine bent
+    10 degrees about x, Head turned -15 about z, Tail back."""
+    rest = np.tile(np.eye(4), (4, 1, 1))
+    rest[:, :3, 3] = [(0, 0.95, 0), (0, 0.3, 0), (0, 0.3, 0), (0, 0.0, -0.2)]
+    rest[1, :3, :3] = Rotation.from_euler("x", 10, degrees=True).as_matrix()
+    rest[2, :3, :3] = Rotation.from_euler("z", -15, degrees=True).as_matrix()
+    return rest
+
+
+def walk_samples(rest: np.ndarray) -> dict[float, tuple[np.ndarray, np.ndarray]]:
+    """Hips travels and every joint turns at each sample; the others keep their rest
+    offsets."""
+    rng = np.random.default_rng(3)
+    samples = {}
+    for k, code in enumerate(WALK_CODES):
+        translations = rest[:, :3, 3].copy()
+        translations[0] += (0.2 * k, 0.05 * k, -0.1 * k)
+        turned = Rotation.from_matrix(rest[:, :3, :3]) * Rotation.from_rotvec(
+            rng.normal(scale=0.4, size=(4, 3))
+        )
+        samples[code] = (translations, turned.as_quat())
+    return samples
+
+
+def write_walk(path, skel_root: bool = False, bind: bool = True) -> None:
+    """The walk (``walk_rest``, ``walk_samples``) as a stage at ``path`` (see
+    ``author_skeleton_only``)."""
+    author_skeleton_only(path, WALK_JOINTS, walk_rest(), walk_samples(walk_rest()), skel_root, bind)

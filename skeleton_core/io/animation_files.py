@@ -13,7 +13,7 @@ from ..animation.clip import Clip
 from ..errors import RigFormatError
 from ..model.rig import Rig
 from ..model.skeleton import Skeleton
-from . import fbx_animation, gltf_animation, usd_animation
+from . import fbx_animation, fbx_format, gltf_animation, usd_animation, usd_format
 from .gltf_container import GltfDocument
 from .gltf_format import GLTF_SUFFIXES, is_gltf
 from .gltf_nodes import read_nodes
@@ -47,11 +47,13 @@ def load_animations(path: str | os.PathLike, rig: Rig) -> list[Clip]:
 
 @dataclass(frozen=True)
 class _NodeSkeleton:
-    """What ``gltf_animation.load_animations`` reads of a rig, for a glTF file with no
-    mesh: its skeleton and each joint's node (-1 for a root of ours)."""
+    """What the animation loaders read of a rig, for a file with no mesh: its skeleton
+    and each joint's node (glTF, FBX: -1 for a root of ours) or (Skeleton prim, joint)
+    paths (USD)."""
 
     skeleton: Skeleton
-    source_nodes: tuple[int, ...]
+    source_nodes: tuple[int, ...] | None = None
+    source_joints: tuple[tuple[str, str], ...] | None = None
     morph_targets: tuple = ()
 
     @property
@@ -61,16 +63,31 @@ class _NodeSkeleton:
 
 def load_skeleton_and_clips(path: str | os.PathLike) -> tuple[Skeleton, list[Clip]]:
     """The skeleton of the file at ``path`` and its animations as Clips of it: any rig
-    ``load_rig`` reads, or a glTF file of nodes and animations with no mesh (a Mixamo
-    animation "without skin"), whose every node is then a joint. Raises
-    RigFormatError (the rig reader's own, for a file that is neither)."""
+    ``load_rig`` reads, or a file of a skeleton and animations with no mesh (a Mixamo
+    animation "without skin"): glTF (every node a joint), FBX (``read_fbx_skeleton``)
+    or USD (``read_usd_skeleton``). Raises RigFormatError (the rig reader's own, for a
+    file that is neither)."""
     try:
         rig = load_rig(path)
     except RigFormatError:
-        if not is_gltf(path) or _has_mesh_node(GltfDocument(path)):
+        rig = _skeleton_only(path)
+        if rig is None:
             raise
-        rig = _node_skeleton(GltfDocument(path))
     return rig.skeleton, load_animations(path, rig)
+
+
+def _skeleton_only(path: str | os.PathLike) -> _NodeSkeleton | None:
+    """The skeleton of a file with no mesh, or None if it is not one such."""
+    name = os.fspath(path).lower()
+    if name.endswith(fbx_format.FBX_SUFFIXES):
+        found = fbx_format.read_fbx_skeleton(path)
+        return None if found is None else _NodeSkeleton(found[0], source_nodes=found[1])
+    if name.endswith(usd_format.USD_SUFFIXES):
+        found = usd_format.read_usd_skeleton(path)
+        return None if found is None else _NodeSkeleton(found[0], source_joints=found[1])
+    if is_gltf(path) and not _has_mesh_node(GltfDocument(path)):
+        return _node_skeleton(GltfDocument(path))
+    return None
 
 
 def _has_mesh_node(doc: GltfDocument) -> bool:
@@ -107,4 +124,4 @@ def _node_skeleton(doc: GltfDocument) -> _NodeSkeleton:
         rest_scales=np.array(scales),
         is_joint=is_joint,
     )
-    return _NodeSkeleton(skeleton, tuple(sources))
+    return _NodeSkeleton(skeleton, source_nodes=tuple(sources))

@@ -54,13 +54,15 @@ T = TypeVar("T")
 @dataclass
 class FbxNode:
     """One file node: its name, parent (index into the file's nodes, -1: none) and
-    (4, 4) default transforms; ``geometry`` (4, 4): geometry to node."""
+    (4, 4) default transforms; ``geometry`` (4, 4): geometry to node; whether it is a
+    bone (a LimbNode)."""
 
     name: str
     parent: int
     to_parent: np.ndarray
     to_world: np.ndarray
     geometry: np.ndarray
+    is_bone: bool = False
 
 
 @dataclass
@@ -146,6 +148,27 @@ def read_fbx(path: str | os.PathLike, skin: int | None = None) -> Rig:
         raise RigFormatError(path, None, str(error)) from None
 
 
+def read_fbx_skeleton(path: str | os.PathLike) -> tuple[Skeleton, tuple[int, ...]] | None:
+    """The skeleton of an FBX file without meshes (a Mixamo animation "without skin")
+    and each of its nodes' index in the file's nodes (-1: "scene", ours), as
+    ``rig.source_nodes`` holds them; None for a file with meshes (``read_fbx`` reads
+    it). The joints are the file's bones, else (no bone) every node; their ancestors
+    join as non-joints. The rest is the file's bind pose where it has one, else the
+    nodes' default transforms. Raises RigFormatError."""
+    path = Path(path)
+    if not path.is_file():
+        raise UnreadableFile(path, "a folder, not a file" if path.is_dir() else "no such file")
+    scene = _extract(path)
+    if scene.meshes:
+        return None
+    if len(scene.nodes) < 2:  # ufbx's root alone
+        raise RigFormatError(path, None, "the file has no nodes: there is no skeleton")
+    try:
+        return _Builder(scene).skeleton_only()
+    except ValueError as error:
+        raise RigFormatError(path, None, str(error)) from None
+
+
 def _matrix(m) -> np.ndarray:
     """A ufbx Matrix (four column Vec3s) as a (4, 4) float64 array."""
     out = np.eye(4)
@@ -179,6 +202,8 @@ def read_scene(path: Path, copy: Callable[[Any, list], T]) -> T:
 
 
 def _copy_scene(scene, keep: list) -> FbxScene:
+    import ufbx
+
     out = FbxScene()
     nodes = list(scene.nodes)
     keep.extend(nodes)
@@ -193,6 +218,7 @@ def _copy_scene(scene, keep: list) -> FbxScene:
                 _matrix(node.node_to_parent),
                 _matrix(node.node_to_world),
                 _matrix(node.geometry_to_node),
+                node.attrib_type == ufbx.ElementType.BONE,
             )
         )
     for pose in list(scene.poses):
@@ -399,6 +425,20 @@ class _Builder:
             is_joint=is_joint,
         )
 
+    def skeleton_only(self) -> tuple[Skeleton, tuple[int, ...]]:
+        """The skeleton of a scene without meshes and its nodes' file indices."""
+        nodes = self.scene.nodes
+        bones = [k for k, node in enumerate(nodes) if node.is_bone]
+        for node in bones or [k for k, node in enumerate(nodes) if node.parent != -1]:
+            self._add(node)
+        self._collect()  # the ancestors
+        skeleton = self._skeleton(self._rest_world())
+        return skeleton, self._sources(skeleton)
+
+    def _sources(self, skeleton: Skeleton) -> tuple[int, ...]:
+        """The file node of each skeleton node (-1: "scene", ours), for its animations."""
+        return (*self.order, *[-1] * (skeleton.num_joints - len(self.order)))
+
     def rig(self, name: str) -> Rig:
         self._collect()
         world = self._rest_world()
@@ -428,8 +468,7 @@ class _Builder:
         )
         mesh = Mesh(np.concatenate(points), np.concatenate(faces), parts, copy=False)
         rig = Rig(skeleton, mesh, weights, name, inverse_bind_matrices=ibms)
-        # The file node of each skeleton node (-1: "scene", ours), for its animations.
-        rig.source_nodes = (*self.order, *[-1] * (skeleton.num_joints - len(self.order)))
+        rig.source_nodes = self._sources(skeleton)
         rig.morph_targets = tuple(morphs)
         rig.skinning_method = file_skinning_method(mesh.skinning for mesh in self.scene.meshes)
         return rig

@@ -70,6 +70,19 @@ def read_usd(path: str | os.PathLike, skin: int | None = None) -> Rig:
     return _UsdReader(pxr, path, stage).rig(skin)
 
 
+def read_usd_skeleton(
+    path: str | os.PathLike,
+) -> tuple[Skeleton, tuple[tuple[str, str], ...]] | None:
+    """The skeleton of a stage whose SkelRoots hold no mesh (a Skeleton and its
+    SkelAnimation, a clip "without skin"), with or without a SkelRoot above it, and its
+    nodes' (Skeleton prim, joint) paths as ``rig.source_joints`` holds them; None for a
+    stage with a mesh under a SkelRoot (``read_usd`` reads it). The nodes are as
+    ``read_usd`` makes them (a node per Skeleton prim, "stage" above several).
+    ``bindTransforms`` are not needed. Raises RigFormatError."""
+    pxr = _import_pxr(path)
+    return _UsdReader(pxr, path, _open_stage(pxr, path)).skeleton_only()
+
+
 def _import_pxr(path: str | os.PathLike):
     try:
         # The submodules are used through ``pxr`` (pxr.Usd.Stage, ...).
@@ -230,6 +243,21 @@ class _UsdReader:
             raise self.error("no SkelRoot holds a mesh skinned to a Skeleton")
         return out
 
+    def skeleton_only(self) -> tuple[Skeleton, tuple[tuple[str, str], ...]] | None:
+        Usd, UsdGeom, UsdSkel = self.pxr.Usd, self.pxr.UsdGeom, self.pxr.UsdSkel
+        prims = list(self.stage.Traverse(Usd.TraverseInstanceProxies()))
+        for prim in prims:
+            if prim.IsA(UsdGeom.Mesh) and UsdSkel.Root.Find(prim):
+                return None
+        skeletons = [prim for prim in prims if prim.IsA(UsdSkel.Skeleton)]
+        if not skeletons:
+            raise self.error("the stage has no Skeleton prim: there is no skeleton")
+        nodes, cache = _Nodes(self.path), UsdSkel.Cache()
+        above = nodes.add("stage", -1, np.eye(4), np.eye(4)) if len(skeletons) > 1 else -1
+        for prim in skeletons:
+            self._add_skeleton(nodes, cache.GetSkelQuery(UsdSkel.Skeleton(prim)), above, False)
+        return nodes.skeleton(), tuple(nodes.sources)
+
     def rig(self, skin: int | None) -> Rig:
         bindings = self.bindings()
         if skin is not None:
@@ -262,8 +290,11 @@ class _UsdReader:
         rig.skinning_method = file_skinning_method(part.skinning for part in parts)
         return rig
 
-    def _add_skeleton(self, nodes: _Nodes, query, above: int) -> tuple[int, np.ndarray]:
-        """The Skeleton prim's node and its joints; (index of its first joint, X_skel)."""
+    def _add_skeleton(
+        self, nodes: _Nodes, query, above: int, bound: bool = True
+    ) -> tuple[int, np.ndarray]:
+        """The Skeleton prim's node and its joints; (index of its first joint, X_skel).
+        Not ``bound`` (no mesh to bind), missing bindTransforms are the rest's."""
         prim = query.GetPrim()
         xform = self.pxr.UsdGeom.Xformable(prim)
         world = _columns(xform.ComputeLocalToWorldTransform(self.default))[0]
@@ -277,6 +308,8 @@ class _UsdReader:
             raise self.error(f"the Skeleton {prim.GetPath()}'s joints: {why}")
         rest = _columns(query.ComputeJointLocalTransforms(self.default, True))
         bind = _columns(query.GetJointWorldBindTransforms())
+        if not bound and not len(bind):
+            bind = _columns(query.ComputeJointSkelTransforms(self.default, True))
         if len(rest) != len(joints) or len(bind) != len(joints):
             raise self.error(
                 f"the Skeleton {prim.GetPath()} has {len(joints)} joints but "

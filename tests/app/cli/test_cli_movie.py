@@ -386,6 +386,40 @@ def test_a_clip_from_another_file_is_matched_by_name(capsys, tmp_path):
         )
 
 
+@pytest.mark.parametrize("clip_file", ["mixamo_clip.fbx", "walk.usdc"])
+def test_a_clip_without_skin_from_fbx_or_usd_is_matched_by_name(capsys, tmp_path, clip_file):
+    """--clip with Blender's FBX armature without a mesh, or a USD Skeleton and
+    SkelAnimation only, on the mixamo character: the report line, then each frame the
+    skin at the retargeted pose."""
+    from fbx_reference import DATA
+    from usd_reference import write_walk
+
+    from skeleton_core.animation import retarget
+    from skeleton_core.io import load_skeleton_and_clips
+
+    path = DATA / clip_file if clip_file.endswith(".fbx") else tmp_path / clip_file
+    if path.suffix == ".usdc":
+        write_walk(path, skel_root=True)
+    out, rig_path = tmp_path / "meshes", DATA / "mixamo.fbx"
+    code, err = run(capsys, rig_path, "--clip", path, "--export-frames", out, "--fps", 4)
+    assert code == 0, err
+    name, unmatched = ("Scene", "mixamorig:Tail") if path.suffix == ".fbx" else ("Anim", "Tail")
+    expected_line = (
+        f"{clip_file} {name!r}: matched 3 of 3 joints; unmatched in the clip: {unmatched}"
+    )
+    assert err.splitlines()[0] == expected_line  # then the progress line
+    rig = load_rig(rig_path)
+    source, (original,) = load_skeleton_and_clips(path)
+    clip, _ = retarget(original, source, rig.skeleton)
+    times = offscreen.frame_times(clip, 4)
+    names = only_entries(out)
+    assert len(names) == len(times) > 1
+    for entry, t in zip(names, times, strict=True):
+        np.testing.assert_allclose(
+            read_obj(out / entry).vertices, rig.skin(clip.sample(t)), atol=1e-5
+        )
+
+
 def test_a_clip_file_without_animations_is_one_line(capsys, tmp_path):
     from tests.retarget_fixtures import character
 

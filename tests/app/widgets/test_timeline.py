@@ -469,6 +469,39 @@ def test_an_fbx_files_stack_is_a_clip_to_scrub(make_window):
     assert_mesh_shows(window, clip.sample(window.playback.time))
 
 
+@pytest.mark.parametrize("clip_file", ["mixamo_clip.fbx", "walk.usda"])
+def test_a_clip_without_skin_from_fbx_or_usd_joins_an_fbx_rigs_clips(
+    make_window, tmp_path, clip_file
+):
+    """Open Clip… on Blender's FBX armature without a mesh, or a USD Skeleton and
+    SkelAnimation without a SkelRoot: retargeted by name onto the mixamo character."""
+    from fbx_reference import DATA
+    from usd_reference import write_walk
+
+    from skeleton_core.animation import retarget
+    from skeleton_core.io import load_skeleton_and_clips
+
+    window = make_window(DATA / "mixamo.fbx")
+    path = DATA / clip_file if clip_file.endswith(".fbx") else tmp_path / clip_file
+    if path.suffix == ".usda":
+        write_walk(path)
+    assert window.clips.open_clip(path)
+    playback = window.playback
+    name = "Scene" if path.suffix == ".fbx" else "Anim"
+    assert playback.names[1:] == ["Scene", f"{name} ({clip_file})"] and playback.active == 2
+    unmatched = "mixamorig:Tail" if path.suffix == ".fbx" else "Tail"
+    message = window.statusBar().currentMessage()
+    assert (
+        f"Opened {clip_file}: 1 clips; matched 3 of 3 joints; unmatched in the clip: {unmatched}"
+        in message
+    )
+    source, (original,) = load_skeleton_and_clips(path)
+    expected, _ = retarget(original, source, window.state.rig.skeleton)
+    for t in (playback.start, 0.3):
+        playback.set_time(t)
+        assert_mesh_shows(window, expected.sample(t))
+
+
 def test_a_clip_from_another_file_joins_the_rigs_clips(make_window, tmp_path):
     """Open Clip… on a glTF animation without skin: retargeted by joint name, it becomes
     the active clip, shown at its start; the status line carries the match report."""

@@ -4,7 +4,8 @@ written from the formula with scipy's Rotation:
     q_t = r_t r_s^-1 q_s,  s_t = rs_t s_s / rs_s,  t_root = o_t + k (t_s - o_s)
 
 k being the ratio of the matched joints' rest bounding-box diagonals (target over
-source), both roots here being the skeletons' roots (world space)."""
+source), both roots here being the skeletons' roots (world space; the reference,
+tests.retarget_fixtures.reference, measures them in the root's parent's space)."""
 
 from __future__ import annotations
 
@@ -17,7 +18,14 @@ from scipy.spatial.transform import Rotation
 from skeleton_core import Clip, Skeleton, Track, load_rig
 from skeleton_core.animation import match_joints, retarget
 from skeleton_core.io import load_skeleton_and_clips
-from tests.retarget_fixtures import CHARACTER_JOINTS, CLIP_JOINTS, animation_only, character
+from tests.retarget_fixtures import (
+    CHARACTER_JOINTS,
+    CLIP_JOINTS,
+    animation_only,
+    assert_pose_is,
+    character,
+    reference,
+)
 
 SAMPLE_TIMES = np.linspace(-0.2, 1.2, 15)
 
@@ -25,59 +33,6 @@ SAMPLE_TIMES = np.linspace(-0.2, 1.2, 15)
 @pytest.fixture
 def files(tmp_path: Path):
     return character(tmp_path / "character.glb"), animation_only(tmp_path / "walk.gltf")
-
-
-def rest_world_positions(skeleton: Skeleton) -> np.ndarray:
-    """(J, 3) rest joint positions, composed joint by joint as T R S."""
-    world = [None] * skeleton.num_joints
-    for j in skeleton.order:
-        local = np.eye(4)
-        local[:3, :3] = Rotation.from_quat(skeleton.rest_rotations[j]).as_matrix() @ np.diag(
-            skeleton.rest_scales[j]
-        )
-        local[:3, 3] = skeleton.offsets[j]
-        parent = skeleton.parents[j]
-        world[j] = local if parent < 0 else world[parent] @ local
-    return np.array([w[:3, 3] for w in world])
-
-
-def diagonal(points: np.ndarray) -> float:
-    return float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
-
-
-def reference(clip: Clip, source: Skeleton, target: Skeleton, pairs, t: float):
-    """The target's (rotations, translations, scales) at ``t``, joint by joint."""
-    pose = clip.sample(t)
-    rotations = target.rest_rotations.copy()
-    translations = target.offsets.copy()
-    scales = target.rest_scales.copy()
-    root = min((tj for _, tj in pairs), key=lambda j: target.depth[j])
-    sources = [s for s, _ in pairs]
-    k = diagonal(rest_world_positions(target)[[tj for _, tj in pairs]]) / diagonal(
-        rest_world_positions(source)[sources]
-    )
-    for s, tj in pairs:
-        relative = Rotation.from_quat(source.rest_rotations[s]).inv() * Rotation.from_quat(
-            pose.rotations[s]
-        )
-        rotations[tj] = (Rotation.from_quat(target.rest_rotations[tj]) * relative).as_quat()
-        scales[tj] = target.rest_scales[tj] * pose.scales[s] / source.rest_scales[s]
-        if tj == root:
-            translations[tj] = target.offsets[tj] + k * (pose.translations[s] - source.offsets[s])
-    return rotations, translations, scales
-
-
-def assert_same_rotations(a: np.ndarray, b: np.ndarray) -> None:
-    np.testing.assert_allclose(
-        Rotation.from_quat(a).as_matrix(), Rotation.from_quat(b).as_matrix(), atol=1e-9
-    )
-
-
-def assert_pose_is(pose, expected) -> None:
-    rotations, translations, scales = expected
-    assert_same_rotations(pose.rotations, rotations)
-    np.testing.assert_allclose(pose.translations, translations, atol=1e-9)
-    np.testing.assert_allclose(pose.scales, scales, atol=1e-9)
 
 
 def test_a_skeleton_only_file_gives_its_skeleton_and_clips(files):
