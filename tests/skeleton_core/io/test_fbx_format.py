@@ -191,8 +191,9 @@ def test_garbage_and_missing_files_are_format_errors(tmp_path):
         load_rig(tmp_path / "absent.fbx")
 
 
-def test_corrupt_bytes_give_a_rig_or_a_format_error(tmp_path):
-    data = bytearray((DATA / "prop.fbx").read_bytes())
+@pytest.mark.parametrize("name", ["prop", "shapes"])  # shapes: the blend shapes' reading too
+def test_corrupt_bytes_give_a_rig_or_a_format_error(tmp_path, name):
+    data = bytearray((DATA / f"{name}.fbx").read_bytes())
     rng = np.random.default_rng(1)
     for trial in range(20):
         spoiled = bytearray(data)
