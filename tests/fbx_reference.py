@@ -12,14 +12,17 @@ import numpy as np
 
 DATA = Path(__file__).parent / "data" / "fbx"
 USD_DATA = Path(__file__).parent / "data" / "usd"
-# the characters: the 6.837 Model1 decimated, Mixamo's layout, a chain with props
-FIXTURES = ("chain", "model1_small", "mixamo", "prop")
+# The characters, each written by Blender as FBX and USD: the 6.837 Model1 decimated,
+# Mixamo's layout, a chain with props (and the chain alone).
 USD_FILES = {
     "chain": "chain.usda",
     "model1_small": "model1_small.usdc",
     "mixamo": "mixamo.usda",
     "prop": "prop.usda",
 }
+# The FBX fixtures skinned by LBS in Blender: the characters and a shape-keyed ribbon;
+# dqs.fbx (Blender's "Preserve Volume", SkinningType "DualQuaternion") is tested alone.
+FIXTURES = (*USD_FILES, "shapes")
 TOLERANCE = 2e-5  # of the bounding box's diagonal
 
 

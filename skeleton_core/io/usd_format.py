@@ -35,8 +35,10 @@
   ``skel:blendShapes`` order, default weights 0: UsdSkel's weights come only from an
   animation), their offsets moved by X_skel G's linear part; a shape with inbetweens
   is left out (zero offsets), normal offsets are not read.
-- Not read: ``skinningMethod = dualQuaternion`` (skinned linearly), skinned prims that are
-  not meshes. Animated prim transforms are ``usd_animation``'s.
+- ``rig.skinning_method`` is the meshes' ``skel:skinningMethod``: "lbs" for
+  ``classicLinear`` (the fallback), "dqs" for ``dualQuaternion``, "mixed" if they differ.
+- Not read: skinned prims that are not meshes. Animated prim transforms are
+  ``usd_animation``'s.
 
 ``pxr`` (the usd-core package) is imported when a file is read, not before.
 """
@@ -53,7 +55,7 @@ import numpy as np
 from ..errors import RigFormatError
 from ..model.mesh import Mesh, MeshPart
 from ..model.morph import MorphTargets
-from ..model.rig import Rig
+from ..model.rig import Rig, file_skinning_method
 from ..model.skeleton import Skeleton, SkeletonError
 from ..model.skin_weights import Influences
 from ..model.transforms import matrix_to_quaternion
@@ -61,6 +63,8 @@ from .files import UnreadableFile
 from .gltf_scene import _unique, joined, padded
 
 USD_SUFFIXES = (".usd", ".usda", ".usdc", ".usdz")
+# ``skel:skinningMethod`` tokens as ``Rig.skinning_method`` names.
+_SKINNING_METHODS = {"classicLinear": "lbs", "dualQuaternion": "dqs"}
 
 
 def read_usd(path: str | os.PathLike, skin: int | None = None) -> Rig:
@@ -78,6 +82,19 @@ def reading_time(pxr, stage):
     """The time code the rig is read at: the earliest, which is each value's first time
     sample where it has some, else its default."""
     return pxr.Usd.TimeCode.EarliestTime()
+
+
+def read_usd_skeleton(
+    path: str | os.PathLike,
+) -> tuple[Skeleton, tuple[tuple[str, str], ...]] | None:
+    """The skeleton of a stage whose SkelRoots hold no mesh (a Skeleton and its
+    SkelAnimation, a clip "without skin"), with or without a SkelRoot above it, and its
+    nodes' (Skeleton prim, joint) paths as ``rig.source_joints`` holds them; None for a
+    stage with a mesh under a SkelRoot (``read_usd`` reads it). The nodes are as
+    ``read_usd`` makes them (a node per Skeleton prim, "stage" above several).
+    ``bindTransforms`` are not needed. Raises RigFormatError."""
+    pxr = _import_pxr(path)
+    return _UsdReader(pxr, path, _open_stage(pxr, path)).skeleton_only()
 
 
 def _import_pxr(path: str | os.PathLike):
@@ -256,6 +273,21 @@ class _UsdReader:
             raise self.error("no SkelRoot holds a mesh skinned to a Skeleton")
         return out
 
+    def skeleton_only(self) -> tuple[Skeleton, tuple[tuple[str, str], ...]] | None:
+        Usd, UsdGeom, UsdSkel = self.pxr.Usd, self.pxr.UsdGeom, self.pxr.UsdSkel
+        prims = list(self.stage.Traverse(Usd.TraverseInstanceProxies()))
+        for prim in prims:
+            if prim.IsA(UsdGeom.Mesh) and UsdSkel.Root.Find(prim):
+                return None
+        skeletons = [prim for prim in prims if prim.IsA(UsdSkel.Skeleton)]
+        if not skeletons:
+            raise self.error("the stage has no Skeleton prim: there is no skeleton")
+        nodes, cache = _Nodes(self.path), UsdSkel.Cache()
+        above = nodes.add("stage", -1, np.eye(4), np.eye(4)) if len(skeletons) > 1 else -1
+        for prim in skeletons:
+            self._add_skeleton(nodes, cache.GetSkelQuery(UsdSkel.Skeleton(prim)), above, False)
+        return nodes.skeleton(), tuple(nodes.sources)
+
     def rig(self, skin: int | None) -> Rig:
         bindings = self.bindings()
         if skin is not None:
@@ -290,10 +322,14 @@ class _UsdReader:
         rig.meters_per_unit = float(UsdGeom.GetStageMetersPerUnit(self.stage))
         rig.source_joints = tuple(nodes.sources)
         rig.morph_targets = morphs
+        rig.skinning_method = file_skinning_method(part.skinning for part in parts)
         return rig
 
-    def _add_skeleton(self, nodes: _Nodes, query, above: int) -> tuple[int, np.ndarray]:
-        """The Skeleton prim's node and its joints; (index of its first joint, X_skel)."""
+    def _add_skeleton(
+        self, nodes: _Nodes, query, above: int, bound: bool = True
+    ) -> tuple[int, np.ndarray]:
+        """The Skeleton prim's node and its joints; (index of its first joint, X_skel).
+        Not ``bound`` (no mesh to bind), missing bindTransforms are the rest's."""
         prim = query.GetPrim()
         world = self.world(prim)
         # Its local transform is its world one: the node "stage" above is the identity.
@@ -306,6 +342,8 @@ class _UsdReader:
             raise self.error(f"the Skeleton {prim.GetPath()}'s joints: {why}")
         rest = _columns(query.ComputeJointLocalTransforms(self.default, True))
         bind = _columns(query.GetJointWorldBindTransforms())
+        if not bound and not len(bind):
+            bind = _columns(query.ComputeJointSkelTransforms(self.default, True))
         if len(rest) != len(joints) or len(bind) != len(joints):
             raise self.error(
                 f"the Skeleton {prim.GetPath()} has {len(joints)} joints but "
@@ -357,7 +395,9 @@ class _UsdReader:
         if deltas is not None:  # offsets in the mesh's space: only the linear part moves them
             deltas = (deltas @ placed[:3, :3].T).astype(np.float32)
         points = points @ placed[:3, :3].T + placed[:3, 3]
-        return _Part(name, points, faces, columns[indices] + first, weights, deltas)
+        method = self.pxr.UsdSkel.BindingAPI(prim).GetSkinningMethodAttr().Get()
+        skinning = _SKINNING_METHODS.get(str(method), "lbs")  # UsdSkel's fallback: linear
+        return _Part(name, points, faces, columns[indices] + first, weights, deltas, skinning)
 
     def _read_rigid_mesh(self, nodes: _Nodes, prim, above: int) -> _Part:
         """A mesh no skeleton skins: its points in the world on a node of its own."""
@@ -402,7 +442,7 @@ class _UsdReader:
 @dataclass
 class _Part:
     """One mesh as read: (n, 3) points, (T, 3) faces, (n, K) joint columns and weights,
-    (M, n, 3) blend shape offsets or None."""
+    (M, n, 3) blend shape offsets or None, the skinning it asks for."""
 
     name: str
     points: np.ndarray
@@ -410,6 +450,7 @@ class _Part:
     columns: np.ndarray
     weights: np.ndarray
     deltas: np.ndarray | None
+    skinning: str = "lbs"
 
 
 def _blend_shapes(reader: _UsdReader, target, name: str, count: int) -> np.ndarray | None:

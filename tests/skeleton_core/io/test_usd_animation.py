@@ -9,8 +9,8 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from fbx_reference import TOLERANCE as BLENDER_TOLERANCE
 from fbx_reference import (
-    FIXTURES,
     USD_DATA,
     USD_FILES,
     blender,
@@ -18,7 +18,6 @@ from fbx_reference import (
     usd_blender_points,
     weighted,
 )
-from fbx_reference import TOLERANCE as BLENDER_TOLERANCE
 from pxr import Usd, UsdGeom, UsdSkel  # usd-core, a dependency: never skipped
 from usd_reference import (
     TOLERANCE,
@@ -140,7 +139,7 @@ def blender_clip(name: str):
     return path, rig, clip, codes
 
 
-@pytest.mark.parametrize("name", FIXTURES)
+@pytest.mark.parametrize("name", USD_FILES)
 def test_blenders_clip_skins_as_bake_skinning_at_every_sample(tmp_path, name):
     path, rig, clip, codes = blender_clip(name)
     assert clip.end - clip.start == pytest.approx((len(codes) - 1) * SECONDS_PER_CODE)
@@ -152,7 +151,7 @@ def test_blenders_clip_skins_as_bake_skinning_at_every_sample(tmp_path, name):
 
 
 # chain's leaf grows, which its stage cannot hold to 2e-5: see the test after this one
-@pytest.mark.parametrize("name", [name for name in FIXTURES if name != "chain"])
+@pytest.mark.parametrize("name", [name for name in USD_FILES if name != "chain"])
 def test_blenders_clip_skins_as_blender_at_its_frames(name):
     _path, rig, clip, _codes = blender_clip(name)
     ref, kept = blender(name, USD_DATA), weighted(rig, name)
