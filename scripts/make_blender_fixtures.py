@@ -369,6 +369,42 @@ def prop(out: Path) -> None:
     export(arm, POSE, out / "prop.fbx", PROP_ACTION, CHAIN_FRAMES, usd)
 
 
+def posed_prop(out: Path) -> None:
+    """The prop character written while posed, as Blender writes a character imported
+    from glTF (whose nodes' own pose is no rest): the bones' bind pose is their rest,
+    but the file's bind pose lists the cube (it has shape keys) at its posed world. The .npz
+    holds ``C``, ``rest/<object>`` (pose cleared) and ``posed/<object>`` (the pose the
+    file's default transforms hold)."""
+    reset()
+    arm = armature("Rig", CHAIN)
+    skin(ribbon("Ribbon", (0.0, 3.0), 0.2, 12, 2), arm, SPANS, 2)
+    # As Blender imports RobotExpressive's head: a mesh with shape keys under an empty
+    # that hangs from a bone. The exporter lists a mesh with shape keys in the bind pose.
+    holder = bpy.data.objects.new("Holder", None)
+    bpy.context.scene.collection.objects.link(holder)
+    holder.parent, holder.parent_type, holder.parent_bone = arm, "BONE", "b2"
+    box = cube("Prop", 0.2)
+    box.parent = holder
+    box.shape_key_add(name="Basis")
+    box.shape_key_add(name="Squash").data[0].co.z -= 0.05
+    bpy.context.view_layer.update()
+    holder.matrix_world = Matrix.Translation((0.2, 0.0, 2.4))
+    box.matrix_world = Matrix.Translation((0.3, 0.0, 2.5))
+    bpy.context.view_layer.update()
+    rest_points, _ = snapshot(arm)
+    for name, angles in POSE.items():
+        bone = arm.pose.bones[name]
+        bone.rotation_mode = "XYZ"
+        bone.rotation_euler = Euler(angles, "XYZ")
+    bpy.context.view_layer.update()
+    posed_points, _ = snapshot(arm)
+    write_fbx(out / "posed_prop.fbx", animated=False)
+    arrays = {"C": np.array(axis_conversion(to_forward=AXIS_FORWARD, to_up=AXIS_UP).to_4x4())}
+    arrays.update({f"rest/{k}": v for k, v in rest_points.items()})
+    arrays.update({f"posed/{k}": v for k, v in posed_points.items()})
+    np.savez_compressed(out / "posed_prop.npz", **arrays)
+
+
 # --- Model1, small ---
 
 Z_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])  # y-up data -> Blender's
@@ -635,6 +671,6 @@ if __name__ == "__main__":
     folder.mkdir(parents=True, exist_ok=True)
     makers = {"chain": chain, "mixamo": mixamo, "prop": prop, "model_sized": model_sized}
     makers["model1_small"] = model1_small
-    makers.update(shapes=shapes, dqs=dqs, mixamo_clip=mixamo_clip)
+    makers.update(shapes=shapes, dqs=dqs, mixamo_clip=mixamo_clip, posed_prop=posed_prop)
     for name in sys.argv[2:] or makers:  # the fixtures named, else all
         makers[name](folder)

@@ -359,7 +359,15 @@ class _Builder:
 
     def _rest_world(self) -> np.ndarray:
         """(J, 4, 4) rest world transforms of the skeleton's nodes, parents first."""
-        nodes, bind = self.scene.nodes, dict(self.scene.bind_pose)
+        nodes = self.scene.nodes
+        # Only the bones and their ancestors take the bind pose: Blender also lists a
+        # bone-parented mesh there, at its world in the pose of the export, not at rest.
+        armature = set()
+        for joint in self.joints:
+            while joint != -1 and joint not in armature:
+                armature.add(joint)
+                joint = nodes[joint].parent
+        bind = {node: m for node, m in self.scene.bind_pose.items() if node in armature}
         for mesh in reversed(self.scene.meshes):  # the first cluster of a bone wins
             for cluster in reversed(mesh.clusters):
                 bind[cluster.bone] = cluster.bind_to_world

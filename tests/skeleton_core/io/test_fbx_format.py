@@ -72,6 +72,21 @@ def test_a_posed_skin_is_blenders_deformed_mesh(name):
     assert relative_error(rig.skin(blender_pose(rig, ref)), expected) <= TOLERANCE
 
 
+def test_a_file_written_while_posed_rests_as_blender_with_its_prop_on_its_bone():
+    # posed_prop.fbx was written while posed, as Blender writes a character it imported
+    # from glTF: the file's bind pose lists the bone-parented cube at its posed world
+    # (RobotExpressive's head came out 2.3 m above its neck from that entry): a mesh
+    # with shape keys under an empty under a bone.
+    rig, ref = load_rig(DATA / "posed_prop.fbx"), blender("posed_prop")
+    expected = blender_points(rig, ref, "rest")
+    posed = blender_points(rig, ref, "posed")
+    cube = next(p for p in rig.mesh.parts if p.name == "Prop")
+    on_cube = slice(cube.vertex_start, cube.vertex_stop)
+    size = np.linalg.norm(np.ptp(expected, axis=0))
+    assert np.abs(posed[on_cube] - expected[on_cube]).max() > 0.1 * size  # the pose moved it
+    assert relative_error(rig.skin(rig.skeleton.rest_pose()), expected) <= TOLERANCE
+
+
 def test_blend_shapes_are_morph_targets_with_the_files_default_weights():
     """shapes.fbx: "Bulge" at 0.4 and "Wave" at 0 (scripts/make_blender_fixtures.py); the
     rest skin above (Blender's mesh with its keys applied) holds them to Blender's."""
