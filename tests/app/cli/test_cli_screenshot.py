@@ -406,3 +406,17 @@ def test_up_turns_the_views(capsys, tmp_path, up, wide):
 def test_a_bad_up_axis_is_a_usage_error(capsys, model, tmp_path):
     code, _, err = shoot(capsys, model, "--up", "x", "--screenshot", tmp_path / "a.png")
     assert code == 2 and "--up" in err and not (tmp_path / "a.png").exists()
+
+
+@pytest.mark.parametrize(("up", "expected"), [(None, "z"), ("y", "y")])
+def test_a_z_up_usd_stage_is_shown_z_up_unless_told(tmp_path, up, expected):
+    # Blender writes z-up stages: the batch views take the file's upAxis, as the window does.
+    import usd_reference
+
+    from app.cli.main import build_parser, load_state
+
+    path = tmp_path / "z_up.usda"
+    usd_reference.author(path, usd_reference.chain_spec(up_axis="Z"))
+    argv = [str(path), "--screenshot", str(tmp_path / "z.png")]
+    argv += [] if up is None else ["--up", up]
+    assert load_state(build_parser().parse_args(argv)).up_axis == expected
