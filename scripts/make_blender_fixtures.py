@@ -405,6 +405,28 @@ def posed_prop(out: Path) -> None:
     np.savez_compressed(out / "posed_prop.npz", **arrays)
 
 
+def z_up(out: Path) -> None:
+    """The chain written with Blender's own axes (``axis_up="Z"``, as 3ds Max and
+    Blender-to-Unreal files are): the file's axis settings say +Z is up. The .npz holds
+    ``C`` (the identity here) and ``rest/<object>``."""
+    reset()
+    arm = armature("Rig", CHAIN)
+    skin(ribbon("Ribbon", (0.0, 3.0), 0.2, 12, 2), arm, SPANS, 2)
+    bpy.context.view_layer.update()
+    rest_points, _ = snapshot(arm)
+    bpy.ops.export_scene.fbx(
+        filepath=str(out / "z_up.fbx"),
+        axis_forward="Y",
+        axis_up="Z",
+        apply_scale_options="FBX_SCALE_UNITS",
+        bake_anim=False,
+        add_leaf_bones=False,
+    )
+    arrays = {"C": np.array(axis_conversion(to_forward="Y", to_up="Z").to_4x4())}
+    arrays.update({f"rest/{k}": v for k, v in rest_points.items()})
+    np.savez_compressed(out / "z_up.npz", **arrays)
+
+
 # --- Model1, small ---
 
 Z_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])  # y-up data -> Blender's
@@ -671,6 +693,6 @@ if __name__ == "__main__":
     folder.mkdir(parents=True, exist_ok=True)
     makers = {"chain": chain, "mixamo": mixamo, "prop": prop, "model_sized": model_sized}
     makers["model1_small"] = model1_small
-    makers.update(shapes=shapes, dqs=dqs, mixamo_clip=mixamo_clip, posed_prop=posed_prop)
+    makers.update(shapes=shapes, dqs=dqs, mixamo_clip=mixamo_clip, posed_prop=posed_prop, z_up=z_up)
     for name in sys.argv[2:] or makers:  # the fixtures named, else all
         makers[name](folder)

@@ -7,7 +7,9 @@
   node carries its part's weight, as in glTF.
 - Rest pose: a bone's bind matrix (its cluster's ``bind_to_world``, else the file's
   bind pose), else its parent's rest times its default local transform. The file's
-  units and axes are kept: a Mixamo armature scaled 0.01 stays so.
+  units and axes are kept: a Mixamo armature scaled 0.01 stays so. ``rig.up_axis`` is
+  "y" or "z" when the file's axis settings put +Y or +Z up (the views' default), and
+  ``rig.meters_per_unit`` its unit scale.
 - Skinning is ufbx's: ``world = sum_j w_j W_j geometry_to_bone_j v`` for geometry
   points v. The mesh's points are its bind-time world points ``G v`` (G: its first
   cluster's ``geometry_to_world``, which includes the node's geometry transform), so
@@ -126,6 +128,8 @@ class FbxScene:
     nodes: list[FbxNode] = field(default_factory=list)
     meshes: list[FbxMesh] = field(default_factory=list)
     bind_pose: dict[int, np.ndarray] = field(default_factory=dict)  # node -> (4, 4) world
+    up_axis: str | None = None  # "y" or "z" where the file's axes say +Y or +Z is up
+    meters_per_unit: float | None = None
 
 
 def read_fbx(path: str | os.PathLike, skin: int | None = None) -> Rig:
@@ -178,10 +182,19 @@ def _extract(path: Path) -> FbxScene:
     return read_scene(path, _copy_scene)
 
 
+# ufbx.CoordinateAxis values of +Y and +Z: the up axes the views know.
+_UP_AXES = {2: "y", 4: "z"}
+
+
 def _copy_scene(scene, keep: list) -> FbxScene:
     import ufbx
 
     out = FbxScene()
+    settings = scene.settings
+    axes = settings.axes
+    keep.extend((settings, axes))
+    out.up_axis = _UP_AXES.get(int(axes.up))
+    out.meters_per_unit = float(settings.unit_meters)
     nodes = list(scene.nodes)
     keep.extend(nodes)
     index = {node.typed_id: k for k, node in enumerate(nodes)}
@@ -456,6 +469,7 @@ class _Builder:
         rig.source_nodes = self._sources(skeleton)
         rig.morph_targets = tuple(morphs)
         rig.skinning_method = file_skinning_method(mesh.skinning for mesh in self.scene.meshes)
+        rig.up_axis, rig.meters_per_unit = self.scene.up_axis, self.scene.meters_per_unit
         return rig
 
     def _mesh_to_world(self, mesh: FbxMesh, world: np.ndarray) -> np.ndarray:

@@ -87,6 +87,19 @@ def test_a_file_written_while_posed_rests_as_blender_with_its_prop_on_its_bone()
     assert relative_error(rig.skin(rig.skeleton.rest_pose()), expected) <= TOLERANCE
 
 
+@pytest.mark.parametrize(("name", "up"), [("chain", "y"), ("mixamo", "y"), ("z_up", "z")])
+def test_the_up_axis_is_the_files_axis_setting(name, up):
+    # Blender's default FBX converts to y-up; z_up.fbx keeps Blender's own z-up axes.
+    rig = load_rig(DATA / f"{name}.fbx")
+    assert rig.up_axis == up and rig.meters_per_unit == 1.0
+    if name == "z_up":  # its numbers stay the file's: Blender's world, unconverted
+        ref = blender(name)
+        np.testing.assert_allclose(ref["C"], np.eye(4), atol=1e-12)
+        expected = blender_points(rig, ref, "rest")
+        assert relative_error(rig.skin(rig.skeleton.rest_pose()), expected) <= TOLERANCE
+        assert np.ptp(expected[:, 2]) > 5 * np.ptp(expected[:, 1])  # tall in z
+
+
 def test_blend_shapes_are_morph_targets_with_the_files_default_weights():
     """shapes.fbx: "Bulge" at 0.4 and "Wave" at 0 (scripts/make_blender_fixtures.py); the
     rest skin above (Blender's mesh with its keys applied) holds them to Blender's."""
