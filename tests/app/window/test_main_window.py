@@ -777,3 +777,31 @@ def test_a_usd_rig_opens_with_its_up_axis_and_animation(make_window, tmp_path):
     assert window.state.rig.name == "chain"
     assert window.state.up_axis == "z"  # the stage's, as no choice was remembered
     assert [clip.name for clip in window.playback.file_clips] == ["Anim"]
+
+
+def test_fbx_and_usd_characters_open_in_turn_and_pose_by_every_method(qtbot, make_window):
+    # Blender's FBX and USD of the test characters, one after another in one window (ufbx
+    # once crashed the second load), each posed and skinned by LBS, DQS and CoR.
+    from fbx_reference import DATA, USD_DATA
+
+    window = make_window()
+    paths = [DATA / "model1_small.fbx", USD_DATA / "model1_small.usdc"]
+    paths += [DATA / "prop.fbx", USD_DATA / "mixamo.usda", DATA / "model1_small.fbx"]
+    for path in paths:
+        assert window.open_rig(path), path
+        state, rig = window.state, window.state.rig
+        assert rig.num_vertices == load_rig(path).num_vertices
+        assert len(window.playback.file_clips) == 1  # each character has its clip
+        joint = int(np.flatnonzero(rig.skeleton.is_joint)[1])
+        window.select_joint(joint)
+        pose = state.pose.copy()
+        pose[joint] = (0.3, -0.4, 0.5)
+        state.set_pose(pose)
+        for method in ("lbs", "dqs", "cor"):
+            state.set_skinning_method(method)
+            qtbot.wait(5)
+            np.testing.assert_allclose(
+                window.viewport.mesh.points, rig.skin(state.pose, method=method), atol=1e-6
+            )
+        state.set_skinning_method("lbs")
+        check_agreement(window)
