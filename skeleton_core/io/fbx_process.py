@@ -3,10 +3,12 @@
 ufbx 0.0.5's Python bindings read freed memory when a wrapper of a scene's element is
 dropped, whether before or after the scene is freed (glibc's ``MALLOC_PERTURB_``
 turns that into a crash every time; without it, a heap quietly corrupted, which
-crashed later, once in a pure-Python line). So the scene and every wrapper live in a
-child interpreter until it leaves with ``os._exit``, with nothing freed; a crash, a
-hang or a runaway allocation there is a RigFormatError here, and the app's process
-never holds a ufbx object.
+crashed later, once in a pure-Python line). So the scenes and every wrapper live in a
+child interpreter, which frees nothing and leaves with ``os._exit``; a crash, a hang
+or a runaway allocation there is a RigFormatError here, and the app's process never
+holds a ufbx object. One child answers request after request (its start costs ten
+times a small file's read) until it has read ``MAX_LOADS`` files; a child that dies
+after reading others is replaced and the file tried once more.
 
 ``read_scene(path, copy, *args)`` runs ``copy(scene, keep, *args)`` in the child.
 ``copy`` is a module-level ``_copy*`` function of ``skeleton_core.io.fbx_*``; its
@@ -17,13 +19,18 @@ which travel as one ``.npz`` (no pickle) and are rebuilt here.
 
 from __future__ import annotations
 
+import atexit
 import dataclasses
 import importlib
 import io
 import json
 import os
+import select
 import subprocess
 import sys
+import tempfile
+import threading
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -32,44 +39,134 @@ import numpy as np
 
 from ..errors import RigFormatError
 
-# Wall time and address space the child may take (a 100 MB character needs ~2 GB).
+# Wall time of one read and address space the child may take (a 100 MB character needs
+# ~2 GB); files one child reads before a fresh one takes over (it frees nothing).
 TIMEOUT_SECONDS = 300.0
 MEMORY_BYTES = 8 << 30
+MAX_LOADS = 32
 _PACKAGE_ROOT = Path(__file__).resolve().parents[2]
 _KEPT: list[list] = []  # the child's ufbx objects, alive until it ends
 
 
 def read_scene(path: str | os.PathLike, copy: Callable[..., Any], *args: Any) -> Any:
-    """``copy(scene, keep, *args)`` of the ufbx scene of ``path``, run in a child
+    """``copy(scene, keep, *args)`` of the ufbx scene of ``path``, run in the child
     process (see the module's notes). Raises RigFormatError naming the file."""
     if not (
         copy.__module__.startswith(f"{__package__}.fbx_") and copy.__name__.startswith("_copy")
     ):
         raise ValueError(f"{copy.__qualname__} is not an FBX copy function")
     request = json.dumps([os.fspath(path), copy.__module__, copy.__name__, _encode(args, [])])
-    env = {
-        **os.environ,
-        "PYTHONPATH": os.pathsep.join([str(_PACKAGE_ROOT), os.environ.get("PYTHONPATH", "")]),
-    }
-    try:
-        done = subprocess.run(
-            [sys.executable, "-m", __name__],
-            input=request.encode(),
-            capture_output=True,
-            env=env,
-            timeout=TIMEOUT_SECONDS,
-            check=False,
-        )
-    except subprocess.TimeoutExpired:
-        raise RigFormatError(path, None, f"reading took over {TIMEOUT_SECONDS:g} s") from None
-    if done.returncode != 0 or not done.stdout:
-        raise RigFormatError(path, None, _failure(done.returncode, done.stderr))
-    with np.load(io.BytesIO(done.stdout), allow_pickle=False) as archive:
+    with _LOCK:
+        answer, failure = _ask(request.encode())
+    if answer is None:
+        raise RigFormatError(path, None, failure)
+    with np.load(io.BytesIO(answer), allow_pickle=False) as archive:
         tree = json.loads(bytes(archive["tree"]).decode())
         arrays = [archive[f"a{k}"] for k in range(len(archive.files) - 1)]
     if isinstance(tree, dict) and "error" in tree:
         raise RigFormatError(path, None, tree["error"])
     return _decode(tree, arrays)
+
+
+def _ask(request: bytes) -> tuple[bytes | None, str]:
+    """The child's answer to ``request``, or None and why not. A child that has read
+    files before and dies on this one may have died of them: a fresh one tries again."""
+    global _WORKER
+    failure = ""
+    for _ in range(2):
+        if _WORKER is None or _WORKER.loads >= MAX_LOADS or not _WORKER.alive():
+            if _WORKER is not None:
+                _WORKER.close()
+            _WORKER = _Worker()
+        worker = _WORKER
+        try:
+            answer = worker.ask(request, TIMEOUT_SECONDS)
+        except TimeoutError:
+            worker.close()
+            _WORKER = None
+            return None, f"reading took over {TIMEOUT_SECONDS:g} s"
+        if answer is not None:
+            worker.loads += 1
+            return answer, ""
+        failure = worker.failure()
+        _WORKER = None
+        if worker.loads == 0:
+            break
+    return None, failure
+
+
+class _Worker:
+    """One child interpreter answering requests on its pipes: each a length (8 bytes,
+    little-endian) and that many bytes, both ways. It frees nothing it reads."""
+
+    def __init__(self) -> None:
+        path = os.pathsep.join([str(_PACKAGE_ROOT), os.environ.get("PYTHONPATH", "")])
+        self.errors = tempfile.TemporaryFile()  # a file: a full pipe would block the child
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", __name__],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=self.errors,
+            env={**os.environ, "PYTHONPATH": path},
+            bufsize=0,
+        )
+        self.loads = 0
+
+    def alive(self) -> bool:
+        return self.process.poll() is None
+
+    def ask(
+        self, request: bytes, timeout: float, clock: Callable[[], float] = time.monotonic
+    ) -> bytes | None:
+        """The answer, or None if the child is gone; TimeoutError after ``timeout``
+        seconds of ``clock``."""
+        deadline = clock() + timeout
+        try:
+            self.process.stdin.write(len(request).to_bytes(8, "little") + request)
+            size = int.from_bytes(self._read(8, deadline, clock), "little")
+            return self._read(size, deadline, clock)
+        except (BrokenPipeError, EOFError):
+            return None
+
+    def _read(self, count: int, deadline: float, clock: Callable[[], float]) -> bytes:
+        out, fd = bytearray(), self.process.stdout.fileno()
+        while len(out) < count:
+            left = deadline - clock()
+            if left <= 0 or not select.select([fd], [], [], left)[0]:
+                raise TimeoutError
+            chunk = os.read(fd, min(count - len(out), 1 << 20))
+            if not chunk:
+                raise EOFError
+            out += chunk
+        return bytes(out)
+
+    def failure(self) -> str:
+        """Why the child died (after ``ask`` returned None)."""
+        try:
+            code = self.process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            code = self.process.wait()
+        self.errors.seek(0)
+        return _failure(code, self.errors.read())
+
+    def close(self) -> None:
+        """Stop the child (it leaves when its input ends) and forget it."""
+        if self.alive():
+            self.process.kill()
+        self.process.wait()
+        for stream in (self.process.stdin, self.process.stdout, self.errors):
+            stream.close()
+
+
+def _close_worker() -> None:
+    if _WORKER is not None:
+        _WORKER.close()
+
+
+_LOCK = threading.Lock()  # one request at a time: the window reads from a worker thread
+_WORKER: _Worker | None = None
+atexit.register(_close_worker)
 
 
 def _failure(code: int, stderr: bytes) -> str:
@@ -137,7 +234,15 @@ def _serve(request: bytes) -> bytes:
     try:
         tree = _encode(_read_here(path, copy, *_decode(args, [])), arrays := [])
     except RigFormatError as error:
-        tree, arrays = {"error": error.reason}, []
+        return _error_answer(error.reason)
+    return _npz(tree, arrays)
+
+
+def _error_answer(reason: str) -> bytes:
+    return _npz({"error": reason}, [])
+
+
+def _npz(tree: Any, arrays: list[np.ndarray]) -> bytes:
     out = io.BytesIO()
     payload = np.frombuffer(json.dumps(tree).encode(), np.uint8)
     np.savez(out, tree=payload, **{f"a{k}": a for k, a in enumerate(arrays)})
@@ -163,13 +268,22 @@ def _read_here(path: str, copy: Callable[..., Any], *args: Any) -> Any:
 
 
 def main() -> None:
+    """Answer requests until the input ends, then leave without clean-up (ufbx's
+    objects would crash it)."""
     import resource
 
     resource.setrlimit(resource.RLIMIT_AS, (MEMORY_BYTES, MEMORY_BYTES))
-    result = _serve(sys.stdin.buffer.read())
-    sys.stdout.buffer.write(result)
-    sys.stdout.buffer.flush()
-    os._exit(0)  # no interpreter clean-up: ufbx's objects would crash it
+    requests, answers = sys.stdin.buffer, sys.stdout.buffer
+    while len(head := requests.read(8)) == 8:
+        try:
+            answer = _serve(requests.read(int.from_bytes(head, "little")))
+        except MemoryError:
+            answer, head = _error_answer(f"reading needs more than {MEMORY_BYTES >> 30} GB"), b""
+        answers.write(len(answer).to_bytes(8, "little") + answer)
+        answers.flush()
+        if not head:
+            break  # after a MemoryError this process may be in no state to go on
+    os._exit(0)
 
 
 if __name__ == "__main__":

@@ -46,7 +46,37 @@ def test_loading_every_fixture_and_its_clips_survives_a_poisoned_heap():
     assert len(done.stdout.splitlines()) == 2 * len(paths)
 
 
-def test_a_crash_of_the_reader_is_a_format_error(tmp_path, monkeypatch):
+@pytest.fixture
+def no_worker(monkeypatch):
+    """No child yet: the next read starts one (closed again after the test)."""
+    fbx_process._close_worker()
+    monkeypatch.setattr(fbx_process, "_WORKER", None)
+    yield
+    fbx_process._close_worker()
+
+
+def test_one_child_reads_file_after_file_and_a_dead_one_is_replaced(no_worker):
+    first = fbx_format.read_fbx(DATA / "chain.fbx")
+    child = fbx_process._WORKER.process.pid
+    fbx_format.read_fbx(DATA / "prop.fbx")
+    assert fbx_process._WORKER.process.pid == child and fbx_process._WORKER.loads == 2
+    os.kill(child, 9)  # as a crash between two reads would leave it
+    fbx_process._WORKER.process.wait()
+    again = fbx_format.read_fbx(DATA / "chain.fbx")
+    assert fbx_process._WORKER.process.pid != child
+    np.testing.assert_array_equal(again.rest_points, first.rest_points)
+
+
+def test_a_child_that_has_read_its_share_is_replaced(no_worker, monkeypatch):
+    monkeypatch.setattr(fbx_process, "MAX_LOADS", 2)
+    pids = []
+    for _ in range(5):
+        fbx_format.read_fbx(DATA / "chain.fbx")
+        pids.append(fbx_process._WORKER.process.pid)
+    assert pids[0] == pids[1] != pids[2] == pids[3] != pids[4]
+
+
+def test_a_crash_of_the_reader_is_a_format_error(tmp_path, monkeypatch, no_worker):
     crasher = tmp_path / "crash.sh"
     crasher.write_text("#!/bin/sh\nkill -SEGV $$\n")
     crasher.chmod(crasher.stat().st_mode | stat.S_IXUSR)
@@ -55,7 +85,7 @@ def test_a_crash_of_the_reader_is_a_format_error(tmp_path, monkeypatch):
         fbx_format.read_fbx(DATA / "prop.fbx")
 
 
-def test_a_reader_that_takes_too_long_is_a_format_error(monkeypatch):
+def test_a_reader_that_takes_too_long_is_a_format_error(monkeypatch, no_worker):
     monkeypatch.setattr(fbx_process, "TIMEOUT_SECONDS", 1e-3)
     with pytest.raises(RigFormatError, match=r"chain\.fbx: reading took over"):
         fbx_format.read_fbx(DATA / "chain.fbx")
