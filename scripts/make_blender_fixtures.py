@@ -227,6 +227,15 @@ def write_usd(target: UsdTarget) -> np.ndarray:
     return np.diag([UNIT_SCALES[target.units]] * 3 + [1.0]) @ axes
 
 
+def turn_bones(arm, rotations: dict[str, tuple[float, float, float]]) -> None:
+    """Pose the named bones by XYZ Euler angles (radians) and re-evaluate the scene."""
+    for name, angles in rotations.items():
+        bone = arm.pose.bones[name]
+        bone.rotation_mode = "XYZ"
+        bone.rotation_euler = Euler(angles, "XYZ")
+    bpy.context.view_layer.update()
+
+
 def export(
     arm,
     rotations: dict[str, tuple[float, float, float]],
@@ -240,11 +249,7 @@ def export(
     with its .npz (rest and the action's points) if given."""
     bpy.context.view_layer.update()
     rest_points, rest_bones = snapshot(arm)
-    for name, angles in rotations.items():
-        bone = arm.pose.bones[name]
-        bone.rotation_mode = "XYZ"
-        bone.rotation_euler = Euler(angles, "XYZ")
-    bpy.context.view_layer.update()
+    turn_bones(arm, rotations)
     posed_points, posed_bones = snapshot(arm)
     for bone in arm.pose.bones:  # back to rest before the file is written
         bone.rotation_euler = Euler((0, 0, 0), "XYZ")
@@ -392,11 +397,7 @@ def posed_prop(out: Path) -> None:
     box.matrix_world = Matrix.Translation((0.3, 0.0, 2.5))
     bpy.context.view_layer.update()
     rest_points, _ = snapshot(arm)
-    for name, angles in POSE.items():
-        bone = arm.pose.bones[name]
-        bone.rotation_mode = "XYZ"
-        bone.rotation_euler = Euler(angles, "XYZ")
-    bpy.context.view_layer.update()
+    turn_bones(arm, POSE)
     posed_points, _ = snapshot(arm)
     write_fbx(out / "posed_prop.fbx", animated=False)
     arrays = {"C": np.array(axis_conversion(to_forward=AXIS_FORWARD, to_up=AXIS_UP).to_4x4())}

@@ -353,13 +353,7 @@ def test_an_fbx_files_own_animation(capsys, tmp_path):
     assert code == 0, err
     rig = load_rig(path)
     (clip,) = load_animations(path, rig)
-    times = offscreen.frame_times(clip, 4)
-    names = only_entries(out)
-    assert len(names) == len(times) > 1
-    for name, t in zip(names, times, strict=True):
-        np.testing.assert_allclose(
-            read_obj(out / name).vertices, rig.skin(clip.sample(t)), atol=1e-5
-        )
+    assert_frames_skin_the_clip(out, rig, clip)
 
 
 def test_a_clip_from_another_file_is_matched_by_name(capsys, tmp_path):
@@ -411,13 +405,7 @@ def test_a_clip_without_skin_from_fbx_or_usd_is_matched_by_name(capsys, tmp_path
     rig = load_rig(rig_path)
     source, (original,) = load_skeleton_and_clips(path)
     clip, _ = retarget(original, source, rig.skeleton)
-    times = offscreen.frame_times(clip, 4)
-    names = only_entries(out)
-    assert len(names) == len(times) > 1
-    for entry, t in zip(names, times, strict=True):
-        np.testing.assert_allclose(
-            read_obj(out / entry).vertices, rig.skin(clip.sample(t)), atol=1e-5
-        )
+    assert_frames_skin_the_clip(out, rig, clip)
 
 
 def test_a_clip_file_without_animations_is_one_line(capsys, tmp_path):
@@ -427,3 +415,14 @@ def test_a_clip_file_without_animations_is_one_line(capsys, tmp_path):
     code, err = run(capsys, rig_path, "--clip", rig_path, "--export-frames", tmp_path / "o")
     assert code == 2
     assert err.strip() == "rigscope: error: --clip: character.glb has no animations"
+
+
+def assert_frames_skin_the_clip(out, rig, clip) -> None:
+    """The .obj frames in ``out`` (at 4 fps) are the rig skinned by the clip then."""
+    times = offscreen.frame_times(clip, 4)
+    names = only_entries(out)
+    assert len(names) == len(times) > 1
+    for entry, t in zip(names, times, strict=True):
+        np.testing.assert_allclose(
+            read_obj(out / entry).vertices, rig.skin(clip.sample(t)), atol=1e-5
+        )
