@@ -239,7 +239,7 @@ class SkinWeights:
             part_offsets, part_weights = part.table_offsets, part.weights
         spliced.indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
         parts = {"table_offsets": part_offsets, "weights": part_weights}
-        for name, array in _spliced_entries(self, spliced.indptr, rows, parts).items():
+        for name, array in spliced_entries(self, spliced.indptr, rows, parts).items():
             array.flags.writeable = False
             setattr(spliced, name, array)
         spliced.indptr.flags.writeable = False
@@ -266,9 +266,11 @@ class SkinWeights:
         return self.table_offsets.nbytes + self.weights.nbytes + extra
 
 
-def _spliced_entries(old: SkinWeights, indptr: np.ndarray, rows: np.ndarray, parts: dict):
-    """The CSR entry arrays of ``old`` with ``rows``' entries replaced by ``parts`` (name
-    -> the K rows' entries in row order), laid out by the new ``indptr``. Runs of rows
+def spliced_entries(old, indptr: np.ndarray, rows: np.ndarray, parts: dict):
+    """The CSR entry arrays of ``old`` (a CSR SkinWeights, or a CSR matrix: its
+    ``indptr`` and the arrays ``parts`` names) with ``rows``' entries replaced by
+    ``parts`` (name -> the K rows' entries in row order), laid out by the new
+    ``indptr``. Runs of rows
     alike (all changed, or none) are copied as slices: a band of changed rows costs a
     few copies; many scattered runs take one gather instead."""
     changed = np.zeros(len(indptr) - 1, dtype=bool)

@@ -13,6 +13,8 @@ first use, so ``REPAIRS`` (the list of repairs a menu shows) loads no scipy.
   repair panel and the command line offer (``registry``).
 - ``joint_statistics``, ``influences_per_vertex``: for the statistics table and the
   histogram (``statistics``).
+- ``paint_stroke``: one stroke of the weight brush (add, subtract, replace, smooth;
+  normalised with locks; mirrored across x), a ``PaintResult`` (``paint``).
 - ``MeshAdjacency`` / ``mesh_adjacency(mesh)``: the mesh's edges, built once per mesh.
 
 Weights are (N, J), root column included, as ``Rig.weights``; results are canonical
@@ -46,6 +48,19 @@ _HOMES = {
     **dict.fromkeys(
         ("SMOOTH_FACTOR", "RepairResult", "clean", "limit_total", "normalize", "smooth"),
         "repair",
+    ),
+    **dict.fromkeys(
+        (
+            "FALLOFFS",
+            "MODES",
+            "PaintResult",
+            "falloff_curve",
+            "mirror_plane",
+            "mirrored_joints",
+            "paint_stroke",
+            "reflect_x",
+        ),
+        "paint",
     ),
     **dict.fromkeys(("REPAIRS", "Parameter", "Repair", "repair_named"), "registry"),
     **dict.fromkeys(

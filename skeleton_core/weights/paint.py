@@ -1,0 +1,485 @@
+"""Weight painting: one brush stroke's change to one joint's weights, as Blender's
+Weight Paint mode makes it (Auto Normalize on, Accumulate off).
+
+``paint_stroke(rig, joint, dabs, radius=..., strength=..., mode=...)`` returns a
+``PaintResult``: the new (N, J) weights, the rows that changed and a one-line report.
+
+- A vertex at distance d from the nearest of the stroke's (D, 3) dabs (measured on
+  ``points``, the rest skin by default) takes the falloff f = F(d / radius), F being
+  ``smooth`` 1 - 3t² + 2t³, ``linear`` 1 - t or ``constant`` 1, and 0 from t >= 1: per
+  vertex the largest falloff over the dabs, in one pass.
+- With w the joint's weight, s the strength: ``add`` w + s f (at most 1), ``subtract``
+  w - s f (at least 0), ``replace`` w + f (s - w), ``smooth`` w + s f (mean of the
+  mesh neighbours' w - w) (the neighbours of ``mesh_adjacency``, the diagnostics' own,
+  their weights as before the stroke).
+- Normalisation of each row the brush changed: ``locked`` joints keep their weights and
+  the joint's new weight is at most 1 minus theirs; the other unlocked joints share
+  what is left in proportion to their weights (Blender's Auto Normalize). When they hold
+  no weight, what is left goes to the unlocked joint (a true joint, not the painted one)
+  whose bone (``bone_segments`` at ``bind_positions``) is nearest the vertex at rest.
+  When there is none, the joint's weight is set to what keeps the sum at 1 (so a
+  normalised row does not change). Painting a locked joint changes nothing.
+- ``mirror="x"``: each dab is applied again at its reflection through the plane
+  x = the rest mesh's bounding-box centre, to the mirrored joint (``mirrored_joints``).
+  The reflection is taken in the space of ``points``: on a posed skin, mirror painting
+  is for symmetric poses.
+
+Rows outside every dab are untouched, bit for bit. Spatial queries use a
+``scipy.spatial.cKDTree``, built once per rest mesh (kept while the mesh lives) or
+once per stroke over the given ``points``.
+"""
+
+from __future__ import annotations
+
+import re
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse
+from scipy.spatial import cKDTree
+
+from ..model.rig import Rig
+from ..model.skin_weights import spliced_entries
+from ._common import as_csr, entry_rows, number, plural
+from .adjacency import mesh_adjacency
+from .diagnostics import bind_positions, bone_distances, bone_segments, joint_label
+
+MODES = ("add", "subtract", "replace", "smooth")
+FALLOFFS = ("smooth", "linear", "constant")
+MIRRORS = (None, "x")
+# Joints pair by position when their reflected bind positions lie this close, relative
+# to the skeleton's size (its bind positions' bounding-box diagonal).
+MIRROR_TOLERANCE = 0.01
+
+
+@dataclass(frozen=True, eq=False)
+class PaintResult:
+    """What a stroke made.
+
+    weights: (N, J) scipy.sparse.csr_array float64, canonical, new (sharing no array
+             with the input).
+    changed: (K,) int64, sorted, read-only: the rows that differ from the input's.
+    title:   e.g. "Paint add joint 5" (an undo command's name).
+    report:  one line, e.g. "Paint add joint 5: 212 vertices changed; largest weight
+             change 0.31".
+    """
+
+    weights: scipy.sparse.csr_array
+    changed: np.ndarray
+    title: str
+    report: str
+
+
+def falloff_curve(t: np.ndarray, falloff: str = "smooth") -> np.ndarray:
+    """The brush's falloff F(t) at (n,) distances t = d / radius: ``smooth``
+    1 - 3t² + 2t³, ``linear`` 1 - t, ``constant`` 1; 0 for t >= 1. (n,) float64."""
+    t = np.asarray(t, dtype=np.float64)
+    if falloff == "smooth":
+        values = 1.0 - t * t * (3.0 - 2.0 * t)
+    elif falloff == "linear":
+        values = 1.0 - t
+    elif falloff == "constant":
+        values = np.ones_like(t)
+    else:
+        raise ValueError(f"falloff must be one of {', '.join(FALLOFFS)}, not {falloff!r}")
+    return np.where(t < 1.0, values, 0.0)
+
+
+def paint_stroke(
+    rig_or_weights,
+    joint: int,
+    dabs,
+    *,
+    radius: float,
+    strength: float,
+    mode: str,
+    falloff: str = "smooth",
+    locked=(),
+    mirror: str | None = None,
+    points: np.ndarray | None = None,
+) -> PaintResult:
+    """One stroke of the brush over the (D, 3) ``dabs`` on joint ``joint``'s weights.
+
+    rig_or_weights: a Rig (its weights painted), or (N, J) weights alone: then
+        ``points`` is needed, and there is no ``smooth`` mode, mirror or nearest bone.
+    radius > 0, strength in [0, 1], mode in MODES, falloff in FALLOFFS.
+    locked: joint indices (or a (J,) bool mask) whose weights never change.
+    mirror: None or "x". points: (N, 3) skin positions to measure on (the posed skin),
+        default the rig's rest positions; the weights stay the rest mesh's.
+    """
+    rig = rig_or_weights if isinstance(rig_or_weights, Rig) else None
+    before = _csr_of(rig_or_weights)
+    num_vertices, num_joints = before.shape
+    dabs = _checked(rig, before.shape, joint, dabs, radius, strength, mode, falloff, mirror)
+    locks = _lock_mask(locked, num_joints)
+    tree, measured = _spatial(rig, points, num_vertices)
+    passes = [(int(joint), dabs)]
+    if mirror == "x":
+        other = int(mirrored_joints(rig)[joint])
+        reflected = reflect_x(dabs, mirror_plane(rig))
+        if other == joint:
+            passes = [(joint, np.concatenate([dabs, reflected]))]
+        else:
+            passes.append((other, reflected))
+    context = _Context(rig, tree, measured, radius, falloff, locks)
+    after, changed, largest = before, np.zeros(0, dtype=np.int64), 0.0
+    for painted, centres in passes:
+        if locks[painted]:
+            continue
+        after, rows, change = _paint_pass(context, after, painted, centres, strength, mode)
+        changed = np.union1d(changed, rows) if len(changed) else rows
+        largest = max(largest, change)
+    if after is before:
+        after = as_csr(before)  # new, as promised
+    title = f"Paint {mode} {joint_label(rig.skeleton, joint) if rig else f'joint {joint}'}"
+    return _result(after, changed, largest, title, locks, passes)
+
+
+def mirrored_joints(rig: Rig) -> np.ndarray:
+    """Each joint's mirror image across x, (J,) int64: paired by name (``l_``/``r_``,
+    ``Left``/``Right``, ``.L``/``.R``, ``_L``/``_R``, any case), else by the nearest
+    reflected bind position within MIRROR_TOLERANCE of the skeleton's size, else itself.
+    Both joints of a pair are true joints (``Skeleton.is_joint``)."""
+    skeleton = rig.skeleton
+    result = np.arange(skeleton.num_joints, dtype=np.int64)
+    lower = {name.lower(): j for j, name in enumerate(skeleton.names) if skeleton.is_joint[j]}
+    positions = bind_positions(rig)
+    reflected = reflect_x(positions, mirror_plane(rig))
+    true_joints = np.flatnonzero(skeleton.is_joint)
+    span = positions[true_joints].max(axis=0) - positions[true_joints].min(axis=0)
+    tolerance = MIRROR_TOLERANCE * float(np.linalg.norm(span))
+    for j in true_joints:
+        named = _name_pair(skeleton.names[j], lower)
+        if named is not None:
+            result[j] = named
+            continue
+        distances = np.linalg.norm(positions[true_joints] - reflected[j], axis=1)
+        nearest = int(np.argmin(distances))
+        own = int(np.searchsorted(true_joints, j))
+        if distances[nearest] <= tolerance and distances[own] > distances[nearest]:
+            result[j] = true_joints[nearest]  # itself, among joints at one place
+    return result
+
+
+def mirror_plane(rig: Rig) -> float:
+    """The x of the mirror plane: the centre of the rest mesh's bounding box in x."""
+    x = rig.mesh.vertices[:, 0]
+    return 0.5 * (float(x.min()) + float(x.max())) if len(x) else 0.0
+
+
+def reflect_x(points: np.ndarray, plane: float) -> np.ndarray:
+    """(n, 3) ``points`` reflected through the plane x = ``plane``: (n, 3) float64."""
+    reflected = np.array(points, dtype=np.float64).reshape(-1, 3)
+    reflected[:, 0] = 2.0 * plane - reflected[:, 0]
+    return reflected
+
+
+# --- joint names ---------------------------------------------------------------
+
+# Each side marker (a regex of the name, its group the side letters) and the swap.
+_SIDES = (
+    re.compile(r"^([lr])(_)", re.IGNORECASE),
+    re.compile(r"(left|right)", re.IGNORECASE),
+    re.compile(r"(\.)([lr])$", re.IGNORECASE),
+    re.compile(r"(_)([lr])$", re.IGNORECASE),
+)
+_SWAP = {"l": "r", "r": "l", "left": "right", "right": "left"}
+
+
+def _swapped_side(side: str) -> str:
+    """``side``'s other side in its case: L -> R, left -> right, Left -> Right."""
+    other = _SWAP[side.lower()]
+    if side.isupper():
+        return other.upper()
+    return other.capitalize() if side[0].isupper() else other
+
+
+def _name_pair(name: str, lower: dict[str, int]) -> int | None:
+    """The joint whose name is ``name`` with its side swapped (any case), if any."""
+    for pattern in _SIDES:
+        match = pattern.search(name)
+        if match is None:
+            continue
+        group = 1 if pattern.groups == 1 or match.group(1) not in "._" else 2
+        start, end = match.span(group)
+        other = name[:start] + _swapped_side(name[start:end]) + name[end:]
+        found = lower.get(other.lower())
+        if found is not None:
+            return found
+    return None
+
+
+# --- one pass ----------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Context:
+    rig: Rig | None
+    tree: cKDTree
+    points: np.ndarray  # (N, 3) float64, what the tree holds
+    radius: float
+    falloff: str
+    locks: np.ndarray  # (J,) bool
+
+
+def _paint_pass(context: _Context, before, joint: int, dabs: np.ndarray, strength, mode):
+    """One joint's paint over ``dabs``: (the new weights, the (K,) changed rows, the
+    largest weight change)."""
+    rows, falloffs = _falloffs(context, dabs)
+    sub = before[rows]  # canonical CSR of the rows within reach
+    sub_rows = entry_rows(sub)
+    is_joint = sub.indices == joint
+    weight = np.bincount(sub_rows[is_joint], sub.data[is_joint], minlength=len(rows))
+    if mode == "add":
+        painted = np.minimum(weight + strength * falloffs, 1.0)
+    elif mode == "subtract":
+        painted = np.maximum(weight - strength * falloffs, 0.0)
+    elif mode == "replace":
+        painted = weight + falloffs * (strength - weight)
+    else:
+        painted = weight + strength * falloffs * (
+            _neighbour_means(context, before, joint, rows) - weight
+        )
+    moved = painted != weight
+    if not moved.any():
+        return before, np.zeros(0, dtype=np.int64), 0.0
+    rows, sub = rows[moved], sub[np.flatnonzero(moved)]
+    new = _normalised_rows(context, sub, rows, joint, painted[moved])
+    difference = new - sub
+    differs = np.flatnonzero(np.diff(difference.indptr))
+    rows, new = rows[differs], new[differs]
+    if not len(rows):
+        return before, rows, 0.0
+    return _spliced(before, rows, new), rows, float(np.abs(difference.data).max())
+
+
+def _falloffs(context: _Context, dabs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The (K,) sorted vertices within reach of any dab and their (K,) falloffs (> 0),
+    the largest over the dabs."""
+    found = context.tree.query_ball_point(dabs, context.radius, return_sorted=False)
+    within = np.zeros(len(context.points), dtype=bool)
+    for near in found:
+        within[np.fromiter(near, dtype=np.int64, count=len(near))] = True
+    rows = np.flatnonzero(within)
+    if not len(rows):
+        return rows, np.zeros(0)
+    near = context.points[rows]
+    # Nearest dab per vertex: the largest falloff, F being decreasing.
+    squared = np.min(
+        np.einsum("kdc,kdc->kd", near[:, None] - dabs[None], near[:, None] - dabs[None]), axis=1
+    )
+    falloffs = falloff_curve(np.sqrt(squared) / context.radius, context.falloff)
+    within = falloffs > 0
+    return rows[within], falloffs[within]
+
+
+def _neighbour_means(context: _Context, before, joint: int, rows: np.ndarray) -> np.ndarray:
+    """(K,) mean over each row's mesh neighbours of the joint's weight before the stroke;
+    a vertex with no neighbours gets its own weight (it does not move)."""
+    adjacency = mesh_adjacency(context.rig.mesh)
+    counts, neighbours = adjacency.neighbour_runs(rows)
+    column = np.zeros(before.shape[0])
+    mask = before.indices == joint
+    column[entry_rows(before)[mask]] = before.data[mask]
+    runs = np.repeat(np.arange(len(rows)), counts)
+    sums = np.bincount(runs, column[neighbours], minlength=len(rows))
+    return np.where(counts > 0, sums / np.maximum(counts, 1), column[rows])
+
+
+def _normalised_rows(context: _Context, sub, rows, joint: int, painted: np.ndarray):
+    """The (K, J) rows ``sub`` with the joint at ``painted`` ((K,)) and the row
+    normalised as the module says: canonical CSR."""
+    count = len(rows)
+    entry = entry_rows(sub)
+    is_joint = sub.indices == joint
+    locked = context.locks[sub.indices] & ~is_joint
+    others = ~locked & ~is_joint
+    lock_sum = np.bincount(entry[locked], sub.data[locked], minlength=count)
+    other_sum = np.bincount(entry[others], sub.data[others], minlength=count)
+    painted = np.minimum(painted, np.maximum(1.0 - lock_sum, 0.0))
+    rest = np.maximum(1.0 - lock_sum - painted, 0.0)
+    scale = np.where(other_sum > 0, rest / np.where(other_sum > 0, other_sum, 1.0), 0.0)
+    # Nothing to share the rest: the nearest unlocked bone takes it, or the joint.
+    orphans = np.flatnonzero((other_sum == 0) & (rest > 0))
+    heirs = _nearest_unlocked(context, rows[orphans], joint, sub.shape[1])
+    keep = heirs < 0
+    painted[orphans[keep]] += rest[orphans[keep]]
+    orphans, heirs = orphans[~keep], heirs[~keep]
+    data = np.where(others, sub.data * scale[entry], sub.data)
+    data[is_joint] = painted[entry[is_joint]]
+    missing = np.ones(count, dtype=bool)
+    missing[entry[is_joint]] = False
+    missing &= painted > 0
+    if not missing.any() and not len(orphans):  # the usual stroke: no entry is new
+        new = scipy.sparse.csr_array((data, sub.indices.copy(), sub.indptr.copy()), sub.shape)
+    else:
+        added = np.flatnonzero(missing)
+        new = scipy.sparse.csr_array(
+            (
+                np.concatenate([data, painted[added], rest[orphans]]),
+                (
+                    np.concatenate([entry, added, orphans]),
+                    np.concatenate([sub.indices, np.full(len(added), joint), heirs]),
+                ),
+            ),
+            shape=sub.shape,
+        )
+        new.sum_duplicates()  # sorted: canonical
+    new.eliminate_zeros()
+    return new
+
+
+def _nearest_unlocked(context: _Context, rows, joint: int, num_joints: int) -> np.ndarray:
+    """(K,) for each vertex of ``rows`` the unlocked true joint other than ``joint``
+    whose bone is nearest it at rest; -1 where there is none (or no rig)."""
+    heirs = np.full(len(rows), -1, dtype=np.int64)
+    rig = context.rig
+    if rig is None or not len(rows):
+        return heirs
+    candidates = rig.skeleton.is_joint & ~context.locks
+    candidates[joint] = False
+    if not candidates.any():
+        return heirs
+    segments = bone_segments(rig.skeleton, bind_positions(rig))
+    at_rest = rig.mesh.vertices[rows]
+    nearest = np.full(len(rows), np.inf)
+    for candidate in np.flatnonzero(candidates):
+        starts, ends = segments[candidate][:, 0], segments[candidate][:, 1]
+        distances = bone_distances(at_rest, starts, ends)
+        closer = distances < nearest
+        heirs[closer], nearest[closer] = candidate, distances[closer]
+    return heirs
+
+
+def _spliced(before, rows: np.ndarray, new) -> scipy.sparse.csr_array:
+    """A new CSR matrix: ``before`` with its (K,) sorted ``rows`` replaced by the (K, J)
+    canonical CSR ``new``."""
+    new_counts = np.diff(new.indptr)
+    if np.array_equal(new_counts, np.diff(before.indptr)[rows]):
+        # Each row keeps its number of entries (the usual stroke): copy, then overwrite.
+        positions = _entry_positions(before.indptr, rows, new_counts)
+        data, indices = before.data.copy(), before.indices.copy()
+        data[positions], indices[positions] = new.data, new.indices
+        return scipy.sparse.csr_array((data, indices, before.indptr.copy()), shape=before.shape)
+    counts = np.diff(before.indptr)
+    counts[rows] = new_counts
+    indptr = np.zeros(len(counts) + 1, dtype=np.int64)
+    np.cumsum(counts, out=indptr[1:])
+    parts = {"data": new.data, "indices": new.indices.astype(before.indices.dtype)}
+    arrays = spliced_entries(before, indptr, rows, parts)
+    return scipy.sparse.csr_array((arrays["data"], arrays["indices"], indptr), shape=before.shape)
+
+
+def _entry_positions(indptr: np.ndarray, rows: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """The storage positions of the entries of (K,) ``rows`` holding (K,) ``counts``
+    entries each, row after row: (sum counts,) int64."""
+    starts = np.cumsum(counts) - counts
+    return np.arange(int(counts.sum()), dtype=np.int64) + np.repeat(indptr[rows] - starts, counts)
+
+
+# --- arguments, structures, the report ------------------------------------------------
+
+
+# The CSR form of the last weights painted that were not CSR (a loaded rig's dense
+# array), found again by identity: each stroke must not convert them again.
+_CONVERTED: list = [None, None]
+
+
+def _csr_of(weights) -> scipy.sparse.csr_array:
+    """The weights as canonical float64 CSR: a Rig's own when they are (never changed
+    here), else a copy, kept for the next stroke while the weights live."""
+    matrix = weights.weights if isinstance(weights, Rig) else weights
+    if (
+        isinstance(matrix, scipy.sparse.csr_array)
+        and matrix.dtype == np.float64
+        and matrix.has_canonical_format
+    ):
+        return matrix
+    held, converted = _CONVERTED
+    if held is not None and held() is matrix:
+        return converted
+    converted = as_csr(matrix)
+    try:
+        _CONVERTED[:] = [weakref.ref(matrix), converted]
+    except TypeError:  # an object without weak references: not kept
+        pass
+    return converted
+
+
+def _checked(rig, shape, joint, dabs, radius, strength, mode, falloff, mirror) -> np.ndarray:
+    """The arguments checked (ValueError says which is wrong); the (D, 3) float64 dabs."""
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {', '.join(MODES)}, not {mode!r}")
+    if falloff not in FALLOFFS:
+        raise ValueError(f"falloff must be one of {', '.join(FALLOFFS)}, not {falloff!r}")
+    if mirror not in MIRRORS:
+        raise ValueError(f"mirror must be None or 'x', not {mirror!r}")
+    if not radius > 0 or not 0 <= strength <= 1:
+        raise ValueError(f"radius must be > 0 and strength in [0, 1], not {radius}, {strength}")
+    if int(joint) != joint or not 0 <= joint < shape[1]:
+        raise ValueError(f"joint {joint} outside 0..{shape[1] - 1}")
+    if rig is None and (mode == "smooth" or mirror is not None):
+        raise ValueError("smoothing and mirror painting need a rig (its mesh and skeleton)")
+    dabs = np.asarray(dabs, dtype=np.float64).reshape(-1, 3)
+    if not np.all(np.isfinite(dabs)):
+        raise ValueError("dab positions must be finite")
+    return dabs
+
+
+def _lock_mask(locked, num_joints: int) -> np.ndarray:
+    """(J,) bool of the locked joints, from indices or a (J,) bool mask."""
+    locked = np.asarray(locked)
+    if locked.dtype == bool:
+        if locked.shape != (num_joints,):
+            raise ValueError(f"a lock mask must have shape ({num_joints},)")
+        return locked.copy()
+    mask = np.zeros(num_joints, dtype=bool)
+    indices = locked.astype(np.int64).ravel()
+    if len(indices) and (indices.min() < 0 or indices.max() >= num_joints):
+        raise ValueError(f"locked joints must lie in 0..{num_joints - 1}")
+    mask[indices] = True
+    return mask
+
+
+# The last few rest meshes' trees, found again by the identity of their (read-only)
+# vertices: a stroke on the rest skin must not rebuild it.
+_TREES: list[tuple[weakref.ref, cKDTree]] = []
+_TREES_SIZE = 4
+
+
+def _spatial(rig: Rig | None, points, num_vertices: int) -> tuple[cKDTree, np.ndarray]:
+    """The tree over the measured positions and those (N, 3) float64 positions."""
+    if points is not None:
+        points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        if len(points) != num_vertices:
+            raise ValueError(f"{len(points)} points for {num_vertices} vertices")
+        return cKDTree(points), points
+    if rig is None:
+        raise ValueError("painting weights without a rig needs the points to measure on")
+    vertices = rig.mesh.vertices
+    for held, tree in _TREES:
+        if held() is vertices:
+            return tree, tree.data
+    tree = cKDTree(np.asarray(vertices, dtype=np.float64))
+    _TREES.insert(0, (weakref.ref(vertices), tree))
+    del _TREES[_TREES_SIZE:]
+    return tree, tree.data
+
+
+def _result(after, changed, largest, title, locks, passes) -> PaintResult:
+    changed = np.asarray(changed, dtype=np.int64)
+    changed.flags.writeable = False
+    painted = [joint for joint, _ in passes]
+    if all(locks[joint] for joint in painted):
+        report = "the joint is locked: nothing painted"
+    elif not len(changed):
+        report = "nothing changed"
+    else:
+        report = (
+            f"{plural(len(changed), 'vertex', 'vertices')} changed; largest weight change "
+            f"{number(largest)}"
+        )
+        if len(set(painted)) > 1:
+            report += f"; mirrored onto joint {painted[1]}"
+    return PaintResult(after, changed, title, f"{title}: {report}")
