@@ -11,7 +11,11 @@
   after Smooth of 100,000 highlighted vertices): ``with_weights(new, changed_rows)``
   and ``PosedMesh.set_rig``, which bind and skin only the changed rows, against the
   full path of commit 3d6c426 (bind every row, skin every vertex), measured in the
-  same run (target ≥ 2×).
+  same run (target ≥ 2×);
+- weight painting (``paint_stroke``): a 20-dab stroke down Model1's left arm (target
+  ≤ 5 ms), and one dab of radius 5% of the diagonal on the posed tube rig, applied and
+  skinned again, only the changed rows (``with_weights(new, changed_rows)`` and
+  ``PosedMesh.set_rig``; target ≤ 30 ms).
 
 The tube rig is what a real skin looks like to these tools: a grid of 1,000 rings of
 1,000 vertices, bound to a chain of joints along its axis by smooth falloffs with long
@@ -32,12 +36,14 @@ from common import BenchConfig, Row, median_times
 
 from skeleton_core import Mesh, PosedMesh, Rig, Skeleton, load_rig
 from skeleton_core.weights import (
+    bind_positions,
     clean,
     clear_adjacency_cache,
     diagnose,
     limit_total,
     mesh_adjacency,
     normalize,
+    paint_stroke,
     smooth,
 )
 
@@ -221,6 +227,63 @@ def reskin_row(tube: Rig, config: BenchConfig) -> Row:
     )
 
 
+def paint_rows(model: Rig, tube: Rig, config: BenchConfig) -> list[Row]:
+    """A 20-dab stroke on Model1; one large dab on the posed tube rig, applied and
+    skinned again."""
+    start = bind_positions(model)[13]  # the left shoulder, down to the hand
+    dabs = np.linspace(start, model.mesh.vertices[np.argmin(model.mesh.vertices[:, 0])], 20)
+    model = model.with_weights(scipy.sparse.csr_array(model.weights))  # as after a stroke
+
+    def stroke():
+        return paint_stroke(model, 13, dabs, radius=0.04, strength=0.5, mode="add")
+
+    seconds = median_times({"f": stroke}, config.rounds_small, config.block_small)["f"]
+    found = [
+        Row(
+            SECTION,
+            "paint a 20-dab stroke, Model1",
+            seconds,
+            None,
+            "≤ 5 ms",
+            seconds <= 5e-3,
+            stroke().report.split(": ", 1)[1] + "; radius 0.04 (3% of the diagonal)",
+        )
+    ]
+    lows, highs = tube.mesh.vertices.min(axis=0), tube.mesh.vertices.max(axis=0)
+    radius = 0.05 * float(np.linalg.norm(highs - lows))
+    dab = tube.mesh.vertices[[tube.num_vertices // 2]]
+    pose = np.zeros((tube.num_joints, 3))
+    pose[tube.num_joints // 2] = [0.0, 0.0, 0.6]
+    points = np.empty((tube.num_vertices, 3), dtype=np.float32)
+    posed = PosedMesh(tube, points, np.empty_like(points))
+    posed.update(tube.skeleton.world_transforms(pose))
+    joint = tube.num_joints // 2
+
+    def dab_applied():
+        result = paint_stroke(tube, joint, dab, radius=radius, strength=0.5, mode="add")
+        after = tube.with_weights(result.weights, changed_rows=result.changed)
+        posed.set_rig(after, after.changed_rows(tube))
+        return result
+
+    def dab_only():
+        return paint_stroke(tube, joint, dab, radius=radius, strength=0.5, mode="add")
+
+    times = median_times({"all": dab_applied, "paint": dab_only}, config.rounds_large, warmup=1)
+    found.append(
+        Row(
+            SECTION,
+            f"paint one dab on {tube.num_vertices:,}-vertex rig: apply + re-skin",
+            times["all"],
+            None,
+            "≤ 30 ms",
+            times["all"] <= 30e-3,
+            f"{dab_only().report.split(': ', 1)[1]}; radius 5% of the diagonal; the "
+            f"stroke alone {times['paint'] * 1e3:.0f} ms",
+        )
+    )
+    return found
+
+
 def rows(base: Path, config: BenchConfig) -> list[Row]:
     """Section (g) for the rig at ``base`` (Model1), in table order."""
     import core_bench  # the synthetic rig
@@ -231,6 +294,7 @@ def rows(base: Path, config: BenchConfig) -> list[Row]:
     found = diagnose_rows(model, tube, synthetic, config)
     found += repair_rows(model, tube, config)
     found.append(reskin_row(tube, config))
+    found += paint_rows(model, tube, config)
     return found
 
 

@@ -51,6 +51,9 @@ MIRRORS = (None, "x")
 # Joints pair by position when their reflected bind positions lie this close, relative
 # to the skeleton's size (its bind positions' bounding-box diagonal).
 MIRROR_TOLERANCE = 0.01
+# Splicing rows copies runs of unchanged rows as slices while each run spans this many
+# entries on average, else gathers (a slice costs about as much as this many entries).
+_ENTRIES_PER_RUN = 2000
 
 
 @dataclass(frozen=True, eq=False)
@@ -362,13 +365,26 @@ def _spliced(before, rows: np.ndarray, new) -> scipy.sparse.csr_array:
         data, indices = before.data.copy(), before.indices.copy()
         data[positions], indices[positions] = new.data, new.indices
         return scipy.sparse.csr_array((data, indices, before.indptr.copy()), shape=before.shape)
-    counts = np.diff(before.indptr)
+    old_counts = np.diff(before.indptr)
+    counts = old_counts.copy()
     counts[rows] = new_counts
     indptr = np.zeros(len(counts) + 1, dtype=np.int64)
     np.cumsum(counts, out=indptr[1:])
-    parts = {"data": new.data, "indices": new.indices.astype(before.indices.dtype)}
-    arrays = spliced_entries(before, indptr, rows, parts)
-    return scipy.sparse.csr_array((arrays["data"], arrays["indices"], indptr), shape=before.shape)
+    indices = new.indices.astype(before.indices.dtype)
+    runs = 1 + 2 * int(np.count_nonzero(np.diff(rows) > 1))
+    if runs * _ENTRIES_PER_RUN < before.nnz:  # a few long runs: copied as slices
+        parts = {"data": new.data, "indices": indices}
+        arrays = spliced_entries(before, indptr, rows, parts)
+        data, indices = arrays["data"], arrays["indices"]
+    else:  # rows scattered through the matrix: one gather
+        changed = np.zeros(len(counts), dtype=bool)
+        changed[rows] = True
+        kept_before, kept_after = np.repeat(~changed, old_counts), np.repeat(~changed, counts)
+        data = np.empty(indptr[-1])
+        data[kept_after], data[~kept_after] = before.data[kept_before], new.data
+        indices, new_indices = np.empty(indptr[-1], dtype=indices.dtype), indices
+        indices[kept_after], indices[~kept_after] = before.indices[kept_before], new_indices
+    return scipy.sparse.csr_array((data, indices, indptr), shape=before.shape)
 
 
 def _entry_positions(indptr: np.ndarray, rows: np.ndarray, counts: np.ndarray) -> np.ndarray:
