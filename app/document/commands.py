@@ -134,3 +134,13 @@ class SetWeightsCommand(PartCommand):
 
     def undo(self) -> None:
         self._show(self.before)
+
+
+class PaintStrokeCommand(SetWeightsCommand):
+    """One brush stroke: the rig before the stroke (``before``, no longer the rig on
+    screen, which showed the stroke live) and after it. Undo shows ``before`` again,
+    the very rig (weights and kernels' arrays bit for bit)."""
+
+    def __init__(self, state: ViewerState, before: Rig, after: Rig, text: str, prepare=None):
+        super().__init__(state, after, text, prepare)
+        self.before = before

@@ -18,6 +18,7 @@ from PySide6 import QtGui, QtWidgets
 from app.model.state import ViewerState
 from app.weights.findings_view import FindingsTree
 from app.weights.joint_statistics_table import JointStatisticsTable
+from app.weights.paint_panel import PaintPanel
 from app.weights.repair_panel import RepairPanel
 from app.weights.weight_editing import Repaired, WeightEditing
 from app.widgets.progress import run_with_progress
@@ -47,6 +48,8 @@ class DiagnosticsPanel(QtWidgets.QWidget):
         self.highlighted: list[Finding] = []
         self._stale = True
         self._used: dict = {}  # the parameters of the last diagnosis
+        # Whether a brush stroke is under way (the window sets it; then no diagnosis).
+        self.painting: Callable[[], bool] | None = None
 
         self._build_parameters()
         self.rerun = QtWidgets.QPushButton("Re-run")
@@ -67,6 +70,8 @@ class DiagnosticsPanel(QtWidgets.QWidget):
         self.tabs.addTab(findings_tab, "Findings")
         self.tabs.addTab(self.repair, "Repair")
         self.tabs.addTab(self.statistics, "Joints")
+        self.paint = PaintPanel(state, weights.paint)
+        self.tabs.addTab(self.paint, "Paint")
         outer = QtWidgets.QVBoxLayout(self)
         outer.setContentsMargins(0, 0, 0, 0)
         outer.addWidget(self.tabs)
@@ -78,7 +83,7 @@ class DiagnosticsPanel(QtWidgets.QWidget):
             editor.editingFinished.connect(self._parameters_changed)
         weights.repaired.connect(self._show_repair)
         state.events.rig.connect(self._rig_changed)
-        state.events.weights.connect(self.invalidate)
+        state.events.weights.connect(self._weights_changed)
         state.events.highlighted_vertices.connect(self._show_highlight)
         self._show_highlight()
 
@@ -139,6 +144,14 @@ class DiagnosticsPanel(QtWidgets.QWidget):
         self._stale = True
         if self.isVisible():
             self.refresh()
+
+    def _weights_changed(self) -> None:
+        """New weights: diagnose again, but not while a brush stroke is shown live
+        (``painting``): once it ends."""
+        if self.painting is not None and self.painting():
+            self._stale = True
+            return
+        self.invalidate()
 
     def _rig_changed(self) -> None:
         self.highlighted = []

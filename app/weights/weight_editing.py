@@ -28,6 +28,7 @@ from app.document.weight_recovery import (
     read_weights,
     write_weights,
 )
+from app.model.paint import PaintSettings
 from app.model.state import ViewerState
 from app.widgets.parameters_dialog import ask_parameters
 from skeleton_core import Rig
@@ -111,6 +112,7 @@ class WeightEditing(QtCore.QObject):
         self.undo_stack = document.undo_stack
         self.window = window
         self.settings = RepairSettings()
+        self.paint = PaintSettings()  # the weight brush's (app.weights.paint_tool)
         self.weights_path: Path | None = None
         self.last: Repaired | None = None
         self._recovery_written: dict = {}  # recovery file -> the weights it holds

@@ -17,6 +17,7 @@ from pyvistaqt import QtInteractor
 from vtkmodules.vtkRenderingCore import vtkCellPicker
 
 from app.model.state import DisplayMode, ViewerState, method_label
+from app.render.brush_cursor import BrushCursor
 from app.render.highlight import VertexHighlight
 from app.render.scene import Scene, configure_plotter
 
@@ -47,6 +48,11 @@ class Viewport(QtWidgets.QWidget):
         self.plotter.installEventFilter(self)
         self.plotter.ren_win.AddObserver("EndEvent", self._count_render)
         self._press_position: QtCore.QPointF | None = None
+        # A tool (the weight brush) taking the left button's drags instead of the
+        # trackball: press / drag / release / hover(x, y, modifiers) in VTK display
+        # coordinates; None: the trackball has them.
+        self.tool = None
+        self.plotter.setMouseTracking(True)
 
         self._picker = vtkCellPicker()
         self._picker.SetTolerance(0.0005)
@@ -63,6 +69,7 @@ class Viewport(QtWidgets.QWidget):
 
         # The highlighted vertices drawn over the skin, in a layer of this plotter.
         self.highlight = VertexHighlight(self.plotter, state)
+        self.brush_cursor = BrushCursor(self.plotter)
         # The scene observes the state itself; the viewport replaces it for another
         # rig, turns the camera for another up axis, and draws after any change.
         state.events.rig.connect(self._show_rig, priority=10)
@@ -137,6 +144,8 @@ class Viewport(QtWidgets.QWidget):
         if kind in (QtCore.QEvent.Type.KeyPress, QtCore.QEvent.Type.KeyRelease):
             return True
         left = QtCore.Qt.MouseButton.LeftButton
+        if self.tool is not None and self._to_tool(kind, event):
+            return True
         if kind == QtCore.QEvent.Type.MouseButtonPress and event.button() == left:
             self._press_position = event.position()
         elif kind == QtCore.QEvent.Type.MouseButtonRelease and event.button() == left:
@@ -150,6 +159,37 @@ class Viewport(QtWidgets.QWidget):
                     self.plotter.height() * ratio - event.position().y() * ratio - 1,
                 )
         return False
+
+    def _to_tool(self, kind: QtCore.QEvent.Type, event) -> bool:
+        """Give the tool the left button's press, drags and release (True: taken from
+        the trackball) and every hover."""
+        types = QtCore.QEvent.Type
+        if kind not in (types.MouseButtonPress, types.MouseMove, types.MouseButtonRelease):
+            return False
+        x, y = self.display_position(event.position())
+        modifiers = event.modifiers()
+        left = QtCore.Qt.MouseButton.LeftButton
+        if kind == types.MouseMove:
+            if event.buttons() & left:
+                self.tool.drag(x, y, modifiers)
+                return True
+            self.tool.hover(x, y, modifiers)
+            return False
+        if event.button() != left:
+            return False
+        if kind == types.MouseButtonPress:
+            return self.tool.press(x, y, modifiers)
+        return self.tool.release(x, y, modifiers)
+
+    def display_position(self, position: QtCore.QPointF) -> tuple[float, float]:
+        """A widget position as VTK display coordinates (device pixels, y up)."""
+        ratio = self.plotter.devicePixelRatioF()
+        return position.x() * ratio, self.plotter.height() * ratio - position.y() * ratio - 1
+
+    def widget_position(self, x: float, y: float) -> QtCore.QPointF:
+        """VTK display coordinates as a widget position (``display_position`` undone)."""
+        ratio = self.plotter.devicePixelRatioF()
+        return QtCore.QPointF(x / ratio, (self.plotter.height() * ratio - y - 1) / ratio)
 
     # --- picking ---------------------------------------------------------------
 
@@ -195,8 +235,9 @@ class Viewport(QtWidgets.QWidget):
         renderer.WorldToDisplay()
         return renderer.GetDisplayPoint()
 
-    def vertex_at(self, x: float, y: float) -> int | None:
-        """The mesh vertex nearest the surface point under (x, y), if the mesh is there."""
+    def surface_at(self, x: float, y: float) -> tuple[np.ndarray, int] | None:
+        """The (3,) point of the skin on screen under display position (x, y) and the
+        nearest corner of its triangle; None off the skin."""
         scene = self.scene
         if scene is None or not self.state.display_mode.shows_mesh:
             return None
@@ -207,10 +248,24 @@ class Viewport(QtWidgets.QWidget):
         cell = self._picker.GetCellId()
         if cell < 0:
             return None
-        corners = scene.rig.mesh.faces[cell]
         hit = np.array(self._picker.GetPickPosition())
+        corners = scene.rig.mesh.faces[cell]
         distances = np.linalg.norm(scene.mesh.points[corners] - hit, axis=1)
-        return int(corners[np.argmin(distances)])
+        return hit, int(corners[np.argmin(distances)])
+
+    def world_size(self, point: np.ndarray, pixels: float) -> float:
+        """How long ``pixels`` on screen are at the depth of the (3,) world ``point``."""
+        renderer = self.plotter.renderer
+        x, y, depth = self._to_display(renderer, point)
+        renderer.SetDisplayPoint(x + pixels, y, depth)
+        renderer.DisplayToWorld()
+        world = np.array(renderer.GetWorldPoint()[:3]) / (renderer.GetWorldPoint()[3] or 1.0)
+        return float(np.linalg.norm(world - np.asarray(point)))
+
+    def vertex_at(self, x: float, y: float) -> int | None:
+        """The mesh vertex nearest the surface point under (x, y), if the mesh is there."""
+        found = self.surface_at(x, y)
+        return None if found is None else found[1]
 
     def describe_vertex(self, vertex: int) -> str:
         """The vertex's largest weights, and in a map mode its value there."""
@@ -234,6 +289,8 @@ class Viewport(QtWidgets.QWidget):
     def close_plotter(self) -> None:
         """Release the render window; the widget is unusable afterwards."""
         self._render_timer.stop()
+        self.tool = None
+        self.brush_cursor.remove()
         self.highlight.remove()
         if self.scene is not None:
             self.scene.remove()

@@ -240,6 +240,17 @@ MENUS: tuple[tuple[str, tuple[Entry, ...]], ...] = (
         (
             *(repair_action(repair) for repair in REPAIRS),
             SEPARATOR,
+            Action("&Paint", "toggle_paint", ("P",), "weight paint mode: drag on the skin"),
+            Action("Brush &Radius", "focus_brush", ("F",), "the brush's radius", ("radius",)),
+            Action(
+                "Brush S&trength",
+                "focus_brush",
+                ("Shift+F",),
+                "the brush's strength",
+                ("strength",),
+                same_row=True,
+            ),
+            SEPARATOR,
             Action("&Save Weights As…", "weights.save_weights_as"),
             SEPARATOR,
             DockToggle("diagnostics_dock"),

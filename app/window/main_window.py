@@ -17,6 +17,7 @@ from app.document.recovery import Recovery
 from app.model.playback import Playback
 from app.model.state import COLORMAPS, DisplayMode, ViewerState
 from app.resources import SAMPLE_RIG
+from app.weights.paint_tool import PaintTool
 from app.weights.weight_editing import WeightEditing
 from app.widgets.joint_tree import JointTree
 from app.widgets.rotation_editor import RotationEditor
@@ -139,6 +140,9 @@ class MainWindow(QtWidgets.QMainWindow):
         self.clips = ClipEditing(self.playback, self.document, self)
         self.highlight = self.viewport.highlight  # a finding's vertices
         self.weights = WeightEditing(self.state, self.document, self, self.skinning.prepare_rig)
+        self.paint_tool = PaintTool(
+            self.state, self.document, self.viewport, self.weights.paint, self.skinning.prepare_rig
+        )
         # Built when first shown: it brings scipy and matplotlib, which start-up need not.
         self._diagnostics: DiagnosticsPanel | None = None
         self.clock = PlaybackClock(self.playback, lambda: self.viewport.renders, self)
@@ -159,6 +163,7 @@ class MainWindow(QtWidgets.QMainWindow):
             {group: group_actions(self.menu_actions, group) for group in ("skinning", "reference")}
         )
         self._up_axis_actions = group_actions(self.menu_actions, "up_axis")
+        self._build_paint_toolbar()
         self.statusBar().addPermanentWidget(self.volume_label)
         self.statusBar().addPermanentWidget(self.weights_label)
 
@@ -185,8 +190,10 @@ class MainWindow(QtWidgets.QMainWindow):
             self.exports,
             self.clips,
             self.weights,
+            self.paint_tool,
         ):
             part.status_message.connect(self._show_status)
+        self.paint_tool.stroke_finished.connect(self._stroke_finished)
         self.rigs.opened.connect(self._show_weights_report)
         self.state.events.weights.connect(self._show_weights_report)
         self.document.title_changed.connect(self.setWindowTitle)
@@ -201,6 +208,7 @@ class MainWindow(QtWidgets.QMainWindow):
             self._diagnostics = DiagnosticsPanel(
                 self.state, self.weights, self.viewport.frame_highlighted
             )
+            self._diagnostics.painting = lambda: self.paint_tool.stroke is not None
             self.diagnostics_dock.setWidget(self._diagnostics)
         return self._diagnostics
 
@@ -283,6 +291,37 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def _show_up_axis(self, axis: str) -> None:
         self._up_axis_actions[axis].setChecked(True)
+
+    # --- the weight brush ----------------------------------------------------------
+
+    def _build_paint_toolbar(self) -> None:
+        toolbar = self.addToolBar("Paint")
+        toolbar.setObjectName("paintToolbar")
+        self.paint_action = toolbar.addAction("Paint")
+        self.paint_action.setObjectName("paintToggle")
+        self.paint_action.setCheckable(True)
+        self.paint_action.setToolTip("Weight paint mode (P): drag on the skin")
+        self.paint_action.toggled.connect(lambda on: setattr(self.weights.paint, "active", on))
+        self.weights.paint.events.active.connect(self._show_paint_active)
+
+    def _show_paint_active(self, active: bool) -> None:
+        self.paint_action.setChecked(active)
+
+    def toggle_paint(self) -> None:
+        """P, Weights → Paint: paint mode on or off."""
+        self.weights.paint.active = not self.weights.paint.active
+
+    def focus_brush(self, which: str) -> None:
+        """F (radius) or Shift+F (strength): the Paint tab, its slider focused for the
+        arrow keys and the wheel."""
+        self.diagnostics_dock.show()
+        panel = self.diagnostics.paint
+        self.diagnostics.tabs.setCurrentWidget(panel)
+        (panel.radius if which == "radius" else panel.strength).setFocus()
+
+    def _stroke_finished(self) -> None:
+        if self._diagnostics is not None:
+            self._diagnostics.invalidate()
 
     def toggle_skeleton(self) -> None:
         """S, as in the 6.837 program: skeleton alone, or the skinned mesh."""

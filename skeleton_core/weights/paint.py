@@ -458,26 +458,29 @@ def _lock_mask(locked, num_joints: int) -> np.ndarray:
     return mask
 
 
-# The last few rest meshes' trees, found again by the identity of their (read-only)
-# vertices: a stroke on the rest skin must not rebuild it.
+# The last few trees, found again by the identity of the read-only positions they were
+# built over (a rest mesh's vertices, a stroke's posed skin): not rebuilt per stroke.
 _TREES: list[tuple[weakref.ref, cKDTree]] = []
 _TREES_SIZE = 4
 
 
 def _spatial(rig: Rig | None, points, num_vertices: int) -> tuple[cKDTree, np.ndarray]:
     """The tree over the measured positions and those (N, 3) float64 positions."""
-    if points is not None:
-        points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-        if len(points) != num_vertices:
-            raise ValueError(f"{len(points)} points for {num_vertices} vertices")
-        return cKDTree(points), points
-    if rig is None:
+    if points is None and rig is None:
         raise ValueError("painting weights without a rig needs the points to measure on")
-    vertices = rig.mesh.vertices
+    # A read-only array given again (a stroke repainted as it grows) finds its tree.
+    vertices = rig.mesh.vertices if points is None else points
+    if points is not None and (not isinstance(points, np.ndarray) or points.flags.writeable):
+        vertices = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        if len(vertices) != num_vertices:
+            raise ValueError(f"{len(vertices)} points for {num_vertices} vertices")
+        return cKDTree(vertices), vertices
+    if len(vertices) != num_vertices:
+        raise ValueError(f"{len(vertices)} points for {num_vertices} vertices")
     for held, tree in _TREES:
         if held() is vertices:
             return tree, tree.data
-    tree = cKDTree(np.asarray(vertices, dtype=np.float64))
+    tree = cKDTree(np.asarray(vertices, dtype=np.float64).reshape(-1, 3))
     _TREES.insert(0, (weakref.ref(vertices), tree))
     del _TREES[_TREES_SIZE:]
     return tree, tree.data

@@ -268,6 +268,9 @@ def test_the_dock_is_in_the_weights_menu(make_window, models_dir):
         "&Clean…",
         "&Limit Total…",
         "S&mooth…",
+        "&Paint",
+        "Brush &Radius",
+        "Brush S&trength",
         "&Save Weights As…",
         "Diagnostics",
     ]

@@ -1,0 +1,62 @@
+"""The weight brush's cursor: a circle of the brush's radius on the skin, facing the
+camera, drawn over the scene."""
+
+from __future__ import annotations
+
+import numpy as np
+import pyvista as pv
+
+SEGMENTS = 64
+COLOUR = "#ffd040"
+
+
+class BrushCursor:
+    """A circle drawn in ``plotter``; ``place`` moves it, ``hide`` hides it."""
+
+    def __init__(self, plotter: pv.BasePlotter) -> None:
+        self.plotter = plotter
+        self.circle = pv.PolyData(np.zeros((SEGMENTS, 3)), lines=_loop(SEGMENTS))
+        self.actor = plotter.add_mesh(
+            self.circle,
+            color=COLOUR,
+            line_width=2,
+            pickable=False,
+            reset_camera=False,
+            render=False,
+            name="brush_cursor",
+            lighting=False,
+        )
+        self.actor.visibility = False
+        self.center: np.ndarray | None = None
+        self.radius = 0.0
+
+    def place(self, center: np.ndarray, radius: float) -> None:
+        """A circle of ``radius`` (world units) about the (3,) ``center``, in the plane
+        facing the camera."""
+        camera = self.plotter.renderer.camera
+        normal = np.array(camera.direction, dtype=np.float64)
+        up = np.array(camera.up, dtype=np.float64)
+        up -= normal * (up @ normal)
+        up /= np.linalg.norm(up) or 1.0
+        side = np.cross(normal, up)
+        angles = np.linspace(0.0, 2 * np.pi, SEGMENTS, endpoint=False)
+        ring = np.cos(angles)[:, None] * side + np.sin(angles)[:, None] * up
+        self.circle.points = np.asarray(center) + radius * ring
+        self.center, self.radius = np.asarray(center, dtype=np.float64), float(radius)
+        self.actor.visibility = True
+
+    def hide(self) -> None:
+        self.actor.visibility = False
+        self.center = None
+
+    @property
+    def visible(self) -> bool:
+        return bool(self.actor.visibility)
+
+    def remove(self) -> None:
+        self.plotter.remove_actor(self.actor, render=False)
+
+
+def _loop(count: int) -> np.ndarray:
+    """VTK's line cells of a closed polyline through ``count`` points."""
+    return np.concatenate([[count + 1], np.arange(count), [0]])

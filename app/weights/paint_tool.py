@@ -1,0 +1,219 @@
+"""The weight brush in the window: paint mode's strokes on the posed skin, live, each
+one undo step.
+
+In paint mode (``PaintSettings.active``) the viewport gives this tool the left button:
+a drag paints the selected joint's weights with ``skeleton_core.weights.paint_stroke``
+(Ctrl turns add and subtract round, Shift smooths), a Ctrl+click selects the dominant
+joint of the vertex under the cursor (Blender's sample tool). The brush's radius in
+screen pixels becomes a world radius where the stroke starts. The stroke measures on
+the posed skin as it was at its start (what one sees), and each drag step repaints
+the whole stroke from the rig before it (Blender's Accumulate off), showing it at once;
+only the rows that changed since the step before are bound and skinned again. The
+release pushes one ``PaintStrokeCommand``: undo puts back the rig before the stroke.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse
+from PySide6 import QtCore
+
+from app.document.commands import PaintStrokeCommand
+from app.document.document import RigDocument
+from app.model.paint import PaintSettings
+from app.model.state import DisplayMode, ViewerState
+from app.widgets.viewport import CLICK_TOLERANCE_PX, Viewport
+from skeleton_core import Rig
+from skeleton_core.weights.paint import PaintResult, paint_stroke
+
+CONTROL = QtCore.Qt.KeyboardModifier.ControlModifier
+SHIFT = QtCore.Qt.KeyboardModifier.ShiftModifier
+
+
+@dataclass
+class Stroke:
+    """A stroke under way: the rig before it, its mode and world radius, its dabs, the
+    posed skin it measures on, the rig showing it now and that rig's changed rows."""
+
+    before: Rig
+    joint: int
+    mode: str
+    radius: float
+    points: np.ndarray  # (N, 3) float32, read-only: the skin at the stroke's start
+    pressed: tuple[float, float]
+    sample: bool  # Ctrl: a click samples the joint, a drag subtracts
+    dabs: list[np.ndarray] = field(default_factory=list)
+    live: Rig | None = None
+    changed: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    result: PaintResult | None = None
+
+
+class PaintTool(QtCore.QObject):
+    """Paint mode's mouse handling (the viewport's ``tool`` while active)."""
+
+    status_message = QtCore.Signal(str)
+    stroke_finished = QtCore.Signal(object)  # the stroke's PaintResult
+
+    def __init__(
+        self,
+        state: ViewerState,
+        document: RigDocument,
+        viewport: Viewport,
+        settings: PaintSettings,
+        prepare_rig: Callable[..., object] | None = None,
+    ) -> None:
+        super().__init__(viewport)
+        self.state, self.document, self.viewport = state, document, viewport
+        self.settings = settings
+        self.prepare_rig = prepare_rig
+        self.stroke: Stroke | None = None
+        settings.events.active.connect(self._activated)
+        state.events.rig.connect(self._rig_changed)
+
+    # --- the mode -------------------------------------------------------------------
+
+    def _activated(self, active: bool) -> None:
+        if active and self.state.rig is None:
+            self.settings.active = False
+            return
+        self.viewport.tool = self if active else None
+        if active:
+            self.state.set_display_mode(DisplayMode.WEIGHTS)
+            self.status_message.emit(
+                "Paint: drag on the skin to paint the selected joint (Ctrl: the other way, "
+                "Shift: smooth, Ctrl+click: pick a joint)"
+            )
+        else:
+            self.viewport.brush_cursor.hide()
+            self.viewport.request_render()
+
+    def _rig_changed(self) -> None:
+        self.stroke = None
+        self.settings.locked = ()
+        self.settings.active = False
+
+    # --- the viewport's events (display coordinates) ------------------------------------
+
+    def hover(self, x: float, y: float, modifiers=None) -> None:
+        found = self.viewport.surface_at(x, y)
+        cursor = self.viewport.brush_cursor
+        if found is None:
+            if cursor.visible:
+                cursor.hide()
+                self.viewport.request_render()
+            return
+        point = found[0]
+        radius = self.stroke.radius if self.stroke else self._world_radius(point)
+        cursor.place(point, radius)
+        self.viewport.request_render()
+
+    def press(self, x: float, y: float, modifiers) -> bool:
+        """Start a stroke on the skin (False off it: the trackball turns the view)."""
+        found = self.viewport.surface_at(x, y)
+        if found is None or self.state.rig is None:
+            return False
+        points = np.array(self.viewport.mesh.points, dtype=np.float32)
+        points.flags.writeable = False
+        reverse, smooth = bool(modifiers & CONTROL), bool(modifiers & SHIFT)
+        self.stroke = Stroke(
+            before=self.state.rig,
+            joint=self.state.selected_joint,
+            mode=self.settings.stroke_mode(reverse, smooth),
+            radius=self._world_radius(found[0]),
+            points=points,
+            pressed=(x, y),
+            sample=reverse,
+            live=self.state.rig,
+        )
+        self.stroke.dabs.append(found[0])
+        if not reverse:
+            self._apply()
+        self.hover(x, y)
+        return True
+
+    def drag(self, x: float, y: float, modifiers=None) -> None:
+        stroke = self.stroke
+        if stroke is None:
+            return
+        if stroke.sample and stroke.result is None:
+            if np.hypot(x - stroke.pressed[0], y - stroke.pressed[1]) <= CLICK_TOLERANCE_PX:
+                return  # still a click, perhaps
+        found = self.viewport.surface_at(x, y)
+        if found is not None:
+            stroke.dabs.append(found[0])
+            self._apply()
+        self.hover(x, y)
+
+    def release(self, x: float, y: float, modifiers=None) -> bool:
+        stroke, self.stroke = self.stroke, None
+        if stroke is None:
+            return False
+        if stroke.result is None:
+            if stroke.sample:
+                self._sample(x, y)
+            return True
+        if len(stroke.result.changed) == 0:
+            self.status_message.emit(stroke.result.report)
+            return True
+        command = PaintStrokeCommand(
+            self.state, stroke.before, stroke.live, stroke.result.title, self.prepare_rig
+        )
+        command.prepared = True  # on screen already
+        self.document.undo_stack.push(command)
+        self.status_message.emit(stroke.result.report)
+        self.stroke_finished.emit(stroke.result)
+        return True
+
+    # --- painting --------------------------------------------------------------------
+
+    def _world_radius(self, point: np.ndarray) -> float:
+        return max(self.viewport.world_size(point, self.settings.radius_px), 1e-12)
+
+    def _apply(self) -> None:
+        """Paint the whole stroke so far from the rig before it, and show it."""
+        stroke, settings = self.stroke, self.settings
+        rig = stroke.before
+        result = paint_stroke(
+            rig,
+            stroke.joint,
+            np.array(stroke.dabs),
+            radius=stroke.radius,
+            strength=settings.strength,
+            mode=stroke.mode,
+            falloff=settings.falloff,
+            locked=settings.locked,
+            mirror="x" if settings.mirror else None,
+            points=stroke.points,
+        )
+        stroke.result = result
+        candidates = np.union1d(stroke.changed, result.changed)
+        rows = _differing_rows(result.weights, stroke.live.weights, candidates)
+        stroke.changed = result.changed
+        if not len(rows):
+            return
+        stroke.live = stroke.live.with_weights(result.weights, changed_rows=rows)
+        self.state.set_weights_rig(stroke.live)
+
+    def _sample(self, x: float, y: float) -> None:
+        """Ctrl+click: select the dominant joint of the vertex under the cursor."""
+        vertex = self.viewport.vertex_at(x, y)
+        if vertex is None:
+            return
+        joint = int(self.state.rig.dominant_joints[vertex])
+        self.state.select_joint(joint)
+        self.status_message.emit(
+            f"Paint joint {joint}: {self.state.rig.skeleton.names[joint]} (vertex {vertex})"
+        )
+
+
+def _differing_rows(new, old, candidates: np.ndarray) -> np.ndarray:
+    """The (K,) ``candidates`` rows whose entries differ between two (N, J) weights."""
+    if not len(candidates):
+        return candidates
+    old_rows = old[candidates]
+    old_rows = scipy.sparse.csr_array(old_rows) if not scipy.sparse.issparse(old_rows) else old_rows
+    difference = new[candidates] - old_rows
+    return candidates[np.flatnonzero(np.diff(difference.indptr))]
