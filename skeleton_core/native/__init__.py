@@ -583,3 +583,39 @@ def graph_components(indptr: npt.ArrayLike, targets: npt.ArrayLike) -> tuple[int
     labels = np.empty(max(len(indptr) - 1, 0), dtype=np.int64)
     count = _ckernels.graph_components(indptr, _input(targets, np.int64), labels)
     return count, labels
+
+
+def segments_blocked(
+    grid: npt.ArrayLike,
+    starts: npt.ArrayLike,
+    ends: npt.ArrayLike,
+    skip: npt.ArrayLike,
+    points: npt.ArrayLike,
+    faces: npt.ArrayLike,
+    dims: npt.ArrayLike,
+    indptr: npt.ArrayLike,
+    triangles: npt.ArrayLike,
+) -> np.ndarray:
+    """(S,) bool: whether each segment ``starts[s] -> ends[s]`` ((S, 3)) crosses a
+    triangle of ``points`` (P, 3) and ``faces`` (F, 3) at a segment parameter in
+    (tmin, 1], leaving out the triangles having vertex ``skip[s]`` ((S,) int, -1: none).
+
+    The triangles come through a uniform grid: ``grid`` (origin x, y, z, cell size,
+    tmin), ``dims`` (3,) cells per axis, and CSR lists ``indptr`` (cells + 1,) and
+    ``triangles`` of the triangles whose bounding box meets each cell (cells in x-major
+    order: (x * dims[1] + y) * dims[2] + z). A cell must list every triangle meeting it."""
+    starts = _input(starts, np.float64)
+    out = np.empty(len(starts), dtype=np.uint8)
+    _ckernels.segments_blocked(
+        _input(grid, np.float64),
+        starts,
+        _input(ends, np.float64),
+        _input(skip, np.int64),
+        _input(points, np.float64),
+        _input(faces, np.int64),
+        _input(dims, np.int64),
+        _input(indptr, np.int64),
+        _input(triangles, np.int64),
+        out,
+    )
+    return out.view(bool)

@@ -1,7 +1,8 @@
 /* Compiled kernels behind skeleton_core.native: forward kinematics, linear
  * blend skinning, dual quaternion and centre-of-rotation skinning and the centres'
  * precompute, vertex normals, the text-parsing fast paths and the one-pass
- * conversions and checks that loading a big mesh needs, and animation clips' sampling.
+ * conversions and checks that loading a big mesh needs, animation clips' sampling, and
+ * the segment-triangle visibility test of automatic weights.
  *
  * C11 with OpenMP (and GCC's vector extension, which clang shares), built when
  * the package is installed (setup.py). Arrays arrive as C-contiguous buffers (the
@@ -2042,6 +2043,149 @@ fail:
     return NULL;
 }
 
+/* --- segment visibility (bone heat) ----------------------------------------- */
+/* Whether segment a -> b crosses a triangle, found through a uniform grid of cells
+ * (Amanatides and Woo's walk) each listing the triangles whose padded bounding box
+ * meets it. A hit counts at segment parameter t in (tmin, 1]; the triangles having
+ * vertex `skip` (the segment's start) are left out, as is a triangle the segment
+ * runs parallel to (det 0): grazing is no crossing. */
+
+typedef struct {
+    const double *points;
+    const int64_t *faces, *indptr, *triangles;
+    double origin[3], cell, tmin;
+    int64_t dims[3];
+} Grid;
+
+/* Moller and Trumbore's ray-triangle test for origin a, direction d, t in (tmin, 1]. */
+static int crosses(const Grid *g, const double *a, const double *d, int64_t f) {
+    const int64_t *corner = g->faces + 3 * f;
+    const double *v0 = g->points + 3 * corner[0], *v1 = g->points + 3 * corner[1];
+    const double *v2 = g->points + 3 * corner[2];
+    double e1[3], e2[3], p[3], s[3], q[3];
+    for (int k = 0; k < 3; k++) e1[k] = v1[k] - v0[k], e2[k] = v2[k] - v0[k], s[k] = a[k] - v0[k];
+    p[0] = d[1] * e2[2] - d[2] * e2[1], p[1] = d[2] * e2[0] - d[0] * e2[2];
+    p[2] = d[0] * e2[1] - d[1] * e2[0];
+    double det = e1[0] * p[0] + e1[1] * p[1] + e1[2] * p[2];
+    if (det == 0.0) return 0;
+    double inverse = 1.0 / det, u = (s[0] * p[0] + s[1] * p[1] + s[2] * p[2]) * inverse;
+    if (u < 0.0 || u > 1.0) return 0;
+    q[0] = s[1] * e1[2] - s[2] * e1[1], q[1] = s[2] * e1[0] - s[0] * e1[2];
+    q[2] = s[0] * e1[1] - s[1] * e1[0];
+    double v = (d[0] * q[0] + d[1] * q[1] + d[2] * q[2]) * inverse;
+    if (v < 0.0 || u + v > 1.0) return 0;
+    double t = (e2[0] * q[0] + e2[1] * q[1] + e2[2] * q[2]) * inverse;
+    return t > g->tmin && t <= 1.0;
+}
+
+static int cell_crossed(const Grid *g, const int64_t *c, const double *a, const double *d,
+                        int64_t skip) {
+    int64_t cell = (c[0] * g->dims[1] + c[1]) * g->dims[2] + c[2];
+    for (int64_t k = g->indptr[cell]; k < g->indptr[cell + 1]; k++) {
+        int64_t f = g->triangles[k];
+        const int64_t *corner = g->faces + 3 * f;
+        if (corner[0] == skip || corner[1] == skip || corner[2] == skip) continue;
+        if (crosses(g, a, d, f)) return 1;
+    }
+    return 0;
+}
+
+static int segment_blocked(const Grid *g, const double *a, const double *b, int64_t skip) {
+    double d[3], t0 = 0.0, t1 = 1.0;
+    for (int k = 0; k < 3; k++) {
+        d[k] = b[k] - a[k];
+        double low = g->origin[k], high = low + (double)g->dims[k] * g->cell;
+        if (d[k] == 0.0) {
+            if (a[k] < low || a[k] > high) return 0;
+            continue;
+        }
+        double ta = (low - a[k]) / d[k], tb = (high - a[k]) / d[k];
+        if (ta > tb) { double swap = ta; ta = tb; tb = swap; }
+        t0 = ta > t0 ? ta : t0, t1 = tb < t1 ? tb : t1;
+    }
+    if (t0 > t1) return 0;  /* the segment misses the grid, so every triangle */
+    int64_t c[3], step[3];
+    double next[3], delta[3];
+    for (int k = 0; k < 3; k++) {
+        double x = (a[k] + t0 * d[k] - g->origin[k]) / g->cell;
+        c[k] = (int64_t)floor(x);
+        c[k] = c[k] < 0 ? 0 : (c[k] >= g->dims[k] ? g->dims[k] - 1 : c[k]);
+        step[k] = d[k] > 0.0 ? 1 : (d[k] < 0.0 ? -1 : 0);
+        if (step[k] == 0) {
+            next[k] = delta[k] = INFINITY;
+            continue;
+        }
+        double wall = g->origin[k] + (double)(c[k] + (step[k] > 0)) * g->cell;
+        next[k] = (wall - a[k]) / d[k];
+        delta[k] = g->cell / fabs(d[k]);
+    }
+    for (;;) {
+        if (cell_crossed(g, c, a, d, skip)) return 1;
+        int k = next[0] < next[1] ? (next[0] < next[2] ? 0 : 2) : (next[1] < next[2] ? 1 : 2);
+        if (next[k] > t1) return 0;
+        c[k] += step[k];
+        if (c[k] < 0 || c[k] >= g->dims[k]) return 0;
+        next[k] += delta[k];
+    }
+}
+
+/* segments_blocked(grid, starts, ends, skip, points, faces, dims, indptr, triangles,
+ * out): out[s] = 1 when segment starts[s] -> ends[s] crosses a triangle, else 0.
+ * grid: float64 (origin x y z, cell size, tmin); starts, ends (S, 3) float64; skip (S,)
+ * int64, the vertex each segment starts at (-1: none); points (P, 3) float64; faces
+ * (F, 3) int64; dims (3,) int64 cells per axis; indptr (cells + 1,) int64 and triangles
+ * int64: each cell's triangles, cells in x-major order; out (S,) uint8. */
+static PyObject *segments_blocked(PyObject *self, PyObject *tuple) {
+    static const char *names[] = {"grid", "starts", "ends",   "skip",      "points",
+                                  "faces", "dims",  "indptr", "triangles", "out"};
+    Arg a[10] = {0};
+    if (get_buffers(tuple, "rrrrrrrrrw", a, names) < 0) return NULL;
+    Py_ssize_t segments = items(&a[3], 8), points = items(&a[4], 24), faces = items(&a[5], 24);
+    Py_ssize_t cells = items(&a[7], 8) - 1, listed = items(&a[8], 8);
+    if (segments < 0 || points < 0 || faces < 0 || cells < 0 || listed < 0 ||
+        expect(&a[0], 8, 5) || expect(&a[1], 24, segments) || expect(&a[2], 24, segments) ||
+        expect(&a[6], 8, 3) || expect(&a[9], 1, segments))
+        goto fail;
+    Grid g = {a[4].view.buf, a[5].view.buf, a[7].view.buf, a[8].view.buf};
+    const double *grid = a[0].view.buf;
+    const int64_t *dims = a[6].view.buf;
+    for (int k = 0; k < 3; k++) g.origin[k] = grid[k], g.dims[k] = dims[k];
+    g.cell = grid[3], g.tmin = grid[4];
+    if (!(g.cell > 0.0) || dims[0] < 1 || dims[1] < 1 || dims[2] < 1 ||
+        dims[0] * dims[1] * dims[2] != cells || g.indptr[0] != 0 || g.indptr[cells] != listed) {
+        PyErr_SetString(PyExc_ValueError, "the grid's cell size, dims and indptr disagree");
+        goto fail;
+    }
+    for (Py_ssize_t k = 0; k < cells; k++)
+        if (g.indptr[k + 1] < g.indptr[k]) {
+            PyErr_SetString(PyExc_ValueError, "indptr must not decrease");
+            goto fail;
+        }
+    for (Py_ssize_t k = 0; k < listed; k++)
+        if (g.triangles[k] < 0 || g.triangles[k] >= faces) {
+            PyErr_SetString(PyExc_IndexError, "a cell lists a triangle outside the faces");
+            goto fail;
+        }
+    for (Py_ssize_t k = 0; k < 3 * faces; k++)
+        if (g.faces[k] < 0 || g.faces[k] >= points) {
+            PyErr_SetString(PyExc_IndexError, "a face has a vertex outside the points");
+            goto fail;
+        }
+    const double *starts = a[1].view.buf, *ends = a[2].view.buf;
+    const int64_t *skip = a[3].view.buf;
+    uint8_t *out = a[9].view.buf;
+    Py_BEGIN_ALLOW_THREADS
+#pragma omp parallel for schedule(dynamic, 256) if (segments > PARALLEL_MIN)
+    for (Py_ssize_t s = 0; s < segments; s++)
+        out[s] = (uint8_t)segment_blocked(&g, starts + 3 * s, ends + 3 * s, skip[s]);
+    Py_END_ALLOW_THREADS
+    RELEASE(a);
+    Py_RETURN_NONE;
+fail:
+    RELEASE(a);
+    return NULL;
+}
+
 static PyMethodDef methods[] = {
     {"forward_kinematics", forward_kinematics, METH_VARARGS,
         "forward_kinematics(translations, rotations, scales, parents, order, world[, "
@@ -2113,6 +2257,10 @@ static PyMethodDef methods[] = {
     {"graph_components", graph_components, METH_VARARGS,
         "graph_components(indptr, targets, labels) -> count: the connected components"
         " of an undirected CSR graph, labels (n,) int64."},
+    {"segments_blocked", segments_blocked, METH_VARARGS,
+        "segments_blocked(grid, starts, ends, skip, points, faces, dims, indptr, "
+        "triangles, out): whether each segment crosses a triangle, through a uniform "
+        "grid, into out (S,) uint8."},
     {"threads", threads, METH_NOARGS, "The number of OpenMP threads a parallel loop uses."},
     {NULL, NULL, 0, NULL},
 };

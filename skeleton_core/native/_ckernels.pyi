@@ -152,3 +152,16 @@ def sample_tracks(
     /,
 ) -> bool: ...
 def graph_components(indptr: np.ndarray, targets: np.ndarray, labels: np.ndarray, /) -> int: ...
+def segments_blocked(
+    grid: np.ndarray,
+    starts: np.ndarray,
+    ends: np.ndarray,
+    skip: np.ndarray,
+    points: np.ndarray,
+    faces: np.ndarray,
+    dims: np.ndarray,
+    indptr: np.ndarray,
+    triangles: np.ndarray,
+    out: np.ndarray,
+    /,
+) -> None: ...

@@ -14,6 +14,9 @@ first use, so ``REPAIRS`` (the list of repairs a menu shows) loads no scipy.
 - ``joint_statistics``, ``influences_per_vertex``: for the statistics table and the
   histogram (``statistics``).
 - ``MeshAdjacency`` / ``mesh_adjacency(mesh)``: the mesh's edges, built once per mesh.
+- ``bone_heat(rig, vertices=None, max_influences=4)``: automatic weights by bone heat
+  (Baran and Popović 2007), of the whole skin or re-solving only ``vertices``;
+  ``auto_weights`` gives them as a ``RepairResult`` (``bone_heat``).
 
 Weights are (N, J), root column included, as ``Rig.weights``; results are canonical
 float64 scipy.sparse.csr_array. ``Rig.with_weights`` binds repaired weights to a rig.
@@ -24,6 +27,22 @@ import importlib
 # name -> the module defining it, imported on first use (PEP 562).
 _HOMES = {
     **dict.fromkeys(("MeshAdjacency", "clear_adjacency_cache", "mesh_adjacency"), "adjacency"),
+    **dict.fromkeys(
+        (
+            "HeatBones",
+            "HeatResult",
+            "NearestBones",
+            "SegmentVisibility",
+            "auto_weights",
+            "bone_heat",
+            "closest_on_segments",
+            "cotangent_laplacian",
+            "heat_bones",
+            "heat_weights",
+            "nearest_visible_bones",
+        ),
+        "bone_heat",
+    ),
     **dict.fromkeys(
         (
             "ERROR_KINDS",

@@ -1,0 +1,566 @@
+"""Automatic weights by bone heat (Baran and Popović, "Automatic Rigging and Animation
+of 3D Characters", SIGGRAPH 2007: Pinocchio, and Blender's "With Automatic Weights").
+
+Each bone j's weights w_j over the mesh solve
+
+    (−L + H) w_j = H p_j
+
+- L, the cotangent Laplacian with area weighting: (L f)_i = 1 / (2 A_i) Σ_j (cot α_ij +
+  cot β_ij) (f_j − f_i), A_i the area of the triangles around vertex i (as Pinocchio
+  weighs it; ``cotangent_laplacian``).
+- H, diagonal: H_ii = c / d_i², d_i the distance from vertex i to the nearest bone
+  *visible* from it (the segment from the vertex to its closest point on the bone
+  crosses no triangle; ``SegmentVisibility``), c = 1 as in Pinocchio. Where no bone is
+  visible, the nearest one.
+- p_j(i) = 1 where bone j is that bone; bones equally near share it (1 / k each).
+
+Multiplied by diag(A) the system is symmetric positive definite, (−C + A H) w = A H p
+with C the cotangent matrix: it is factored once and every bone solved against it. The
+mesh's connected pieces share no edge, so each is solved on its own within that one
+system, with the bones visible from it. Vertices at the very same position (a glTF seam)
+are solved as one. Then each vertex keeps its ``max_influences`` largest weights, drops
+those below 1e-3 of its row and is normalised: every vertex ends weighted.
+
+Bones (``heat_bones``): joint j's bone runs from it to each child, all in column j; a
+leaf continues its parent's direction for half that bone's length. For a 6.837 rig the
+root has no column (the ``.attach`` format has none): the course's column k (joint k + 1)
+covers the segments from joint k + 1 to its children, which is what Pinocchio's weights
+match. For glTF, FBX and USD rigs every skin joint is a bone (the root too), and a node
+that is not a joint never gets weight.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse
+import scipy.sparse.linalg
+
+from .. import native
+from ..errors import Cancelled
+from ..model.rig import Rig
+from ._common import as_csr, number, plural, selection_mask
+from .adjacency import mesh_adjacency
+from .diagnostics import bind_positions
+
+HEAT_CONSTANT = 1.0  # c in H_ii = c / d_i², Pinocchio's
+DROP_BELOW = 1e-3  # weights below this fraction of their row are dropped
+TIE_TOLERANCE = 1e-5  # bones within this relative distance of the nearest share it
+_CHUNK = 16384  # vertices per block of the (n, B) distance arrays
+
+
+@dataclass(frozen=True)
+class HeatBones:
+    """The segments heat flows from: starts, ends (B, 3) float64 in the mesh's space, and
+    columns (B,) int64, each segment's weight column (joint)."""
+
+    starts: np.ndarray
+    ends: np.ndarray
+    columns: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.columns)
+
+
+def heat_bones(rig: Rig, root_bone: bool | None = None) -> HeatBones:
+    """The bone segments of ``rig`` at its bind positions (see the module docstring).
+
+    root_bone: whether the root joint has a bone; None: not for a 6.837 rig (one read
+               from no glTF, FBX or USD file), else yes."""
+    skeleton = rig.skeleton
+    if root_bone is None:
+        root_bone = rig.source_nodes is not None or rig.source_joints is not None
+    positions = bind_positions(rig)
+    is_joint = skeleton.is_joint
+    bones = [j for j in range(skeleton.num_joints) if is_joint[j]]
+    if not root_bone:
+        bones = [j for j in bones if j != skeleton.root]
+    starts, ends, columns = [], [], []
+    for joint in bones:
+        children = [c for c in skeleton.children[joint] if is_joint[c]]
+        targets = [positions[c] for c in children] or [_leaf_end(skeleton, positions, joint)]
+        for target in targets:
+            starts.append(positions[joint])
+            ends.append(target)
+            columns.append(joint)
+    shape = (len(columns), 3)
+    return HeatBones(
+        np.array(starts, dtype=np.float64).reshape(shape),
+        np.array(ends, dtype=np.float64).reshape(shape),
+        np.array(columns, dtype=np.int64),
+    )
+
+
+def _leaf_end(skeleton, positions: np.ndarray, joint: int) -> np.ndarray:
+    """Where a leaf's bone ends: its parent's direction continued for half that bone's
+    length. A leaf at its parent's very position (the 6.837 head sits on the root) points
+    away from its siblings' bones instead, half their mean length; with neither, the
+    bone is the joint's point."""
+    here = positions[joint]
+    parent = skeleton.parents[joint]
+    if parent < 0 or not skeleton.is_joint[parent]:
+        return here
+    along = here - positions[parent]
+    if np.any(along):
+        return here + 0.5 * along
+    directions = [
+        positions[child] - positions[sibling]
+        for sibling in skeleton.children[parent]
+        if sibling != joint
+        for child in skeleton.children[sibling]
+    ]
+    directions = [d for d in directions if np.any(d)]
+    if not directions:
+        return here
+    lengths = np.linalg.norm(directions, axis=1)
+    away = -np.sum(np.asarray(directions) / lengths[:, None], axis=0)
+    size = np.linalg.norm(away)
+    return here + away / size * 0.5 * lengths.mean() if size > 0 else here
+
+
+def cotangent_laplacian(
+    points: np.ndarray, faces: np.ndarray
+) -> tuple[scipy.sparse.csr_array, np.ndarray]:
+    """The cotangent matrix C (N, N) of the (N, 3) ``points`` and (F, 3) ``faces``, and
+    the (N,) vertex areas A: L = diag(1 / A) C is the area-weighted Laplacian.
+
+    C_ij = ½ (cot α_ij + cot β_ij) over the angles opposite edge ij (one per triangle
+    having it), C_ii = −Σ_j C_ij (so C 1 = 0, and C is symmetric); A_i is the area of
+    the triangles around vertex i. A triangle's cotangents share its doubled area
+    |e1 × e2| as denominator, floored at 1e-12 of its squared edge lengths' sum (a
+    degenerate triangle then adds a huge but still positive semidefinite term)."""
+    points = np.asarray(points, dtype=np.float64)
+    faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    n = len(points)
+    corners = points[faces]  # (F, 3, 3): corner k of each triangle
+    # The edge opposite corner k runs between corners k+1 and k+2.
+    to_next = corners[:, [1, 2, 0]] - corners  # corner k -> k+1
+    to_prev = corners[:, [2, 0, 1]] - corners  # corner k -> k+2
+    twice_area = np.linalg.norm(np.cross(to_next[:, 0], to_prev[:, 0]), axis=1)
+    squares = np.einsum("fkc,fkc->f", to_next, to_next)
+    denominator = np.maximum(twice_area, 1e-12 * squares)
+    cot = np.einsum("fkc,fkc->fk", to_next, to_prev) / denominator[:, None]
+    i = faces[:, [1, 2, 0]].ravel()  # edge opposite corner k: (k+1, k+2)
+    j = faces[:, [2, 0, 1]].ravel()
+    half = 0.5 * cot.ravel()
+    off = scipy.sparse.coo_array(
+        (np.concatenate([half, half]), (np.concatenate([i, j]), np.concatenate([j, i]))),
+        shape=(n, n),
+    ).tocsr()
+    off.sum_duplicates()
+    diagonal = scipy.sparse.diags_array(-np.asarray(off.sum(axis=1)).ravel())
+    matrix = scipy.sparse.csr_array(off + diagonal)
+    matrix.sort_indices()
+    areas = np.bincount(faces.ravel(), weights=np.repeat(0.5 * twice_area, 3), minlength=n)
+    return matrix, areas
+
+
+class SegmentVisibility:
+    """Whether segments cross the triangles of a mesh: (N, 3) ``points``, (F, 3)
+    ``faces``. The triangles are binned once into a uniform grid of about
+    ``cells_per_triangle`` cells each (a triangle in every cell its bounding box, padded
+    by 1e-9 of the mesh's diagonal, meets); each query walks the cells a segment passes
+    (``native.segments_blocked``)."""
+
+    TMIN = 1e-7  # hits this close to a segment's start are its own surface's
+
+    def __init__(self, points: np.ndarray, faces: np.ndarray, cells_per_triangle: float = 2.0):
+        self.points = np.ascontiguousarray(points, dtype=np.float64)
+        self.faces = np.ascontiguousarray(np.asarray(faces, dtype=np.int64).reshape(-1, 3))
+        low = self.points.min(axis=0) if len(self.points) else np.zeros(3)
+        high = self.points.max(axis=0) if len(self.points) else np.ones(3)
+        diagonal = float(np.linalg.norm(high - low)) or 1.0
+        pad = 1e-9 * diagonal
+        low, high = low - 2 * pad, high + 2 * pad
+        extent = np.maximum(high - low, 1e-3 * diagonal)
+        target = max(cells_per_triangle * len(self.faces), 1.0)
+        cell = float(np.cbrt(np.prod(extent) / target))
+        dims = np.clip(np.ceil(extent / cell), 1, 1024).astype(np.int64)
+        cell = float(np.max(extent / dims))  # the clip may have made cells bigger
+        self.dims, self.cell = dims, cell
+        self.grid = np.array([*low, cell, self.TMIN])
+        self.indptr, self.triangles = self._bin(low, pad)
+
+    def _bin(self, low: np.ndarray, pad: float) -> tuple[np.ndarray, np.ndarray]:
+        """Each cell's triangles as CSR (indptr (cells + 1,), triangles), x-major cells."""
+        corners = self.points[self.faces]  # (F, 3, 3)
+        first = np.floor((corners.min(axis=1) - pad - low) / self.cell).astype(np.int64)
+        last = np.floor((corners.max(axis=1) + pad - low) / self.cell).astype(np.int64)
+        first = np.clip(first, 0, self.dims - 1)
+        last = np.clip(last, 0, self.dims - 1)
+        sizes = last - first + 1  # (F, 3) cells per axis of each triangle's box
+        counts = np.prod(sizes, axis=1)
+        triangle = np.repeat(np.arange(len(self.faces)), counts)
+        local = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+        size_y, size_z = sizes[triangle, 1], sizes[triangle, 2]
+        x = first[triangle, 0] + local // (size_y * size_z)
+        y = first[triangle, 1] + (local // size_z) % size_y
+        z = first[triangle, 2] + local % size_z
+        cell = (x * self.dims[1] + y) * self.dims[2] + z
+        order = np.argsort(cell, kind="stable")
+        per_cell = np.bincount(cell, minlength=int(np.prod(self.dims)))
+        return np.concatenate([[0], np.cumsum(per_cell)]), triangle[order]
+
+    def blocked(self, starts: np.ndarray, ends: np.ndarray, skip: np.ndarray) -> np.ndarray:
+        """(S,) bool: whether each segment (S, 3) ``starts`` -> ``ends`` crosses a
+        triangle, not counting those having vertex ``skip`` ((S,) int, -1: none) or a
+        hit within TMIN of the segment's length from its start."""
+        return native.segments_blocked(
+            self.grid,
+            starts,
+            ends,
+            skip,
+            self.points,
+            self.faces,
+            self.dims,
+            self.indptr,
+            self.triangles,
+        )
+
+
+def closest_on_segments(
+    points: np.ndarray, starts: np.ndarray, ends: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each of the (n, 3) ``points``' closest point on each of the B segments (B, 3)
+    ``starts`` -> ``ends``: (n, B, 3), and the distances to them, (n, B)."""
+    direction = ends - starts  # (B, 3)
+    length2 = np.einsum("bc,bc->b", direction, direction)
+    offset = points[:, None, :] - starts[None, :, :]  # (n, B, 3)
+    along = np.einsum("nbc,bc->nb", offset, direction)
+    t = np.clip(np.divide(along, length2, out=np.zeros_like(along), where=length2 > 0), 0, 1)
+    closest = starts[None, :, :] + t[..., None] * direction[None, :, :]
+    return closest, np.linalg.norm(points[:, None, :] - closest, axis=2)
+
+
+@dataclass(frozen=True)
+class NearestBones:
+    """Each vertex's nearest visible bone: distance (n,) float64; shares, the bones it
+    ties with as (K,) vertex, segment, share arrays (a vertex's shares sum to 1); and
+    hidden (n,) bool, whether no bone was visible (then the nearest counts)."""
+
+    distance: np.ndarray
+    vertex: np.ndarray
+    segment: np.ndarray
+    share: np.ndarray
+    hidden: np.ndarray
+
+
+def nearest_visible_bones(
+    points: np.ndarray,
+    bones: HeatBones,
+    visibility: SegmentVisibility,
+    skip: np.ndarray | None = None,
+    cancelled: Callable[[], bool] | None = None,
+) -> NearestBones:
+    """For each of the (n, 3) ``points`` (mesh vertices ``skip`` (n,), whose own
+    triangles do not block; default: none), the nearest of ``bones`` whose closest point
+    is visible from it, bones within TIE_TOLERANCE of that distance (and visible) sharing
+    it; where none is visible, the nearest (ties sharing). Blocks of _CHUNK points."""
+    skip = np.full(len(points), -1, dtype=np.int64) if skip is None else np.asarray(skip)
+    parts = []
+    for start in range(0, len(points), _CHUNK):
+        if cancelled is not None and cancelled():
+            raise Cancelled("cancelled")
+        block = slice(start, start + _CHUNK)
+        parts.append(_nearest_block(points[block], bones, visibility, skip[block]))
+        parts[-1][1][:] += start
+    distance, vertex, segment, share, hidden = (
+        np.concatenate([part[k] for part in parts]) if parts else np.zeros(0) for k in range(5)
+    )
+    return NearestBones(
+        distance, vertex.astype(np.int64), segment.astype(np.int64), share, hidden.astype(bool)
+    )
+
+
+def _nearest_block(points, bones: HeatBones, visibility, skip):
+    """``nearest_visible_bones`` for one block: (distance, vertex, segment, share, hidden)."""
+    closest, distances = closest_on_segments(points, bones.starts, bones.ends)
+    n = len(points)
+    order = np.argsort(distances, axis=1, kind="stable")
+    best = np.full(n, np.inf)
+    todo = np.arange(n)
+    for rank in range(len(bones)):  # nearest first; most vertices see their nearest
+        if not len(todo):
+            break
+        segment = order[todo, rank]
+        seen = ~visibility.blocked(points[todo], closest[todo, segment], skip[todo])
+        best[todo[seen]] = distances[todo[seen], segment[seen]]
+        todo = todo[~seen]
+    hidden = np.zeros(n, dtype=bool)
+    hidden[todo] = True
+    best[todo] = distances[todo].min(axis=1)
+    # Every bone as near as the best (within the tolerance) shares it if it is visible
+    # too (any of them, for a vertex that sees none).
+    vertex, segment = np.nonzero(distances <= best[:, None] * (1 + TIE_TOLERANCE))
+    keep = hidden[vertex]
+    ask = ~keep
+    if ask.any():
+        keep[ask] = ~visibility.blocked(
+            points[vertex[ask]], closest[vertex[ask], segment[ask]], skip[vertex[ask]]
+        )
+    vertex, segment = vertex[keep], segment[keep]
+    ties = np.bincount(vertex, minlength=n)
+    return best, vertex, segment, 1.0 / ties[vertex], hidden
+
+
+@dataclass(frozen=True, eq=False)
+class HeatResult:
+    """What ``heat_weights`` made: weights (N, J) canonical float64 csr_array; solved
+    (K,) int64, the vertices re-solved; bones, the segments; pieces, the connected
+    pieces solved; hidden, how many solved vertices saw no bone (the nearest counted)."""
+
+    weights: scipy.sparse.csr_array
+    solved: np.ndarray
+    bones: HeatBones
+    pieces: int
+    hidden: int
+
+
+Progress = Callable[[float], None]
+
+
+def bone_heat(
+    rig: Rig,
+    vertices=None,
+    max_influences: int = 4,
+    *,
+    root_bone: bool | None = None,
+    progress: Progress | None = None,
+    cancelled: Callable[[], bool] | None = None,
+) -> scipy.sparse.csr_array:
+    """Bone heat weights of ``rig``'s mesh and skeleton: (N, J) canonical float64 CSR,
+    every row summing to 1 with at most ``max_influences`` weights (see the module).
+
+    vertices: None (every vertex), (K,) indices or an (N,) bool mask: only those rows
+              are solved, the others' current weights (the rig's) held fixed as
+              boundary values, so the result joins them smoothly; those rows come back
+              bit for bit as they were.
+    root_bone: see ``heat_bones``.
+    progress:  called with the fraction done, 0 to 1.
+    cancelled: checked between steps; True raises ``skeleton_core.errors.Cancelled``.
+    """
+    return heat_weights(
+        rig,
+        vertices,
+        max_influences,
+        root_bone=root_bone,
+        progress=progress,
+        cancelled=cancelled,
+    ).weights
+
+
+def heat_weights(
+    rig: Rig,
+    vertices=None,
+    max_influences: int = 4,
+    *,
+    root_bone: bool | None = None,
+    progress: Progress | None = None,
+    cancelled: Callable[[], bool] | None = None,
+) -> HeatResult:
+    """``bone_heat`` with what it did (a HeatResult), for a report line."""
+    if int(max_influences) != max_influences or max_influences < 1:
+        raise ValueError(f"max_influences must be a whole number >= 1, not {max_influences}")
+    report = _Steps(progress, cancelled)
+    bones = heat_bones(rig, root_bone)
+    if not len(bones):
+        raise ValueError("the skeleton has no bone to weight the skin to")
+    selected = selection_mask(vertices, rig.num_vertices)
+    welded = _Welded(rig, selected)
+    points = welded.points
+    visibility = SegmentVisibility(rig.mesh.vertices, rig.mesh.faces)
+    report(0.05)
+    moving = np.flatnonzero(welded.free)
+    nearest = nearest_visible_bones(
+        points[moving], bones, visibility, welded.first[moving], report.cancelled
+    )
+    report(0.45)
+    columns, column_of = np.unique(bones.columns, return_inverse=True)
+    heat = np.zeros(len(points))
+    floor = 1e-6 * (float(np.linalg.norm(np.ptp(points, axis=0))) if len(points) else 1.0)
+    heat[moving] = HEAT_CONSTANT / np.maximum(nearest.distance, floor) ** 2
+    targets = np.zeros((len(points), len(columns)))
+    np.add.at(targets, (moving[nearest.vertex], column_of[nearest.segment]), nearest.share)
+    fixed = welded.fixed_values(columns)
+    solution = _solve(welded, heat, targets, fixed, report)
+    rows = _trimmed(solution[welded.node], targets[welded.node], max_influences)
+    weights = _assembled(rig, rows, columns, selected)
+    report(1.0)
+    changed = np.flatnonzero(selected).astype(np.int64)
+    return HeatResult(weights, changed, bones, welded.pieces, int(nearest.hidden.sum()))
+
+
+class _Steps:
+    """Progress and cancellation: ``steps(fraction)`` reports, after checking."""
+
+    def __init__(self, progress: Progress | None, cancelled: Callable[[], bool] | None):
+        self.progress, self._cancelled = progress, cancelled
+
+    def cancelled(self) -> bool:
+        return self._cancelled is not None and bool(self._cancelled())
+
+    def __call__(self, fraction: float) -> None:
+        if self.cancelled():
+            raise Cancelled("cancelled")
+        if self.progress is not None:
+            self.progress(float(fraction))
+
+
+class _Welded:
+    """The mesh with the vertices at one position (a glTF seam, ``mesh_adjacency``'s
+    coincident pairs) as one node: node (N,) each vertex's node; first (M,) each node's
+    lowest vertex; points (M, 3); faces (F', 3) without those a weld collapsed; free (M,)
+    whether a node is solved (all its vertices selected), else it holds the current
+    weights of its lowest unselected vertex (``held``); pieces, its connected pieces."""
+
+    def __init__(self, rig: Rig, selected: np.ndarray):
+        mesh = rig.mesh
+        self.rig = rig
+        first, other = mesh_adjacency(mesh).coincident
+        lowest = np.arange(mesh.num_vertices)
+        lowest[other] = first
+        self.first, self.node = np.unique(lowest, return_inverse=True)
+        self.points = np.asarray(mesh.vertices, dtype=np.float64)[self.first]
+        faces = self.node[np.asarray(mesh.faces, dtype=np.int64).reshape(-1, 3)]
+        proper = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2])
+        self.faces = faces[proper & (faces[:, 2] != faces[:, 0])]
+        unselected = np.flatnonzero(~selected)
+        self.free = np.ones(len(self.first), dtype=bool)
+        self.free[self.node[unselected]] = False
+        # Each held node's lowest unselected vertex (reversed, so the lowest writes last).
+        self.held = np.full(len(self.first), -1)
+        self.held[self.node[unselected[::-1]]] = unselected[::-1]
+        count, _ = scipy.sparse.csgraph.connected_components(
+            scipy.sparse.coo_array(
+                (
+                    np.ones(len(self.faces) * 3),
+                    (self.faces.ravel(), self.faces[:, [1, 2, 0]].ravel()),
+                ),
+                shape=(len(self.first),) * 2,
+            ),
+            directed=False,
+        )
+        self.pieces = int(count)
+
+    def fixed_values(self, columns: np.ndarray) -> np.ndarray:
+        """(M, m) the held nodes' current weights in ``columns`` (zeros for free nodes)."""
+        values = np.zeros((len(self.first), len(columns)))
+        held = np.flatnonzero(~self.free)
+        if len(held):
+            current = as_csr(self.rig)[self.held[held]][:, columns]
+            values[held] = current.toarray()
+        return values
+
+
+_BLOCK = 8  # bones solved per call between progress reports
+
+
+def _solve(welded: _Welded, heat, targets, fixed, report: _Steps) -> np.ndarray:
+    """(M, m) heat solution of every node: the free nodes solve (−C + A H) w = A H p
+    (one factorisation, every column against it), the held ones keep ``fixed``."""
+    laplacian, areas = cotangent_laplacian(welded.points, welded.faces)
+    positive = areas[areas > 0]
+    # A vertex in no triangle has no area: a sliver of it makes its row w = p.
+    areas = np.maximum(areas, 1e-12 * (positive.mean() if len(positive) else 1.0))
+    diagonal = areas * heat
+    matrix = scipy.sparse.csr_array(scipy.sparse.diags_array(diagonal) - laplacian)
+    free = welded.free
+    solution = fixed.copy()
+    if not free.any():
+        return solution
+    rhs = diagonal[free, None] * targets[free]
+    system = matrix[free][:, free]
+    if not free.all():  # the held rows' weights as boundary values
+        held = ~free
+        rhs -= matrix[free][:, held] @ fixed[held]
+    # SPD: symmetric mode with no pivoting, minimum degree on A + A^T, is Cholesky's fill.
+    factor = scipy.sparse.linalg.splu(
+        scipy.sparse.csc_matrix(system),
+        permc_spec="MMD_AT_PLUS_A",
+        diag_pivot_thresh=0.0,
+        options={"SymmetricMode": True},
+    )
+    report(0.6)
+    free_rows = np.flatnonzero(free)
+    count = targets.shape[1]
+    for start in range(0, count, _BLOCK):
+        block = slice(start, min(start + _BLOCK, count))
+        solution[free_rows, block] = factor.solve(np.ascontiguousarray(rhs[:, block])).reshape(
+            len(free_rows), -1
+        )
+        report(0.6 + 0.35 * min(start + _BLOCK, count) / count)
+    return solution
+
+
+def _trimmed(values: np.ndarray, targets: np.ndarray, max_influences: int) -> np.ndarray:
+    """(n, m) rows of heat ``values``: negatives (a cotangent Laplacian's obtuse
+    triangles can make some) are 0, each row keeps its ``max_influences`` largest, drops
+    those below DROP_BELOW of what is left, and is normalised. A row left empty takes its
+    ``targets`` row (its nearest bones)."""
+    values = np.where(values > 0, values, 0.0)  # NaN too
+    if values.shape[1] > max_influences:
+        smaller = np.argpartition(-values, max_influences - 1, axis=1)[:, max_influences:]
+        np.put_along_axis(values, smaller, 0.0, axis=1)
+    sums = values.sum(axis=1)
+    values[values < DROP_BELOW * sums[:, None]] = 0.0
+    empty = ~(values.sum(axis=1) > 0)
+    values[empty] = targets[empty]
+    return values / values.sum(axis=1, keepdims=True)
+
+
+def _assembled(rig: Rig, rows: np.ndarray, columns: np.ndarray, selected: np.ndarray):
+    """(N, J) canonical CSR: the (N, m) ``rows`` in ``columns`` for the selected
+    vertices, the rig's own rows, untouched, for the others."""
+    chosen = np.flatnonzero(selected)
+    row, column = np.nonzero(rows[chosen])
+    new = (rows[chosen][row, column], chosen[row], columns[column])
+    before = as_csr(rig).tocoo()
+    keep = ~selected[before.row]
+    after = scipy.sparse.coo_array(
+        (
+            np.concatenate([before.data[keep], new[0]]),
+            (
+                np.concatenate([before.row[keep], new[1]]),
+                np.concatenate([before.col[keep], new[2]]),
+            ),
+        ),
+        shape=(rig.num_vertices, rig.num_joints),
+    ).tocsr()
+    after.sort_indices()
+    return scipy.sparse.csr_array(after)
+
+
+def auto_weights(
+    rig: Rig,
+    vertices=None,
+    max_influences: int = 4,
+    *,
+    root_bone: bool | None = None,
+    progress: Progress | None = None,
+    cancelled: Callable[[], bool] | None = None,
+):
+    """``bone_heat`` as a repair: a ``RepairResult`` (new weights, the rows that differ
+    from the rig's, a report line), as the Weights menu and ``--auto-weights`` use it."""
+    from .repair import _changed_rows, _result
+
+    result = heat_weights(
+        rig,
+        vertices,
+        max_influences,
+        root_bone=root_bone,
+        progress=progress,
+        cancelled=cancelled,
+    )
+    changed = _changed_rows(result.weights - as_csr(rig))
+    joints = len(np.unique(result.bones.columns))
+    report = (
+        f"bone heat from {plural(len(result.bones), 'bone')} of "
+        f"{plural(joints, 'joint')} over {plural(len(result.solved), 'vertex', 'vertices')}"
+        f" in {plural(result.pieces, 'piece')}; {plural(len(changed), 'row')} changed"
+    )
+    if result.hidden:
+        report += f"; {plural(result.hidden, 'vertex', 'vertices')} saw no bone (nearest used)"
+    title = f"Automatic weights {number(max_influences)}"
+    return _result(result.weights, changed, title, report)
