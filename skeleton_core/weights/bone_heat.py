@@ -95,9 +95,10 @@ def heat_bones(rig: Rig, root_bone: bool | None = None) -> HeatBones:
 
 def _leaf_end(skeleton, positions: np.ndarray, joint: int) -> np.ndarray:
     """Where a leaf's bone ends: its parent's direction continued for half that bone's
-    length. A leaf at its parent's very position (the 6.837 head sits on the root) points
-    away from its siblings' bones instead, half their mean length; with neither, the
-    bone is the joint's point."""
+    length. A leaf at its parent's very position (the 6.837 head sits on the root, the
+    parent bone of no length) points away from its siblings' bones instead, as long as
+    their mean (the course's head weights fit that best); with neither, the bone is the
+    joint's point."""
     here = positions[joint]
     parent = skeleton.parents[joint]
     if parent < 0 or not skeleton.is_joint[parent]:
@@ -117,7 +118,7 @@ def _leaf_end(skeleton, positions: np.ndarray, joint: int) -> np.ndarray:
     lengths = np.linalg.norm(directions, axis=1)
     away = -np.sum(np.asarray(directions) / lengths[:, None], axis=0)
     size = np.linalg.norm(away)
-    return here + away / size * 0.5 * lengths.mean() if size > 0 else here
+    return here + away / size * lengths.mean() if size > 0 else here
 
 
 def cotangent_laplacian(
@@ -236,14 +237,13 @@ def closest_on_segments(
 
 @dataclass(frozen=True)
 class NearestBones:
-    """Each vertex's nearest visible bone: distance (n,) float64; shares, the bones it
-    ties with as (K,) vertex, segment, share arrays (a vertex's shares sum to 1); and
-    hidden (n,) bool, whether no bone was visible (then the nearest counts)."""
+    """Each vertex's nearest bones: distance (n,) float64 to the nearest; the bones as
+    near (within TIE_TOLERANCE) and visible, as (K,) vertex, segment arrays; and hidden
+    (n,) bool, whether none of them is visible."""
 
     distance: np.ndarray
     vertex: np.ndarray
     segment: np.ndarray
-    share: np.ndarray
     hidden: np.ndarray
 
 
@@ -255,9 +255,9 @@ def nearest_visible_bones(
     cancelled: Callable[[], bool] | None = None,
 ) -> NearestBones:
     """For each of the (n, 3) ``points`` (mesh vertices ``skip`` (n,), whose own
-    triangles do not block; default: none), the nearest of ``bones`` whose closest point
-    is visible from it, bones within TIE_TOLERANCE of that distance (and visible) sharing
-    it; where none is visible, the nearest (ties sharing). Blocks of _CHUNK points."""
+    triangles do not block; default: none), its nearest ``bones`` (those within
+    TIE_TOLERANCE of the nearest distance), keeping those visible from it. In blocks of
+    _CHUNK points."""
     skip = np.full(len(points), -1, dtype=np.int64) if skip is None else np.asarray(skip)
     parts = []
     for start in range(0, len(points), _CHUNK):
@@ -266,50 +266,28 @@ def nearest_visible_bones(
         block = slice(start, start + _CHUNK)
         parts.append(_nearest_block(points[block], bones, visibility, skip[block]))
         parts[-1][1][:] += start
-    distance, vertex, segment, share, hidden = (
-        np.concatenate([part[k] for part in parts]) if parts else np.zeros(0) for k in range(5)
+    distance, vertex, segment, hidden = (
+        np.concatenate([part[k] for part in parts]) if parts else np.zeros(0) for k in range(4)
     )
-    return NearestBones(
-        distance, vertex.astype(np.int64), segment.astype(np.int64), share, hidden.astype(bool)
-    )
+    return NearestBones(distance, vertex.astype(np.int64), segment.astype(np.int64), hidden > 0)
 
 
 def _nearest_block(points, bones: HeatBones, visibility, skip):
-    """``nearest_visible_bones`` for one block: (distance, vertex, segment, share, hidden)."""
+    """``nearest_visible_bones`` for one block: (distance, vertex, segment, hidden)."""
     closest, distances = closest_on_segments(points, bones.starts, bones.ends)
-    n = len(points)
-    order = np.argsort(distances, axis=1, kind="stable")
-    best = np.full(n, np.inf)
-    todo = np.arange(n)
-    for rank in range(len(bones)):  # nearest first; most vertices see their nearest
-        if not len(todo):
-            break
-        segment = order[todo, rank]
-        seen = ~visibility.blocked(points[todo], closest[todo, segment], skip[todo])
-        best[todo[seen]] = distances[todo[seen], segment[seen]]
-        todo = todo[~seen]
-    hidden = np.zeros(n, dtype=bool)
-    hidden[todo] = True
-    best[todo] = distances[todo].min(axis=1)
-    # Every bone as near as the best (within the tolerance) shares it if it is visible
-    # too (any of them, for a vertex that sees none).
+    best = distances.min(axis=1)
     vertex, segment = np.nonzero(distances <= best[:, None] * (1 + TIE_TOLERANCE))
-    keep = hidden[vertex]
-    ask = ~keep
-    if ask.any():
-        keep[ask] = ~visibility.blocked(
-            points[vertex[ask]], closest[vertex[ask], segment[ask]], skip[vertex[ask]]
-        )
-    vertex, segment = vertex[keep], segment[keep]
-    ties = np.bincount(vertex, minlength=n)
-    return best, vertex, segment, 1.0 / ties[vertex], hidden
+    seen = ~visibility.blocked(points[vertex], closest[vertex, segment], skip[vertex])
+    hidden = np.bincount(vertex[seen], minlength=len(points)) == 0
+    return best, vertex[seen], segment[seen], hidden
 
 
 @dataclass(frozen=True, eq=False)
 class HeatResult:
     """What ``heat_weights`` made: weights (N, J) canonical float64 csr_array; solved
-    (K,) int64, the vertices re-solved; bones, the segments; pieces, the connected
-    pieces solved; hidden, how many solved vertices saw no bone (the nearest counted)."""
+    (K,) int64, the vertices re-solved; bones, the segments; pieces, the mesh's connected
+    pieces; hidden, how many solved vertices saw none of their nearest bones (heated by
+    their neighbours alone)."""
 
     weights: scipy.sparse.csr_array
     solved: np.ndarray
@@ -369,27 +347,47 @@ def heat_weights(
         raise ValueError("the skeleton has no bone to weight the skin to")
     selected = selection_mask(vertices, rig.num_vertices)
     welded = _Welded(rig, selected)
-    points = welded.points
     visibility = SegmentVisibility(rig.mesh.vertices, rig.mesh.faces)
     report(0.05)
     moving = np.flatnonzero(welded.free)
     nearest = nearest_visible_bones(
-        points[moving], bones, visibility, welded.first[moving], report.cancelled
+        welded.points[moving], bones, visibility, welded.first[moving], report.cancelled
     )
     report(0.45)
     columns, column_of = np.unique(bones.columns, return_inverse=True)
-    heat = np.zeros(len(points))
-    floor = 1e-6 * (float(np.linalg.norm(np.ptp(points, axis=0))) if len(points) else 1.0)
-    heat[moving] = HEAT_CONSTANT / np.maximum(nearest.distance, floor) ** 2
-    targets = np.zeros((len(points), len(columns)))
-    np.add.at(targets, (moving[nearest.vertex], column_of[nearest.segment]), nearest.share)
+    heat, targets, unheated = _heat(welded, moving, nearest, bones, column_of, len(columns))
     fixed = welded.fixed_values(columns)
     solution = _solve(welded, heat, targets, fixed, report)
     rows = _trimmed(solution[welded.node], targets[welded.node], max_influences)
     weights = _assembled(rig, rows, columns, selected)
     report(1.0)
     changed = np.flatnonzero(selected).astype(np.int64)
-    return HeatResult(weights, changed, bones, welded.pieces, int(nearest.hidden.sum()))
+    return HeatResult(weights, changed, bones, welded.pieces, unheated)
+
+
+def _heat(welded: _Welded, moving, nearest: NearestBones, bones: HeatBones, column_of, count):
+    """H (M,) and the (M, m) targets p: a moving vertex whose k nearest bones are
+    visible has H = k c / d² and p = 1 / k on each (Blender's form of the tie); one
+    that sees none of them gets no heat (Pinocchio's and Blender's rule), unless its
+    whole piece sees nothing: then each of its vertices takes its nearest bones."""
+    hidden = nearest.hidden.copy()
+    piece = welded.piece[moving]
+    lit = np.bincount(piece[~hidden], minlength=welded.pieces) > 0
+    dark = ~lit[piece]
+    vertex, segment = nearest.vertex, nearest.segment
+    if dark.any():  # these take every nearest bone, seen or not
+        _, near = closest_on_segments(welded.points[moving[dark]], bones.starts, bones.ends)
+        rows, extra = np.nonzero(near <= near.min(axis=1, keepdims=True) * (1 + TIE_TOLERANCE))
+        keep = ~dark[vertex]
+        vertex = np.concatenate([vertex[keep], np.flatnonzero(dark)[rows]])
+        segment = np.concatenate([segment[keep], extra])
+    ties = np.bincount(vertex, minlength=len(moving))
+    floor = 1e-6 * (float(np.linalg.norm(np.ptp(welded.points, axis=0))) or 1.0)
+    heat = np.zeros(len(welded.points))
+    heat[moving] = ties * HEAT_CONSTANT / np.maximum(nearest.distance, floor) ** 2
+    targets = np.zeros((len(welded.points), count))
+    np.add.at(targets, (moving[vertex], column_of[segment]), 1.0 / ties[vertex])
+    return heat, targets, int(np.count_nonzero(ties == 0))
 
 
 class _Steps:
@@ -432,7 +430,7 @@ class _Welded:
         # Each held node's lowest unselected vertex (reversed, so the lowest writes last).
         self.held = np.full(len(self.first), -1)
         self.held[self.node[unselected[::-1]]] = unselected[::-1]
-        count, _ = scipy.sparse.csgraph.connected_components(
+        count, self.piece = scipy.sparse.csgraph.connected_components(
             scipy.sparse.coo_array(
                 (
                     np.ones(len(self.faces) * 3),
@@ -561,6 +559,7 @@ def auto_weights(
         f" in {plural(result.pieces, 'piece')}; {plural(len(changed), 'row')} changed"
     )
     if result.hidden:
-        report += f"; {plural(result.hidden, 'vertex', 'vertices')} saw no bone (nearest used)"
+        hidden = plural(result.hidden, "vertex", "vertices")
+        report += f"; {hidden} see none of their nearest bones (heated by their neighbours)"
     title = f"Automatic weights {number(max_influences)}"
     return _result(result.weights, changed, title, report)
