@@ -16,7 +16,7 @@ first use, so ``REPAIRS`` (the list of repairs a menu shows) loads no scipy.
 - ``MeshAdjacency`` / ``mesh_adjacency(mesh)``: the mesh's edges, built once per mesh.
 - ``bone_heat(rig, vertices=None, max_influences=4)``: automatic weights by bone heat
   (Baran and Popović 2007), of the whole skin or re-solving only ``vertices``;
-  ``auto_weights`` gives them as a ``RepairResult`` (``bone_heat``).
+  ``auto_weights`` gives them as a ``RepairResult`` (``autoweights``).
 
 Weights are (N, J), root column included, as ``Rig.weights``; results are canonical
 float64 scipy.sparse.csr_array. ``Rig.with_weights`` binds repaired weights to a rig.
@@ -41,7 +41,7 @@ _HOMES = {
             "heat_weights",
             "nearest_visible_bones",
         ),
-        "bone_heat",
+        "autoweights",  # not "bone_heat": importing it would shadow the function
     ),
     **dict.fromkeys(
         (

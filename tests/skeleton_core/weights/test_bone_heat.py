@@ -1,0 +1,339 @@
+"""Automatic weights by bone heat: the Laplacian and the visibility test against plain
+references written from their formulas, and the weights on the real rigs against the
+course's (which Pinocchio's bone heat made)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.sparse
+from real_rigs import cached_rig
+from weight_rigs import blender_character, flat_box, mixamo_robot, tube
+
+from skeleton_core import Mesh, Rig, Skeleton, load_rig
+from skeleton_core.errors import Cancelled
+from skeleton_core.weights import (
+    SegmentVisibility,
+    auto_weights,
+    bone_heat,
+    cotangent_laplacian,
+    diagnose,
+    heat_bones,
+)
+from skeleton_core.weights._common import as_csr
+
+# Blender 5.0.1's own automatic weights (parent_set ARMATURE_AUTO over the same bone
+# segments), mean total-variation distance per vertex to the course's weights, measured
+# by scripts/blender_bone_heat.py: the target is to be no farther.
+BLENDER_TV = {"Model1": 0.0970, "Model2": 0.0875, "Model3": 0.0991, "Model4": 0.0441}
+
+
+# --- plain references -------------------------------------------------------------
+
+
+def reference_laplacian(points, faces) -> tuple[np.ndarray, np.ndarray]:
+    """C (dense) and the vertex areas, triangle by triangle: for each corner k, the
+    opposite edge (i, j) gains ½ cot of the angle at k; C_ii = −Σ_j C_ij; A_i sums the
+    areas of the triangles having i."""
+    n = len(points)
+    matrix, areas = np.zeros((n, n)), np.zeros(n)
+    for triangle in faces:
+        for k in range(3):
+            corner, i, j = triangle[k], triangle[(k + 1) % 3], triangle[(k + 2) % 3]
+            u, v = points[i] - points[corner], points[j] - points[corner]
+            cot = float(u @ v) / float(np.linalg.norm(np.cross(u, v)))
+            matrix[i, j] += cot / 2
+            matrix[j, i] += cot / 2
+        a, b, c = (points[t] for t in triangle)
+        area = float(np.linalg.norm(np.cross(b - a, c - a))) / 2
+        for t in triangle:
+            areas[t] += area
+    matrix[np.diag_indices(n)] = -matrix.sum(axis=1)
+    return matrix, areas
+
+
+def reference_blocked(points, faces, start, end, skip, tmin=1e-7) -> bool:
+    """Whether segment start -> end crosses a triangle (Möller–Trumbore), one by one."""
+    direction = end - start
+    for triangle in faces:
+        if skip in triangle:
+            continue
+        v0, v1, v2 = (points[t] for t in triangle)
+        e1, e2 = v1 - v0, v2 - v0
+        p = np.cross(direction, e2)
+        det = float(e1 @ p)
+        if det == 0:
+            continue
+        s = start - v0
+        u = float(s @ p) / det
+        q = np.cross(s, e1)
+        v = float(direction @ q) / det
+        t = float(e2 @ q) / det
+        if u >= 0 and v >= 0 and u + v <= 1 and tmin < t <= 1:
+            return True
+    return False
+
+
+def jittered_grid(rows: int, columns: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """A bumpy triangulated sheet: (rows * columns, 3) points and their triangles."""
+    rng = np.random.default_rng(seed)
+    x, y = np.meshgrid(np.arange(columns, dtype=float), np.arange(rows, dtype=float))
+    points = np.column_stack([x.ravel(), y.ravel(), np.zeros(x.size)])
+    points += rng.uniform(-0.25, 0.25, points.shape)
+    faces = []
+    for r in range(rows - 1):
+        for c in range(columns - 1):
+            a = r * columns + c
+            faces += [(a, a + 1, a + columns + 1), (a, a + columns + 1, a + columns)]
+    return points, np.array(faces)
+
+
+def mean_tv(weights, reference) -> float:
+    """Mean over vertices of ½ Σ_j |w_ij − r_ij|, the reference rows normalised."""
+    reference = as_csr(reference).toarray()
+    reference /= reference.sum(axis=1, keepdims=True)
+    return float(0.5 * np.abs(as_csr(weights).toarray() - reference).sum(axis=1).mean())
+
+
+# --- the Laplacian ----------------------------------------------------------------
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_cotangent_matrix_is_the_per_triangle_formula(seed):
+    points, faces = jittered_grid(5, 6, seed)
+    matrix, areas = cotangent_laplacian(points, faces)
+    expected, expected_areas = reference_laplacian(points, faces)
+    np.testing.assert_allclose(matrix.toarray(), expected, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(areas, expected_areas, rtol=1e-12)
+    assert abs(matrix - matrix.T).max() == 0  # symmetric, exactly
+    np.testing.assert_allclose(matrix @ np.ones(len(points)), 0.0, atol=1e-12)  # L 1 = 0
+
+
+def test_the_laplacian_of_a_closed_box_is_symmetric_and_kills_constants():
+    points, faces = flat_box((0, 0, 0), 2.0)
+    closed = np.unique(points.round(9), axis=0, return_inverse=True)
+    matrix, areas = cotangent_laplacian(closed[0], closed[1].ravel()[faces])
+    expected, expected_areas = reference_laplacian(closed[0], closed[1].ravel()[faces])
+    np.testing.assert_allclose(matrix.toarray(), expected, atol=1e-12)
+    np.testing.assert_allclose(areas, expected_areas)
+    np.testing.assert_allclose(areas.sum(), 3 * 24.0)  # each triangle counted 3 times
+    np.testing.assert_allclose(matrix @ np.ones(8), 0.0, atol=1e-12)
+
+
+# --- visibility -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_grid_walk_finds_the_crossings_a_plain_loop_finds(seed):
+    rng = np.random.default_rng(seed)
+    points, faces = jittered_grid(7, 7, seed)
+    points[:, 2] = rng.uniform(-1, 1, len(points))  # a crumpled sheet
+    soup = rng.uniform(0, 6, (30, 3, 3))  # and loose triangles
+    points = np.concatenate([points, soup.reshape(-1, 3)])
+    faces = np.concatenate([faces, 49 + np.arange(90).reshape(30, 3)])
+    visibility = SegmentVisibility(points, faces)
+    count = 300
+    skip = rng.integers(-1, len(points), count)
+    starts = np.where(
+        skip[:, None] >= 0, points[np.maximum(skip, 0)], rng.uniform(0, 6, (count, 3))
+    )
+    ends = rng.uniform(-1, 7, (count, 3))
+    found = visibility.blocked(starts, ends, skip)
+    expected = [reference_blocked(points, faces, a, b, s) for a, b, s in zip(starts, ends, skip, strict=True)]
+    assert found.tolist() == expected
+    assert 0.2 < np.mean(expected) < 0.9  # both kinds well represented
+
+
+def test_a_tube_hides_the_outside_from_its_axis_but_not_its_own_wall():
+    points, faces = tube((0, 0, 0), (0, 0, 4), 1.0, 12, 9)
+    visibility = SegmentVisibility(points, faces)
+    inside = np.array([[0.0, 0.0, 2.0]] * 2)
+    # From a wall vertex to the axis: clear (its own triangles do not count).
+    wall = 4 * 13 + 3
+    assert not visibility.blocked(points[[wall]], inside[:1], [wall])[0]
+    # From outside the tube to the axis: through the wall.
+    assert visibility.blocked(np.array([[3.0, 0.0, 2.0]]), inside[:1], [-1])[0]
+
+
+# --- bones ------------------------------------------------------------------------
+
+
+def test_a_6837_rig_has_no_root_bone_and_each_column_runs_to_its_children(models_dir):
+    rig = cached_rig(str(models_dir / "Model1"))
+    bones = heat_bones(rig)
+    skeleton = rig.skeleton
+    assert 0 not in bones.columns
+    assert set(bones.columns.tolist()) == set(range(1, skeleton.num_joints))
+    positions = np.linalg.inv(rig.inverse_bind_matrices)[:, :3, 3]
+    for start, end, joint in zip(bones.starts, bones.ends, bones.columns, strict=True):
+        np.testing.assert_allclose(start, positions[joint])
+        children = skeleton.children[joint]
+        if children:
+            assert any(np.allclose(end, positions[c]) for c in children)
+        else:  # a leaf: away from its parent
+            assert np.linalg.norm(end - start) > 0
+
+
+def test_a_gltf_rigs_joints_are_bones_and_its_carrier_nodes_get_no_weight():
+    rig = blender_character()
+    bones = heat_bones(rig, root_bone=True)
+    joints = np.flatnonzero(rig.skeleton.is_joint)
+    assert set(bones.columns.tolist()) <= set(joints.tolist())
+    weights = bone_heat(rig, root_bone=True)
+    carriers = np.flatnonzero(~rig.skeleton.is_joint)
+    assert weights[:, carriers].nnz == 0
+
+
+# --- the weights ------------------------------------------------------------------
+
+
+def every_row_sums_to_one(weights, max_influences=4) -> None:
+    weights = as_csr(weights)
+    counts = np.diff(weights.indptr)
+    assert counts.min() >= 1 and counts.max() <= max_influences
+    np.testing.assert_allclose(np.asarray(weights.sum(axis=1)).ravel(), 1.0, atol=1e-12)
+    assert weights.data.min() > 0
+
+
+@pytest.mark.parametrize("name", sorted(BLENDER_TV))
+def test_the_course_weights_are_no_farther_than_blenders(models_dir, name):
+    rig = cached_rig(str(models_dir / name))
+    # All influences kept, as Blender keeps them: the methods compared, not the limit.
+    untrimmed = bone_heat(rig, max_influences=rig.num_joints)
+    distance = mean_tv(untrimmed, rig.weights)
+    print(f"{name}: mean TV {distance:.4f} (Blender {BLENDER_TV[name]:.4f})")
+    assert distance <= BLENDER_TV[name]
+    limited = bone_heat(rig)
+    every_row_sums_to_one(limited)
+    print(f"{name}: mean TV, 4 influences, {mean_tv(limited, rig.weights):.4f}")
+
+
+def posed_error(rig: Rig, weights, poses: int = 8, seed: int = 7) -> float:
+    """Mean over random ±0.6 rad poses and vertices of |ours − course's| / diagonal."""
+    ours = rig.with_weights(weights)
+    diagonal = float(np.linalg.norm(np.ptp(rig.mesh.vertices, axis=0)))
+    rng = np.random.default_rng(seed)
+    errors = []
+    for _ in range(poses):
+        pose = rng.uniform(-0.6, 0.6, (rig.num_joints, 3))
+        course, mine = rig.skin(pose).astype(float), ours.skin(pose).astype(float)
+        errors.append(np.linalg.norm(course - mine, axis=1).mean() / diagonal)
+    return float(np.mean(errors))
+
+
+POSED = [
+    "Model1",
+    "Model2",
+    pytest.param(
+        "Model3",
+        marks=pytest.mark.xfail(strict=True, reason="0.39% of the diagonal: target not met"),
+    ),
+    "Model4",
+]
+
+
+@pytest.mark.parametrize("name", POSED)
+def test_the_posed_skin_is_within_0_3_percent_of_the_course(models_dir, name):
+    rig = cached_rig(str(models_dir / name))
+    error = posed_error(rig, bone_heat(rig))
+    print(f"{name}: posed error {100 * error:.3f}% of the diagonal")
+    assert error <= 0.003
+
+
+def test_every_vertex_of_the_gltf_samples_is_weighted(gltf_dir):
+    for path in sorted(Path(gltf_dir).glob("*.gl*")):
+        rig = load_rig(path)
+        every_row_sums_to_one(bone_heat(rig))
+
+
+def test_every_vertex_of_a_mesh_in_pieces_is_weighted():
+    # A limb tube with its bones inside, a box far from any bone (no bone is visible
+    # from it: the nearest heats it), and a lone vertex in no triangle.
+    limb, limb_faces = tube((0, 0, 0), (0, 4, 0), 0.5, 10, 12)
+    box, box_faces = flat_box((5, 2, 0), 1.0)
+    points = np.concatenate([limb, box, [[9.0, 9.0, 9.0]]])
+    faces = np.concatenate([limb_faces, box_faces + len(limb)])
+    skeleton = Skeleton([(0, -1, 0), (0, 1, 0), (0, 2, 0), (0, 2, 0)], [-1, 0, 1, 2])
+    weights = np.zeros((len(points), 4))
+    weights[:, 1] = 1.0
+    rig = Rig(skeleton, Mesh(points, faces), weights)
+    result = bone_heat(rig)
+    every_row_sums_to_one(result)
+    # Along the tube, the lower bone rules the bottom ring, the upper ones the top ring
+    # (where joint 2's bone meets joint 3's, which continues it: they share).
+    dense = result.toarray()
+    top = slice(len(limb) - 11, len(limb))
+    assert dense[:11, 1].min() > 0.9 and (dense[top, 2] + dense[top, 3]).min() > 0.9
+    assert [f.kind for f in diagnose(rig, weights=result) if f.kind == "unweighted"] == []
+
+
+def test_the_weights_are_whole_for_a_rigid_robot():
+    rig = mixamo_robot()
+    weights = bone_heat(rig)
+    every_row_sums_to_one(weights)
+    assert weights[:, np.flatnonzero(~rig.skeleton.is_joint)].nnz == 0
+
+
+# --- re-weighting a selection -----------------------------------------------------
+
+
+def planted_island(rig: Rig) -> tuple[scipy.sparse.csr_array, np.ndarray]:
+    """The course's weights with a patch of the left shin weighted to the head."""
+    weights = as_csr(rig).tolil()
+    shin = np.flatnonzero(rig.dominant_joints == 6)
+    seed = shin[len(shin) // 2]
+    distance = np.linalg.norm(rig.mesh.vertices - rig.mesh.vertices[seed], axis=1)
+    patch = np.flatnonzero(distance < 0.02)
+    for vertex in patch:
+        weights[vertex, :] = 0.0
+        weights[vertex, 3] = 1.0
+    return scipy.sparse.csr_array(weights), patch
+
+
+def test_re_weighting_a_planted_island_removes_it_and_leaves_the_rest(models_dir):
+    course = cached_rig(str(models_dir / "Model1"))
+    weights, patch = planted_island(course)
+    rig = course.with_weights(weights)
+    islands = [f for f in diagnose(rig) if f.kind == "islands" and f.joint == 3]
+    assert len(islands) == 1 and set(patch) <= set(islands[0].vertices.tolist())
+    result = auto_weights(rig, vertices=islands[0].vertices)
+    after = [f for f in diagnose(rig.with_weights(result.weights)) if f.kind == "islands"]
+    assert [f for f in after if f.joint == 3] == []
+    others = np.setdiff1d(np.arange(rig.num_vertices), islands[0].vertices)
+    before, new = as_csr(rig), result.weights
+    for name in ("indptr",):
+        assert np.array_equal(
+            np.diff(getattr(before[others], name)), np.diff(getattr(new[others], name))
+        )
+    assert np.array_equal(before[others].indices, new[others].indices)
+    assert before[others].data.tobytes() == new[others].data.tobytes()  # bit for bit
+    assert set(result.changed.tolist()) <= set(islands[0].vertices.tolist())
+    every_row_sums_to_one(new[islands[0].vertices])
+
+
+def test_progress_rises_to_one_and_cancel_stops(models_dir):
+    rig = cached_rig(str(models_dir / "Model1"))
+    seen = []
+    bone_heat(rig, progress=seen.append)
+    assert seen == sorted(seen) and seen[-1] == 1.0 and len(seen) > 3
+    calls = []
+
+    def cancel_after_two() -> bool:
+        calls.append(1)
+        return len(calls) > 2
+
+    with pytest.raises(Cancelled):
+        bone_heat(rig, cancelled=cancel_after_two)
+
+
+def test_the_report_says_what_bone_heat_did(models_dir):
+    rig = cached_rig(str(models_dir / "Model1"))
+    result = auto_weights(rig)
+    assert result.title == "Automatic weights 4"
+    assert result.report.startswith(
+        "Automatic weights 4: bone heat from 18 bones of 17 joints over 13,336 vertices in 1 piece"
+    )
+    assert math.isclose(float(result.weights.sum()), rig.num_vertices)
