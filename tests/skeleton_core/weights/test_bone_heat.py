@@ -142,7 +142,10 @@ def test_the_grid_walk_finds_the_crossings_a_plain_loop_finds(seed):
     )
     ends = rng.uniform(-1, 7, (count, 3))
     found = visibility.blocked(starts, ends, skip)
-    expected = [reference_blocked(points, faces, a, b, s) for a, b, s in zip(starts, ends, skip, strict=True)]
+    expected = [
+        reference_blocked(points, faces, a, b, s)
+        for a, b, s in zip(starts, ends, skip, strict=True)
+    ]
     assert found.tolist() == expected
     assert 0.2 < np.mean(expected) < 0.9  # both kinds well represented
 
