@@ -218,6 +218,19 @@ def add_repair_arguments(parser: argparse.ArgumentParser) -> None:
             options = {"type": value_type, "metavar": parameter.metavar}
         group.add_argument(repair.flag, action=_Repair, help=repair.help, **options)
     group.add_argument(
+        "--auto-weights",
+        action="store_true",
+        help="replace the weights by automatic ones (bone heat, as Pinocchio and Blender "
+        "make them) before the repairs",
+    )
+    group.add_argument(
+        "--max-influences",
+        type=_positive_int,
+        default=4,
+        metavar="K",
+        help="the influences --auto-weights keeps per vertex (default 4)",
+    )
+    group.add_argument(
         "--save-weights",
         metavar="OUT.attach",
         help="write the (repaired) weights as a 6.837 .attach file and exit",
@@ -225,9 +238,22 @@ def add_repair_arguments(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(repairs=[])
 
 
-def repaired(rig, repairs: Sequence[tuple[str, object]], report: Callable[[str], None] | None):
+def repaired(
+    rig,
+    repairs: Sequence[tuple[str, object]],
+    report: Callable[[str], None] | None,
+    auto_weights: int | None = None,
+):
     """``rig`` with ``repairs`` ((flag, value) pairs, as parsed) applied in order, each
-    report line passed to ``report``; the rig itself if there are none."""
+    report line passed to ``report``; the rig itself if there are none. With
+    ``auto_weights`` (K influences), bone heat weights replace the rig's first."""
+    if auto_weights is not None:
+        from skeleton_core.weights import auto_weights as heat
+
+        result = heat(rig, max_influences=auto_weights)
+        if report is not None:
+            report(result.report)
+        rig = rig.with_weights(result.weights)
     if not repairs:
         return rig
     by_flag = {repair.flag: repair for repair in REPAIRS}

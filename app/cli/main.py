@@ -198,7 +198,7 @@ def main(argv: list[str] | None = None) -> int:
             raise UsageError(
                 "--animation and --clip need --movie, --frames, --export-frames or --export"
             )
-        if args.repairs:
+        if args.repairs or args.auto_weights:
             raise UsageError("weight repairs need --save-weights, --export or another output")
     except UsageError as error:
         print(f"rigscope: error: {error}", file=sys.stderr)
@@ -232,7 +232,8 @@ def load_state(args: argparse.Namespace):
                 raise UsageError(f"--skin: {error}") from None
         rig = rig_source.load(model, skin)
         report = None if getattr(args, "quiet", False) else _report_line
-        rig = lint.repaired(rig, getattr(args, "repairs", []), report)
+        automatic = args.max_influences if getattr(args, "auto_weights", False) else None
+        rig = lint.repaired(rig, getattr(args, "repairs", []), report, automatic)
         state = ViewerState()
         state.set_rig(rig)
         _set_skinning(state, getattr(args, "skinning", None), report)
