@@ -7,6 +7,8 @@
   case, with no target;
 - each repair (normalize, clean 1e-3, limit total 4, smooth once over all joints) of
   Model1 (≤ 20 ms) and of the tube rig (≤ 1 s), the adjacency already kept;
+- automatic weights by bone heat (``bone_heat``) of Model1, against Blender's recorded
+  time on the same machine, and of the tube rig;
 - applying a repair to the posed tube rig and skinning it again (what the window does
   after Smooth of 100,000 highlighted vertices): ``with_weights(new, changed_rows)``
   and ``PosedMesh.set_rig``, which bind and skin only the changed rows, against the
@@ -32,6 +34,7 @@ from common import BenchConfig, Row, median_times
 
 from skeleton_core import Mesh, PosedMesh, Rig, Skeleton, load_rig
 from skeleton_core.weights import (
+    bone_heat,
     clean,
     clear_adjacency_cache,
     diagnose,
@@ -221,6 +224,45 @@ def reskin_row(tube: Rig, config: BenchConfig) -> Row:
     )
 
 
+# Blender 5.0.1's "With Automatic Weights" on Model1 over the same bone segments, as
+# scripts/blender_bone_heat.py measured it on this machine (its parent_set call; bpy is
+# no dependency of the bench): the time to beat. Its mean TV distance to the course's
+# weights was 0.0970 (ours, 4 influences: 0.0686; all kept: 0.0633).
+BLENDER_BONE_HEAT_SECONDS = 1.2
+
+
+def bone_heat_rows(model: Rig, tube: Rig, config: BenchConfig) -> list[Row]:
+    """Automatic weights (bone heat) of Model1 against Blender's recorded time, and of
+    the tube rig (no target below a million vertices; 30 s at one)."""
+    seconds = _median(lambda: bone_heat(model), config.rounds_large)
+    found = [
+        Row(
+            SECTION,
+            "bone heat, Model1",
+            seconds,
+            BLENDER_BONE_HEAT_SECONDS,
+            "faster than Blender",
+            seconds < BLENDER_BONE_HEAT_SECONDS,
+            "baseline: Blender 5.0.1's automatic weights, recorded by "
+            "scripts/blender_bone_heat.py; 18 bones, 4 influences kept",
+        )
+    ]
+    big = tube.num_vertices >= 1_000_000
+    seconds = median_times({"f": lambda: bone_heat(tube)}, 1, warmup=0)["f"]  # once: slow
+    found.append(
+        Row(
+            SECTION,
+            f"bone heat, tube rig, {tube.num_vertices:,} vertices",
+            seconds,
+            None,
+            "≤ 30 s" if big else "",
+            seconds <= 30 if big else None,
+            f"{tube.num_joints - 1} bones; one splu factorisation, the bones 8 at a time",
+        )
+    )
+    return found
+
+
 def rows(base: Path, config: BenchConfig) -> list[Row]:
     """Section (g) for the rig at ``base`` (Model1), in table order."""
     import core_bench  # the synthetic rig
@@ -231,6 +273,7 @@ def rows(base: Path, config: BenchConfig) -> list[Row]:
     found = diagnose_rows(model, tube, synthetic, config)
     found += repair_rows(model, tube, config)
     found.append(reskin_row(tube, config))
+    found += bone_heat_rows(model, tube, config)
     return found
 
 
