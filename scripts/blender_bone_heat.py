@@ -2,7 +2,7 @@
 oracle for skeleton_core.weights.bone_heat (bpy is not a project dependency; nothing in
 the tests needs it).
 
-    python scripts/blender_bone_heat.py [MODELS_DIR] [--blender /var/tmp/bpyvenv/bin/python]
+    python scripts/blender_bone_heat.py [MODELS_DIR] --blender PYTHON_WITH_BPY
 
 Per model: the mean total-variation distance per vertex (½ Σ_j |w_ij − w'_ij|) of
 Blender's weights (bpy, scripts/blender/bone_heat_case.py: one deforming bone per
@@ -62,7 +62,7 @@ def blender_weights(rig, blender: str, folder: Path) -> tuple[np.ndarray, float]
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("models", nargs="?", default=str(HERE.parent.parent / "shared/data/models"))
-    parser.add_argument("--blender", default="/var/tmp/bpyvenv/bin/python")
+    parser.add_argument("--blender", required=True, help="a Python that imports bpy")
     args = parser.parse_args()
     print("| model | Blender TV | Rigscope TV | Blender s | Rigscope s | Blender unweighted |")
     print("|---|---|---|---|---|---|")
