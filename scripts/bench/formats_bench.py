@@ -1,7 +1,8 @@
 """Section (c), FBX and USD loading against their own libraries alone.
 
 - FBX: ``load_rig`` against ``ufbx.load_file`` of the same file, its scene freed at
-  once (as fbx_format does; no ufbx object outlives a load): the committed fixtures
+  once. Ours reads in the child process (``fbx_process``), already started by the
+  first repeat (its start, ~0.3 s, is paid once per 32 files): the committed fixtures
   tests/data/fbx/chain.fbx (small) and model_sized.fbx (Model1's size, 13,336 vertices
   and 18 bones, written by scripts/make_blender_fixtures.py with Blender; the bench needs
   no Blender); target: ours ≤ 1.5× ufbx.
