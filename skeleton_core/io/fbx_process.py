@@ -14,7 +14,7 @@ after reading others is replaced and the file tried once more.
 ``copy`` is a module-level ``_copy*`` function of ``skeleton_core.io.fbx_*``; its
 arguments are JSON values (dicts with int keys included). It returns dataclasses of
 this package's FBX modules, lists, tuples, dicts, strings, numbers and numpy arrays,
-which travel as one ``.npz`` (no pickle) and are rebuilt here.
+which travel as raw bytes under a JSON header (no pickle) and are rebuilt here.
 """
 
 from __future__ import annotations
@@ -22,7 +22,6 @@ from __future__ import annotations
 import atexit
 import dataclasses
 import importlib
-import io
 import json
 import os
 import select
@@ -60,9 +59,10 @@ def read_scene(path: str | os.PathLike, copy: Callable[..., Any], *args: Any) ->
         answer, failure = _ask(request.encode())
     if answer is None:
         raise RigFormatError(path, None, failure)
-    with np.load(io.BytesIO(answer), allow_pickle=False) as archive:
-        tree = json.loads(bytes(archive["tree"]).decode())
-        arrays = [archive[f"a{k}"] for k in range(len(archive.files) - 1)]
+    try:
+        tree, arrays = _unpack(answer)
+    except (ValueError, KeyError, TypeError) as error:
+        raise RigFormatError(path, None, f"the FBX reader's answer is broken ({error})") from None
     if isinstance(tree, dict) and "error" in tree:
         raise RigFormatError(path, None, tree["error"])
     return _decode(tree, arrays)
@@ -235,18 +235,43 @@ def _serve(request: bytes) -> bytes:
         tree = _encode(_read_here(path, copy, *_decode(args, [])), arrays := [])
     except RigFormatError as error:
         return _error_answer(error.reason)
-    return _npz(tree, arrays)
+    return _pack(tree, arrays)
 
 
 def _error_answer(reason: str) -> bytes:
-    return _npz({"error": reason}, [])
+    return _pack({"error": reason}, [])
 
 
-def _npz(tree: Any, arrays: list[np.ndarray]) -> bytes:
-    out = io.BytesIO()
-    payload = np.frombuffer(json.dumps(tree).encode(), np.uint8)
-    np.savez(out, tree=payload, **{f"a{k}": a for k, a in enumerate(arrays)})
-    return out.getvalue()
+# An answer: its header's length (8 bytes, little-endian), the header (JSON: the tree
+# and each array's dtype, shape and byte offset) and the arrays' bytes, back to back.
+# Hundreds of small arrays: an .npz's per-member headers cost more than the read.
+_DTYPE_KINDS = "biuf"  # booleans and numbers only: nothing that could hold objects
+
+
+def _pack(tree: Any, arrays: list[np.ndarray]) -> bytes:
+    parts, layout, offset = [], [], 0
+    for array in arrays:
+        data = np.ascontiguousarray(array)
+        layout.append([data.dtype.str, list(data.shape), offset])
+        parts.append(data.tobytes())
+        offset += data.nbytes
+    header = json.dumps({"tree": tree, "arrays": layout}).encode()
+    return b"".join([len(header).to_bytes(8, "little"), header, *parts])
+
+
+def _unpack(answer: bytes) -> tuple[Any, list[np.ndarray]]:
+    """The tree and the arrays of ``_pack``'s bytes; ValueError if they do not fit."""
+    size = int.from_bytes(answer[:8], "little")
+    header = json.loads(answer[8 : 8 + size])
+    data = bytearray(answer[8 + size :])  # writable: the arrays are the rig's own
+    arrays = []
+    for dtype, shape, offset in header["arrays"]:
+        kind = np.dtype(dtype)
+        count = int(np.prod(shape, dtype=np.int64))
+        if kind.kind not in _DTYPE_KINDS or offset + count * kind.itemsize > len(data):
+            raise ValueError(f"the FBX reader sent a {dtype} array that does not fit")
+        arrays.append(np.frombuffer(data, kind, count, offset).reshape(shape))
+    return header["tree"], arrays
 
 
 def _read_here(path: str, copy: Callable[..., Any], *args: Any) -> Any:

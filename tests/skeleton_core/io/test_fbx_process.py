@@ -110,3 +110,18 @@ def test_only_the_fbx_modules_copy_functions_run_in_the_child():
         fbx_process.read_scene(DATA / "chain.fbx", os.path.join)
     with pytest.raises(TypeError, match="not an FBX module"):
         fbx_process._decode({"$class": ["os", "stat_result"], "fields": {}}, [])
+
+
+def test_arrays_cross_as_raw_bytes_and_a_broken_answer_is_refused():
+    arrays = [np.arange(12.0).reshape(3, 4), np.array([True, False]), np.zeros((0, 3), np.int64)]
+    tree, back = fbx_process._unpack(fbx_process._pack({"x": [1, "a"]}, arrays))
+    assert tree == {"x": [1, "a"]}
+    for got, sent in zip(back, arrays, strict=True):
+        assert got.dtype == sent.dtype and got.shape == sent.shape and got.flags.writeable
+        np.testing.assert_array_equal(got, sent)
+    answer = bytearray(fbx_process._pack({}, [np.arange(4.0)]))
+    with pytest.raises(ValueError, match="does not fit"):
+        fbx_process._unpack(bytes(answer[:-8]))  # one float short
+    header = b'{"tree": {}, "arrays": [["|O", [1], 0]]}'
+    with pytest.raises(ValueError, match="does not fit"):
+        fbx_process._unpack(len(header).to_bytes(8, "little") + header + bytes(8))
