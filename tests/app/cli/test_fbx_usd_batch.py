@@ -69,3 +69,23 @@ def test_the_report_compares_the_methods_at_a_pose(path, tmp_path, capsys):
         entry = report["methods"][method]
         assert entry["max_difference_from_lbs"] == pytest.approx(largest, rel=1e-6, abs=1e-12)
     assert report["methods"]["dqs"]["max_difference_from_lbs"] > 0
+
+
+def test_a_batch_command_on_fbx_files_exits_0_after_its_work(tmp_path):
+    # ufbx 0.0.5 once crashed such a process at exit (139), its work done.
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).parents[3]
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")]),
+    }
+    for name in ("model1_small.fbx", "prop.fbx", "mixamo.fbx"):
+        out = tmp_path / f"{name}.obj"
+        argv = [sys.executable, "-m", "app", str(DATA / name), "--export", str(out), "--quiet"]
+        done = subprocess.run(argv, capture_output=True, text=True, env=env, timeout=300)
+        assert done.returncode == 0, done.stderr
+        assert len(read_obj(out).vertices) == load_rig(DATA / name).num_vertices
