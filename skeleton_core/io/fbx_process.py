@@ -278,7 +278,11 @@ def _read_here(path: str, copy: Callable[..., Any], *args: Any) -> Any:
     """``copy(scene, keep, *args)`` with the scene loaded in this process; every wrapper
     ``copy`` touches goes into ``keep``, which lives as long as the process: 0.0.5
     crashes when a wrapper is dropped, before or after its scene is freed."""
-    import ufbx  # only the child loads the native reader
+    try:
+        import ufbx  # only the child loads the native reader
+    except ImportError as error:  # missing, or broken (a wheel for another Python)
+        reason = f"reading FBX needs the ufbx package (pip install ufbx): {error}"
+        raise RigFormatError(path, None, reason) from None
 
     try:
         scene = ufbx.load_file(path)

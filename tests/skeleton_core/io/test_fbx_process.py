@@ -125,3 +125,16 @@ def test_arrays_cross_as_raw_bytes_and_a_broken_answer_is_refused():
     header = b'{"tree": {}, "arrays": [["|O", [1], 0]]}'
     with pytest.raises(ValueError, match="does not fit"):
         fbx_process._unpack(len(header).to_bytes(8, "little") + header + bytes(8))
+
+
+def test_a_missing_or_broken_ufbx_is_one_clear_message(tmp_path, monkeypatch, no_worker):
+    fake = tmp_path / "ufbx"
+    fake.mkdir()
+    (fake / "__init__.py").write_text("raise ImportError('built for another Python')\n")
+    monkeypatch.setenv("PYTHONPATH", str(tmp_path))  # found before the installed one
+    with pytest.raises(RigFormatError) as error:
+        fbx_format.read_fbx(DATA / "chain.fbx")
+    assert str(error.value).endswith(
+        "chain.fbx: reading FBX needs the ufbx package (pip install ufbx): "
+        "built for another Python"
+    )
