@@ -5,53 +5,13 @@ before the stroke exactly. Mouse events go through the viewport's own picking.""
 from __future__ import annotations
 
 import numpy as np
-from PySide6 import QtCore, QtGui, QtWidgets
+from PySide6 import QtCore
+from window_paint import FOREARM_JOINT, drag, forearm_screen_points, send
 
 from app.model.state import DisplayMode
 
 Qt = QtCore.Qt
-JOINT = 13  # Model1's left upper arm: painted onto the forearm (joint 14's)
-
-
-def send(viewport, kind, x: float, y: float, buttons, modifiers=Qt.KeyboardModifier.NoModifier):
-    """A mouse event at VTK display position (x, y) to the plotter widget."""
-    position = viewport.widget_position(x, y)
-    button = (
-        Qt.MouseButton.LeftButton
-        if kind != QtCore.QEvent.Type.MouseMove
-        else Qt.MouseButton.NoButton
-    )
-    event = QtGui.QMouseEvent(
-        kind, position, viewport.plotter.mapToGlobal(position), button, buttons, modifiers
-    )
-    QtWidgets.QApplication.sendEvent(viewport.plotter, event)
-
-
-def forearm_screen_points(window, count: int = 6) -> list[tuple[float, float]]:
-    """Display positions along the left forearm's skin (elbow to wrist) that are on the
-    skin as drawn."""
-    viewport = window.viewport
-    rig = window.state.rig
-    from skeleton_core.weights import bind_positions
-
-    elbow = bind_positions(rig)[14]
-    hand = rig.mesh.vertices[np.argmin(rig.mesh.vertices[:, 0])]
-    found = []
-    for t in np.linspace(0.15, 0.85, count):
-        x, y, _ = viewport._to_display(viewport.plotter.renderer, elbow + t * (hand - elbow))
-        assert viewport.surface_at(x, y) is not None
-        found.append((x, y))
-    return found
-
-
-def drag(viewport, points, modifiers=Qt.KeyboardModifier.NoModifier, before_release=None):
-    types, left = QtCore.QEvent.Type, Qt.MouseButton.LeftButton
-    send(viewport, types.MouseButtonPress, *points[0], left, modifiers)
-    for point in points[1:]:
-        send(viewport, types.MouseMove, *point, left, modifiers)
-    if before_release is not None:
-        before_release()
-    send(viewport, types.MouseButtonRelease, *points[-1], Qt.MouseButton.NoButton, modifiers)
+JOINT = FOREARM_JOINT
 
 
 def test_a_stroke_paints_the_forearm_live_and_undoes_exactly(make_window, models_dir, qtbot):
