@@ -1,5 +1,6 @@
-"""The Diagnostics dock's Paint tab: the brush's mode, falloff, radius, strength, mirror
-and the locked joints, two-way bound to ``PaintSettings``."""
+"""The Diagnostics dock's Paint tab: the brush's mode, falloff, radius, strength and
+mirror, two-way bound to ``PaintSettings``. The locks are the joint tree's Lock column
+(shown in paint mode); this tab names the locked joints and unlocks them all."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ STRENGTH_STEPS = 100  # the strength slider's ticks over [0, 1]
 
 
 class PaintPanel(QtWidgets.QWidget):
-    """Paint mode on / off and the brush's settings; a lock column of the joints."""
+    """Paint mode on / off and the brush's settings; which joints are locked."""
 
     def __init__(self, state: ViewerState, settings: PaintSettings, parent=None) -> None:
         super().__init__(parent)
@@ -31,9 +32,11 @@ class PaintPanel(QtWidgets.QWidget):
         self.strength.setObjectName("paintStrength")
         self.strength.setRange(0, STRENGTH_STEPS)
         self.mirror = QtWidgets.QCheckBox("Mirror across x")
-        self.locks = QtWidgets.QTreeWidget()
-        self.locks.setHeaderLabels(["Joint", "Locked"])
-        self.locks.setRootIsDecorated(False)
+        self.locks = QtWidgets.QLabel()
+        self.locks.setObjectName("paintLocks")
+        self.locks.setWordWrap(True)
+        self.unlock_all = QtWidgets.QPushButton("Unlock all")
+        self.unlock_all.setObjectName("paintUnlockAll")
         form = QtWidgets.QFormLayout()
         form.addRow(self.active)
         form.addRow("Mode", self.mode)
@@ -43,8 +46,9 @@ class PaintPanel(QtWidgets.QWidget):
         form.addRow(self.mirror)
         layout = QtWidgets.QVBoxLayout(self)
         layout.addLayout(form)
-        layout.addWidget(QtWidgets.QLabel("Locked joints keep their weights:"))
-        layout.addWidget(self.locks, stretch=1)
+        layout.addWidget(self.locks)
+        layout.addWidget(self.unlock_all, alignment=QtCore.Qt.AlignmentFlag.AlignLeft)
+        layout.addStretch(1)
         self._show_all()
         self.active.toggled.connect(lambda on: setattr(settings, "active", on))
         self.mode.currentTextChanged.connect(lambda text: setattr(settings, "mode", text))
@@ -54,10 +58,9 @@ class PaintPanel(QtWidgets.QWidget):
             lambda value: setattr(settings, "strength", value / STRENGTH_STEPS)
         )
         self.mirror.toggled.connect(lambda on: setattr(settings, "mirror", on))
-        self.locks.itemChanged.connect(self._lock_edited)
+        self.unlock_all.clicked.connect(lambda: setattr(settings, "locked", ()))
         settings.events.connect(self._show_all)
-        state.events.rig.connect(self._fill_locks)
-        self._fill_locks()
+        state.events.rig.connect(self._show_locks)
 
     def _show_all(self, *_) -> None:
         settings = self.settings
@@ -81,33 +84,13 @@ class PaintPanel(QtWidgets.QWidget):
             slider.blockSignals(False)
         self._show_locks()
 
-    def _fill_locks(self, *_) -> None:
-        self.locks.blockSignals(True)
-        self.locks.clear()
-        rig = self.state.rig
-        if rig is not None:
-            for joint, name in enumerate(rig.skeleton.names):
-                item = QtWidgets.QTreeWidgetItem([f"{joint}: {name}", ""])
-                item.setFlags(item.flags() | QtCore.Qt.ItemFlag.ItemIsUserCheckable)
-                item.setCheckState(1, QtCore.Qt.CheckState.Unchecked)
-                self.locks.addTopLevelItem(item)
-        self.locks.blockSignals(False)
-        self._show_locks()
-
-    def _show_locks(self) -> None:
-        self.locks.blockSignals(True)
-        locked = set(self.settings.locked)
-        for joint in range(self.locks.topLevelItemCount()):
-            state = (
-                QtCore.Qt.CheckState.Checked if joint in locked else QtCore.Qt.CheckState.Unchecked
-            )
-            self.locks.topLevelItem(joint).setCheckState(1, state)
-        self.locks.blockSignals(False)
-
-    def _lock_edited(self, item: QtWidgets.QTreeWidgetItem, column: int) -> None:
-        if column != 1:
-            return
-        joint = self.locks.indexOfTopLevelItem(item)
-        checked = item.checkState(1) == QtCore.Qt.CheckState.Checked
-        if checked != (joint in self.settings.locked):
-            self.settings.toggle_lock(joint)
+    def _show_locks(self, *_) -> None:
+        rig, locked = self.state.rig, self.settings.locked
+        known = rig.skeleton.names if rig is not None else []
+        names = [known[joint] for joint in locked if joint < len(known)]
+        self.locks.setText(
+            f"Locked ({len(locked)}): {', '.join(names)}"
+            if locked
+            else "Locked: none (tick joints in the joint tree's Lock column)"
+        )
+        self.unlock_all.setEnabled(bool(locked))

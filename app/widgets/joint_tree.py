@@ -9,12 +9,17 @@ the left (``…:LeftHandIndex3`` keeps the part that differs), the full path fro
 root in each row's tooltip, and a filter box (``filter_box``, placed by the window)
 that narrows the tree to the joints whose names match, with their ancestors, as
 Blender's outliner does.
+
+In weight paint mode (``PaintSettings.active``) a third column, Lock, holds a check box
+per joint bound both ways to ``PaintSettings.locked``: the joints the brush never
+changes (Blender's vertex-group lock).
 """
 
 from __future__ import annotations
 
 from PySide6 import QtCore, QtGui, QtWidgets
 
+from app.model.paint import PaintSettings
 from app.model.state import ViewerState
 
 JOINT_ROLE = QtCore.Qt.ItemDataRole.UserRole
@@ -31,16 +36,22 @@ BINDING_TIP = (
 # than INDENT_SHARE of the tree's width, down to INDENT_MIN_PX.
 INDENT_MAX_PX, INDENT_MIN_PX, INDENT_SHARE = 14, 6, 0.35
 PATH_SEPARATOR = " › "
+LOCK_COLUMN = 2
+LOCK_TIP = "locked: the weight brush leaves this joint's weights as they are"
 
 
 class JointTree(QtWidgets.QTreeWidget):
-    """Mirrors the skeleton of ``state.rig``; the current row is the selected joint."""
+    """Mirrors the skeleton of ``state.rig``; the current row is the selected joint.
+    Bound to a brush (``bind_paint``), the Lock column shows and edits its locked
+    joints in paint mode."""
 
     def __init__(self, state: ViewerState, parent: QtWidgets.QWidget | None = None) -> None:
         super().__init__(parent)
         self.state = state
+        self.paint: PaintSettings | None = None
         self.setObjectName("jointTree")
-        self.setHeaderLabels(["Joint", "Index"])
+        self.setHeaderLabels(["Joint", "Index", "Lock"])
+        self.headerItem().setToolTip(LOCK_COLUMN, LOCK_TIP)
         self.setSelectionMode(QtWidgets.QAbstractItemView.SelectionMode.SingleSelection)
         self.setUniformRowHeights(True)
         self.setAlternatingRowColors(True)
@@ -49,7 +60,8 @@ class JointTree(QtWidgets.QTreeWidget):
         header = self.header()
         header.setStretchLastSection(False)
         header.setSectionResizeMode(0, QtWidgets.QHeaderView.ResizeMode.Stretch)
-        header.setSectionResizeMode(1, QtWidgets.QHeaderView.ResizeMode.ResizeToContents)
+        for column in (1, LOCK_COLUMN):
+            header.setSectionResizeMode(column, QtWidgets.QHeaderView.ResizeMode.ResizeToContents)
         header.setMinimumSectionSize(24)
         self.filter_box = QtWidgets.QLineEdit()
         self.filter_box.setObjectName("jointFilter")
@@ -63,6 +75,8 @@ class JointTree(QtWidgets.QTreeWidget):
         self.currentItemChanged.connect(self._on_current_item_changed)
         state.events.rig.connect(self._rebuild)
         state.events.selected_joint.connect(self._show_selection)
+        self.itemChanged.connect(self._lock_edited)
+        self.setColumnHidden(LOCK_COLUMN, True)
 
     def item_for_joint(self, joint: int) -> QtWidgets.QTreeWidgetItem:
         return self._items[joint]
@@ -91,9 +105,13 @@ class JointTree(QtWidgets.QTreeWidget):
                     item.setForeground(column, greyed)
             for column in (0, 1):
                 item.setToolTip(column, tip)
+            item.setFlags(item.flags() | QtCore.Qt.ItemFlag.ItemIsUserCheckable)
+            item.setCheckState(LOCK_COLUMN, QtCore.Qt.CheckState.Unchecked)
+            item.setToolTip(LOCK_COLUMN, LOCK_TIP)
             self._items[joint] = item
         self.expandAll()
         self.blockSignals(False)
+        self._show_locks()
         self._fit_indent()
         self.set_filter(self.filter_box.text())
         self._show_selection(self.state.selected_joint)
@@ -150,6 +168,38 @@ class JointTree(QtWidgets.QTreeWidget):
             shown.append(int(iterator.value().data(0, JOINT_ROLE)))
             iterator += 1
         return shown
+
+    # --- locks (paint mode) ---------------------------------------------------------
+
+    def bind_paint(self, paint: PaintSettings) -> None:
+        """Show the Lock column while ``paint.active``, its checks ``paint.locked``."""
+        self.paint = paint
+        paint.events.active.connect(self._show_lock_column)
+        paint.events.locked.connect(self._show_locks)
+        self._show_lock_column(paint.active)
+        self._show_locks()
+
+    def _show_lock_column(self, active: bool) -> None:
+        self.setColumnHidden(LOCK_COLUMN, not active)
+
+    def _show_locks(self, *_) -> None:
+        """Check the rows of the locked joints, uncheck the others."""
+        locked = set(self.paint.locked) if self.paint is not None else set()
+        blocked = self.blockSignals(True)
+        for joint, item in enumerate(self._items):
+            checked = (
+                QtCore.Qt.CheckState.Checked if joint in locked else QtCore.Qt.CheckState.Unchecked
+            )
+            item.setCheckState(LOCK_COLUMN, checked)
+        self.blockSignals(blocked)
+
+    def _lock_edited(self, item: QtWidgets.QTreeWidgetItem, column: int) -> None:
+        if column != LOCK_COLUMN or self.paint is None:
+            return
+        joint = int(item.data(0, JOINT_ROLE))
+        checked = item.checkState(LOCK_COLUMN) == QtCore.Qt.CheckState.Checked
+        if checked != (joint in self.paint.locked):
+            self.paint.toggle_lock(joint)
 
     # --- selection ---------------------------------------------------------------
 

@@ -140,6 +140,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self.clips = ClipEditing(self.playback, self.document, self)
         self.highlight = self.viewport.highlight  # a finding's vertices
         self.weights = WeightEditing(self.state, self.document, self, self.skinning.prepare_rig)
+        self.joint_tree.bind_paint(self.weights.paint)  # the brush's Lock column
         self.paint_tool = PaintTool(
             self.state, self.document, self.viewport, self.weights.paint, self.skinning.prepare_rig
         )

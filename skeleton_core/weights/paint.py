@@ -13,7 +13,8 @@ Weight Paint mode makes it (Auto Normalize on, Accumulate off).
   mesh neighbours' w - w) (the neighbours of ``mesh_adjacency``, the diagnostics' own,
   their weights as before the stroke).
 - Normalisation of each row the brush changed: ``locked`` joints keep their weights and
-  the joint's new weight is at most 1 minus theirs; the other unlocked joints share
+  the joint's new weight is at most 1 minus theirs (a rise limited so, down to no
+  change); the other unlocked joints share
   what is left in proportion to their weights (Blender's Auto Normalize). When they hold
   no weight, what is left goes to the unlocked joint (a true joint, not the painted one)
   whose bone (``bone_segments`` at ``bind_positions``) is nearest the vertex at rest.
@@ -300,7 +301,10 @@ def _normalised_rows(context: _Context, sub, rows, joint: int, painted: np.ndarr
     others = ~locked & ~is_joint
     lock_sum = np.bincount(entry[locked], sub.data[locked], minlength=count)
     other_sum = np.bincount(entry[others], sub.data[others], minlength=count)
-    painted = np.minimum(painted, np.maximum(1.0 - lock_sum, 0.0))
+    weight = np.bincount(entry[is_joint], sub.data[is_joint], minlength=count)
+    # What keeps the sum at 1 limits a rise (never turning it into a fall by rounding).
+    capped = np.minimum(painted, np.maximum(1.0 - lock_sum, 0.0))
+    painted = np.where(painted > weight, np.maximum(capped, weight), capped)
     rest = np.maximum(1.0 - lock_sum - painted, 0.0)
     scale = np.where(other_sum > 0, rest / np.where(other_sum > 0, other_sum, 1.0), 0.0)
     # Nothing to share the rest: the nearest unlocked bone takes it, or the joint.

@@ -92,3 +92,31 @@ def test_the_cursor_is_a_circle_of_the_brush_radius(make_window, models_dir):
     np.testing.assert_allclose(radii, 20, rtol=0.1)  # on screen, the radius asked for
     window.toggle_paint()
     assert not cursor.visible and viewport.tool is None
+
+
+def test_a_joint_locked_in_the_joint_tree_keeps_its_weights(make_window, models_dir):
+    from app.widgets.joint_tree import LOCK_COLUMN
+
+    window = make_window(models_dir / "Model1")
+    tree, settings = window.joint_tree, window.weights.paint
+    assert tree.isColumnHidden(LOCK_COLUMN)
+    window.toggle_paint()
+    assert not tree.isColumnHidden(LOCK_COLUMN)  # shown in paint mode
+    tree.item_for_joint(14).setCheckState(LOCK_COLUMN, Qt.CheckState.Checked)
+    assert settings.locked == (14,)
+    assert window.diagnostics.paint.locks.text() == "Locked (1): joint 14"  # the Paint tab
+    before = np.asarray(window.state.rig.weights).copy()
+    window.state.select_joint(JOINT)
+    settings.radius_px, settings.strength = 12, 0.5
+    drag(window.viewport, forearm_screen_points(window))
+    after = window.state.rig.weights.toarray()
+    changed = np.flatnonzero(np.any(after != before, axis=1))
+    assert len(changed) > 0
+    assert np.array_equal(after[:, 14], before[:, 14])  # the locked forearm, bit for bit
+    rose = after[changed, JOINT] > before[changed, JOINT]
+    assert rose.sum() > 10
+    # The others: rows of Model1 summing to 1.0001, which 13 cannot rise in beside the
+    # locked 14 but which the brush normalises (another joint gives up the 0.0001).
+    assert np.all(after[changed[~rose], JOINT] == before[changed[~rose], JOINT])
+    assert np.all(np.abs(before[changed[~rose]].sum(axis=1) - 1.0) > 1e-6)
+    np.testing.assert_allclose(after[changed].sum(axis=1), 1.0, atol=1e-12)

@@ -328,3 +328,73 @@ def test_the_joint_tree_says_what_each_greyed_node_carries(qtbot, tmp_path):
     assert NOT_A_JOINT_TIP in expected["Armature"] and NOT_A_JOINT_TIP in expected["scene"]
     assert BINDING_TIP in expected["j1 (skin 2)"]
     assert RIGID_PART_TIP not in expected["j0"] and NOT_A_JOINT_TIP not in expected["j0"]
+
+
+# --- the Lock column (paint mode) ---------------------------------------------------
+
+
+@pytest.fixture
+def painting(tree):
+    """The tree bound to a brush's settings: (tree, settings)."""
+    from app.model.paint import PaintSettings
+
+    settings = PaintSettings()
+    tree.bind_paint(settings)
+    return tree, settings
+
+
+def check_indicator(tree, item) -> QtCore.QPoint:
+    """The centre of the Lock column's check box of ``item``, where the style draws it."""
+    from app.widgets.joint_tree import LOCK_COLUMN
+
+    tree.scrollToItem(item)
+    option = QtWidgets.QStyleOptionViewItem()
+    tree.initViewItemOption(option)
+    option.rect = tree.visualRect(tree.indexFromItem(item, LOCK_COLUMN))
+    option.features |= QtWidgets.QStyleOptionViewItem.ViewItemFeature.HasCheckIndicator
+    element = QtWidgets.QStyle.SubElement.SE_ItemViewItemCheckIndicator
+    return tree.style().subElementRect(element, option, tree).center()
+
+
+def locked_rows(tree) -> list[int]:
+    from app.widgets.joint_tree import LOCK_COLUMN
+
+    checked = QtCore.Qt.CheckState.Checked
+    return sorted(joint_of(i) for i in all_items(tree) if i.checkState(LOCK_COLUMN) == checked)
+
+
+def test_the_lock_column_shows_in_paint_mode_only(tree, painting):
+    from app.widgets.joint_tree import LOCK_COLUMN
+
+    _, settings = painting
+    assert tree.headerItem().text(LOCK_COLUMN) == "Lock"
+    assert tree.isColumnHidden(LOCK_COLUMN)
+    settings.active = True
+    assert not tree.isColumnHidden(LOCK_COLUMN)
+    settings.active = False
+    assert tree.isColumnHidden(LOCK_COLUMN)
+
+
+def test_the_lock_column_shows_the_settings_locks(tree, painting, models_dir):
+    _, settings = painting
+    assert locked_rows(tree) == []
+    settings.locked = (3, 14)
+    assert locked_rows(tree) == [3, 14]
+    settings.toggle_lock(3)
+    assert locked_rows(tree) == [14]
+    tree.state.set_rig(cached_rig(str(models_dir / "Model2")))  # rebuilt rows keep them
+    assert locked_rows(tree) == [14]
+
+
+def test_clicking_a_lock_locks_that_joint_and_keeps_the_selection(qtbot, tree, painting):
+    _, settings = painting
+    settings.active = True
+    tree.state.select_joint(13)
+    item = next(i for i in all_items(tree) if joint_of(i) == 14)
+    for expected in ((14,), ()):
+        qtbot.mouseClick(
+            tree.viewport(), Qt.MouseButton.LeftButton, pos=check_indicator(tree, item)
+        )
+        assert settings.locked == expected
+        assert locked_rows(tree) == list(expected)
+        assert tree.state.selected_joint == 13  # still the joint being painted

@@ -89,7 +89,8 @@ def reference_pass(rig, weights, joint, dabs, radius, strength, mode, falloff, l
             continue
         lock_sum = sum(before[i, k] for k in locked if k != joint)
         others = [k for k in range(before.shape[1]) if k != joint and k not in locked]
-        new = min(new, max(1.0 - lock_sum, 0.0))
+        cap = max(1.0 - lock_sum, 0.0)  # what keeps the sum at 1 limits the change:
+        new = max(min(new, cap), w) if new > w else min(new, cap)  # a rise stays one
         rest = max(1.0 - lock_sum - new, 0.0)
         other_sum = sum(before[i, k] for k in others)
         if other_sum > 0:
@@ -277,6 +278,27 @@ def test_only_locked_joints_left_limits_the_change() -> None:
         result = paint_stroke(rig, 2, DABS, radius=0.5, strength=0.9, mode=mode, locked=locked)
         assert len(result.changed) == 0 and result.report.endswith("nothing changed")
         assert np.array_equal(result.weights.toarray(), weights)
+
+
+def test_a_rise_limited_by_locks_never_becomes_a_fall() -> None:
+    """Joint 2 at 1e-4 beside locked 0.9999, whose 1 - 0.9999 rounds below 1e-4: an
+    add leaves the row as it is. Beside locked 0.8 (a row short of 1), joint 2 rises
+    from 0.1 to what makes the sum 1."""
+    rig = grid_rig()
+    weights = np.zeros((rig.num_vertices, rig.num_joints))
+    assert 1.0 - 0.9999 < 1e-4
+    weights[:, 2], weights[:, 1] = 1e-4, 0.9999
+    weights[::2, 2], weights[::2, 1] = 0.1, 0.8
+    rig = rig.with_weights(weights)
+    brush = {"radius": 0.5, "strength": 0.9, "mode": "add", "falloff": "constant", "locked": (1,)}
+    result = paint_stroke(rig, 2, DABS, **brush)
+    after = result.weights.toarray()
+    expected = reference_stroke(rig, 2, DABS, **brush)
+    np.testing.assert_allclose(after, expected, rtol=0, atol=1e-15)
+    rows = np.flatnonzero(np.any(after != weights, axis=1))
+    assert len(rows) and np.all(rows % 2 == 0)  # only the rows short of 1
+    np.testing.assert_allclose(after[rows, 2], 1.0 - 0.8, atol=1e-15)
+    assert np.array_equal(rows, result.changed)
 
 
 def test_painting_a_locked_joint_changes_nothing() -> None:
