@@ -1,5 +1,6 @@
 """The weight brush's cursor: a circle of the brush's radius on the skin, facing the
-camera, drawn over the scene."""
+camera, drawn over the scene; while the strength is set (Shift+F), an inner circle of
+the radius times the strength."""
 
 from __future__ import annotations
 
@@ -27,8 +28,21 @@ class BrushCursor:
             lighting=False,
         )
         self.actor.visibility = False
+        self.inner = pv.PolyData(np.zeros((SEGMENTS, 3)), lines=_loop(SEGMENTS))
+        self.inner_actor = plotter.add_mesh(
+            self.inner,
+            color=COLOUR,
+            line_width=1,
+            pickable=False,
+            reset_camera=False,
+            render=False,
+            name="brush_cursor_inner",
+            lighting=False,
+        )
+        self.inner_actor.visibility = False
         self.center: np.ndarray | None = None
         self.radius = 0.0
+        self._ring = np.zeros((SEGMENTS, 3))  # the unit circle facing the camera
 
     def place(self, center: np.ndarray, radius: float) -> None:
         """A circle of ``radius`` (world units) about the (3,) ``center``, in the plane
@@ -41,12 +55,24 @@ class BrushCursor:
         side = np.cross(normal, up)
         angles = np.linspace(0.0, 2 * np.pi, SEGMENTS, endpoint=False)
         ring = np.cos(angles)[:, None] * side + np.sin(angles)[:, None] * up
+        self._ring = ring
         self.circle.points = np.asarray(center) + radius * ring
         self.center, self.radius = np.asarray(center, dtype=np.float64), float(radius)
         self.actor.visibility = True
 
+    def place_inner(self, radius: float) -> None:
+        """The inner circle, of ``radius`` (world units), about the placed centre."""
+        if self.center is None:
+            return
+        self.inner.points = self.center + radius * self._ring
+        self.inner_actor.visibility = True
+
+    def hide_inner(self) -> None:
+        self.inner_actor.visibility = False
+
     def hide(self) -> None:
         self.actor.visibility = False
+        self.inner_actor.visibility = False
         self.center = None
 
     @property
@@ -54,7 +80,8 @@ class BrushCursor:
         return bool(self.actor.visibility)
 
     def remove(self) -> None:
-        self.plotter.remove_actor(self.actor, render=False)
+        for actor in (self.actor, self.inner_actor):
+            self.plotter.remove_actor(actor, render=False)
 
 
 def _loop(count: int) -> np.ndarray:

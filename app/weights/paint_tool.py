@@ -25,6 +25,7 @@ from app.document.commands import PaintStrokeCommand
 from app.document.document import RigDocument
 from app.model.paint import PaintSettings
 from app.model.state import DisplayMode, ViewerState
+from app.weights.brush_resize import BrushResize
 from app.widgets.viewport import CLICK_TOLERANCE_PX, Viewport
 from skeleton_core import Rig
 from skeleton_core.weights.paint import PaintResult, paint_stroke
@@ -70,12 +71,16 @@ class PaintTool(QtCore.QObject):
         self.settings = settings
         self.prepare_rig = prepare_rig
         self.stroke: Stroke | None = None
+        self.resize: BrushResize | None = None  # F / Shift+F under way
+        self._hovered: tuple[float, float] | None = None  # the cursor over the viewport
         settings.events.active.connect(self._activated)
         state.events.rig.connect(self._rig_changed)
 
     # --- the mode -------------------------------------------------------------------
 
     def _activated(self, active: bool) -> None:
+        if self.resize is not None:
+            self.resize.finish(False)
         if active and self.state.rig is None:
             self.settings.active = False
             return
@@ -91,13 +96,48 @@ class PaintTool(QtCore.QObject):
             self.viewport.request_render()
 
     def _rig_changed(self) -> None:
+        if self.resize is not None:
+            self.resize.finish(False)
         self.stroke = None
         self.settings.locked = ()
         self.settings.active = False
 
     # --- the viewport's events (display coordinates) ------------------------------------
 
+    def start_resize(self, which: str) -> bool:
+        """F ("radius") or Shift+F ("strength") with the cursor over the viewport in
+        paint mode: the mouse sets it (``BrushResize``). False otherwise."""
+        if not self.settings.active or self.stroke is not None or self._hovered is None:
+            return False
+        if self.resize is None:
+            self.resize = BrushResize(
+                self.viewport, self.settings, which, self._hovered, self._resize_done
+            )
+            self.status_message.emit(
+                f"Brush {which}: move the mouse; click or Enter keeps it, Esc puts it back"
+            )
+        return True
+
+    def _resize_done(self, kept: bool) -> None:
+        resize, self.resize = self.resize, None
+        name = resize.which
+        value = f"{resize.value} px" if name == "radius" else f"{resize.value:.2f}"
+        self.status_message.emit(f"Brush {name} {value}" if kept else f"Brush {name} back to {value}")
+        if self._hovered is not None:
+            self.hover(*self._hovered)
+
+    def leave(self) -> None:
+        """The cursor left the viewport: no circle."""
+        self._hovered = None
+        if self.resize is None and self.viewport.brush_cursor.visible:
+            self.viewport.brush_cursor.hide()
+            self.viewport.request_render()
+
     def hover(self, x: float, y: float, modifiers=None) -> None:
+        self._hovered = (x, y)
+        if self.resize is not None:
+            self.resize.move(x, y)
+            return
         found = self.viewport.surface_at(x, y)
         cursor = self.viewport.brush_cursor
         if found is None:

@@ -50,7 +50,7 @@ class Viewport(QtWidgets.QWidget):
         self._press_position: QtCore.QPointF | None = None
         # A tool (the weight brush) taking the left button's drags instead of the
         # trackball: press / drag / release / hover(x, y, modifiers) in VTK display
-        # coordinates; None: the trackball has them.
+        # coordinates, and leave(); None: the trackball has them.
         self.tool = None
         self.plotter.setMouseTracking(True)
 
@@ -162,8 +162,11 @@ class Viewport(QtWidgets.QWidget):
 
     def _to_tool(self, kind: QtCore.QEvent.Type, event) -> bool:
         """Give the tool the left button's press, drags and release (True: taken from
-        the trackball) and every hover."""
+        the trackball), every hover and the cursor leaving."""
         types = QtCore.QEvent.Type
+        if kind == types.Leave:
+            self.tool.leave()
+            return False
         if kind not in (types.MouseButtonPress, types.MouseMove, types.MouseButtonRelease):
             return False
         x, y = self.display_position(event.position())

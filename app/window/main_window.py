@@ -313,8 +313,10 @@ class MainWindow(QtWidgets.QMainWindow):
         self.weights.paint.active = not self.weights.paint.active
 
     def focus_brush(self, which: str) -> None:
-        """F (radius) or Shift+F (strength): the Paint tab, its slider focused for the
-        arrow keys and the wheel."""
+        """F (radius) or Shift+F (strength): in paint mode over the view, the mouse sets
+        it (a click keeps it, Esc cancels); else the Paint tab's slider has the focus."""
+        if self.paint_tool.start_resize(which):
+            return
         self.diagnostics_dock.show()
         panel = self.diagnostics.paint
         self.diagnostics.tabs.setCurrentWidget(panel)
