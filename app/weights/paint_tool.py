@@ -122,7 +122,9 @@ class PaintTool(QtCore.QObject):
         resize, self.resize = self.resize, None
         name = resize.which
         value = f"{resize.value} px" if name == "radius" else f"{resize.value:.2f}"
-        self.status_message.emit(f"Brush {name} {value}" if kept else f"Brush {name} back to {value}")
+        self.status_message.emit(
+            f"Brush {name} {value}" if kept else f"Brush {name} back to {value}"
+        )
         if self._hovered is not None:
             self.hover(*self._hovered)
 

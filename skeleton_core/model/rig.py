@@ -93,7 +93,9 @@ class Rig:
         name: str | None = None,
         *,
         inverse_bind_matrices: np.ndarray | None = None,
+        _rest_points: np.ndarray | None = None,
     ) -> None:
+        # _rest_points: another rig's of this mesh (``with_weights``), checked already.
         if not (issparse(weights) or isinstance(weights, (Influences, SkinWeights))):
             weights = np.asarray(weights, dtype=np.float64)
         shape = (mesh.num_vertices, skeleton.num_joints)
@@ -110,10 +112,12 @@ class Rig:
         self.name = name
         # A SkinWeights given is bound already (``with_weights``).
         self.skin_weights = weights if isinstance(weights, SkinWeights) else SkinWeights(weights)
-        rest_points = np.empty(mesh.vertices.shape, dtype=np.float32)
-        if not native.floats_within(mesh.vertices, np.finfo(np.float32).max, rest_points):
-            raise ValueError("vertex coordinates must lie within float32 range (|x| < 3.4e38)")
-        rest_points.flags.writeable = False
+        rest_points = _rest_points
+        if rest_points is None:
+            rest_points = np.empty(mesh.vertices.shape, dtype=np.float32)
+            if not native.floats_within(mesh.vertices, np.finfo(np.float32).max, rest_points):
+                raise ValueError("vertex coordinates must lie within float32 range (|x| < 3.4e38)")
+            rest_points.flags.writeable = False
         self.rest_points = rest_points
         self.inverse_bind_matrices = _inverse_bind_matrices(skeleton, inverse_bind_matrices)
         self._deformers: dict[str, Deformer] = {}
@@ -303,10 +307,10 @@ class Rig:
             layout,
             self.name,
             inverse_bind_matrices=self.inverse_bind_matrices,
+            _rest_points=self.rest_points,  # as a reader left them (morph defaults in)
         )
         if layout is not weights and not isinstance(weights, Influences):
             rig._weights = weights if issparse(weights) else np.asarray(weights, np.float64)
-        rig.rest_points = self.rest_points  # as a reader left them (morph defaults in)
         for attribute in _FILE_FACTS:
             setattr(rig, attribute, getattr(self, attribute))
         if "vertex_normals" in self.__dict__:  # the same mesh: its normals' index sets

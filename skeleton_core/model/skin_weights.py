@@ -216,10 +216,12 @@ class SkinWeights:
         """This layout with the (K,) sorted unique ``rows`` rebound from the (N, J)
         ``weights`` (dense, scipy.sparse or Influences), whose other rows must equal
         this layout's: only the K rows are checked and converted to float32, the rest
-        are copied as bound. The layout is the one a full bind of ``weights`` picks."""
+        are copied as bound (an array the K rows leave as it was is shared: they are
+        read-only). The layout is the one a full bind of ``weights`` picks."""
         rows = np.asarray(rows, dtype=np.int64)
         part = SkinWeights(rows_of(weights, rows))
         counts = self.row_counts()
+        old_counts = counts[rows]
         counts[rows] = part.row_counts()
         most = int(counts.max()) if len(counts) else 0
         if (most <= FIXED_WIDTH) != (self.layout == "fixed4"):
@@ -228,8 +230,10 @@ class SkinWeights:
         spliced.nnz, spliced.max_influences = int(counts.sum()), most
         spliced.row_sums = self.row_sums.copy()
         spliced.row_sums[rows] = part.row_sums
+        # The arrays are read-only: what the new rows leave as it was is shared.
         if self.layout == "fixed4":
-            spliced.table_offsets = _replaced(self.table_offsets, rows, part.table_offsets)
+            if not np.array_equal(self.table_offsets[rows], part.table_offsets):
+                spliced.table_offsets = _replaced(self.table_offsets, rows, part.table_offsets)
             spliced.weights = _replaced(self.weights, rows, part.weights)
             return spliced
         if part.layout == "fixed4":  # the K rows' entries, in CSR order
@@ -237,7 +241,15 @@ class SkinWeights:
             part_offsets, part_weights = part.table_offsets[used], part.weights[used]
         else:
             part_offsets, part_weights = part.table_offsets, part.weights
-        spliced.indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        if np.array_equal(counts[rows], old_counts):  # each row keeps its entries' places
+            positions = _positions(self.indptr, rows, old_counts)
+            if not np.array_equal(self.table_offsets[positions], part_offsets):
+                spliced.table_offsets = _replaced(self.table_offsets, positions, part_offsets)
+            spliced.weights = _replaced(self.weights, positions, part_weights)
+            return spliced
+        spliced.indptr = np.empty(len(counts) + 1, dtype=np.int64)
+        spliced.indptr[0] = 0
+        np.cumsum(counts, out=spliced.indptr[1:])
         parts = {"table_offsets": part_offsets, "weights": part_weights}
         for name, array in spliced_entries(self, spliced.indptr, rows, parts).items():
             array.flags.writeable = False
@@ -269,14 +281,14 @@ class SkinWeights:
 def spliced_entries(old, indptr: np.ndarray, rows: np.ndarray, parts: dict):
     """The CSR entry arrays of ``old`` (a CSR SkinWeights, or a CSR matrix: its
     ``indptr`` and the arrays ``parts`` names) with ``rows``' entries replaced by
-    ``parts`` (name -> the K rows' entries in row order), laid out by the new
-    ``indptr``. Runs of rows
+    ``parts`` (name -> the K rows' entries in row order, of the dtype wanted), laid out
+    by the new ``indptr``. Runs of rows
     alike (all changed, or none) are copied as slices: a band of changed rows costs a
     few copies; many scattered runs take one gather instead."""
     changed = np.zeros(len(indptr) - 1, dtype=bool)
     changed[rows] = True
     bounds = np.concatenate([[0], np.flatnonzero(changed[1:] != changed[:-1]) + 1, [len(changed)]])
-    arrays = {name: np.empty(indptr[-1], dtype=getattr(old, name).dtype) for name in parts}
+    arrays = {name: np.empty(indptr[-1], dtype=parts[name].dtype) for name in parts}
     if len(bounds) > _SLICED_RUNS:
         kept_before = np.repeat(~changed, np.diff(old.indptr))
         kept_after = np.repeat(~changed, np.diff(indptr))
@@ -308,6 +320,13 @@ def rows_of(weights, rows: np.ndarray):
 
         return scipy.sparse.csr_array(weights)[rows]
     return np.asarray(weights)[rows]
+
+
+def _positions(indptr: np.ndarray, rows: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """The storage positions of the entries of (K,) ``rows`` holding (K,) ``counts``
+    entries each, row after row: (sum counts,) int64."""
+    starts = np.cumsum(counts) - counts
+    return np.arange(int(counts.sum()), dtype=np.int64) + np.repeat(indptr[rows] - starts, counts)
 
 
 def _replaced(array: np.ndarray, rows: np.ndarray, values: np.ndarray) -> np.ndarray:

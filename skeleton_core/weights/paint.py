@@ -41,8 +41,8 @@ import scipy.sparse
 from scipy.spatial import cKDTree
 
 from ..model.rig import Rig
-from ..model.skin_weights import spliced_entries
-from ._common import as_csr, entry_rows, number, plural
+from ._common import as_csr, number, plural
+from ._csr_rows import RowEntries, row_entries, spliced
 from .adjacency import mesh_adjacency
 from .diagnostics import bind_positions, bone_distances, bone_segments, joint_label
 
@@ -52,9 +52,6 @@ MIRRORS = (None, "x")
 # Joints pair by position when their reflected bind positions lie this close, relative
 # to the skeleton's size (its bind positions' bounding-box diagonal).
 MIRROR_TOLERANCE = 0.01
-# Splicing rows copies runs of unchanged rows as slices while each run spans this many
-# entries on average, else gathers (a slice costs about as much as this many entries).
-_ENTRIES_PER_RUN = 2000
 
 
 @dataclass(frozen=True, eq=False)
@@ -230,11 +227,12 @@ class _Context:
 def _paint_pass(context: _Context, before, joint: int, dabs: np.ndarray, strength, mode):
     """One joint's paint over ``dabs``: (the new weights, the (K,) changed rows, the
     largest weight change)."""
+    unchanged = (before, np.zeros(0, dtype=np.int64), 0.0)
     rows, falloffs = _falloffs(context, dabs)
-    sub = before[rows]  # canonical CSR of the rows within reach
-    sub_rows = entry_rows(sub)
-    is_joint = sub.indices == joint
-    weight = np.bincount(sub_rows[is_joint], sub.data[is_joint], minlength=len(rows))
+    if not len(rows):
+        return unchanged
+    old = row_entries(before, rows)
+    weight = old.column(joint)
     if mode == "add":
         painted = np.minimum(weight + strength * falloffs, 1.0)
     elif mode == "subtract":
@@ -242,66 +240,76 @@ def _paint_pass(context: _Context, before, joint: int, dabs: np.ndarray, strengt
     elif mode == "replace":
         painted = weight + falloffs * (strength - weight)
     else:
-        painted = weight + strength * falloffs * (
-            _neighbour_means(context, before, joint, rows) - weight
-        )
+        means = _neighbour_means(context, before, joint, rows, weight)
+        painted = weight + strength * falloffs * (means - weight)
     moved = painted != weight
     if not moved.any():
-        return before, np.zeros(0, dtype=np.int64), 0.0
-    rows, sub = rows[moved], sub[np.flatnonzero(moved)]
-    new = _normalised_rows(context, sub, rows, joint, painted[moved])
-    difference = new - sub
-    differs = np.flatnonzero(np.diff(difference.indptr))
-    rows, new = rows[differs], new[differs]
-    if not len(rows):
-        return before, rows, 0.0
-    return _spliced(before, rows, new), rows, float(np.abs(difference.data).max())
+        return unchanged
+    if not moved.all():
+        old, weight, painted = old.subset(moved), weight[moved], painted[moved]
+    values, added = _normalised(context, old, joint, painted, weight, before.shape[1])
+    changed = values != old.data
+    differs = np.zeros(len(old.rows), dtype=bool)
+    differs[old.entry[changed]] = True
+    differs[added[0]] = True
+    if not differs.any():
+        return unchanged
+    largest = max(
+        float(np.abs(values - old.data).max(initial=0.0)), float(added[2].max(initial=0.0))
+    )
+    if not differs.all():
+        values = values[differs[old.entry]]
+        renumbered = np.cumsum(differs) - 1
+        kept = differs[added[0]]
+        added = (renumbered[added[0][kept]], added[1][kept], added[2][kept])
+        old = old.subset(differs)
+    counts, indices, data = _assembled(old, values, added, before.shape[1])
+    return spliced(before, old, counts, indices, data), old.rows, largest
 
 
 def _falloffs(context: _Context, dabs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The (K,) sorted vertices within reach of any dab and their (K,) falloffs (> 0),
-    the largest over the dabs."""
-    found = context.tree.query_ball_point(dabs, context.radius, return_sorted=False)
-    within = np.zeros(len(context.points), dtype=bool)
-    for near in found:
-        within[np.fromiter(near, dtype=np.int64, count=len(near))] = True
-    rows = np.flatnonzero(within)
-    if not len(rows):
-        return rows, np.zeros(0)
-    near = context.points[rows]
-    # Nearest dab per vertex: the largest falloff, F being decreasing.
-    squared = np.min(
-        np.einsum("kdc,kdc->kd", near[:, None] - dabs[None], near[:, None] - dabs[None]), axis=1
+    the largest over the dabs: that of the nearest dab, F being decreasing."""
+    # Every (dab, vertex) pair within the radius and its distance, in one query of the
+    # dabs' tree against the mesh's.
+    pairs = cKDTree(dabs).sparse_distance_matrix(
+        context.tree, context.radius, output_type="ndarray"
     )
-    falloffs = falloff_curve(np.sqrt(squared) / context.radius, context.falloff)
+    nearest = np.full(len(context.points), np.inf)
+    np.minimum.at(nearest, pairs["j"], pairs["v"])
+    rows = np.flatnonzero(nearest < np.inf)
+    falloffs = falloff_curve(nearest[rows] / context.radius, context.falloff)
     within = falloffs > 0
     return rows[within], falloffs[within]
 
 
-def _neighbour_means(context: _Context, before, joint: int, rows: np.ndarray) -> np.ndarray:
+def _neighbour_means(context: _Context, before, joint: int, rows, weight) -> np.ndarray:
     """(K,) mean over each row's mesh neighbours of the joint's weight before the stroke;
-    a vertex with no neighbours gets its own weight (it does not move)."""
+    a vertex with no neighbours gets its own ``weight`` (it does not move)."""
     adjacency = mesh_adjacency(context.rig.mesh)
     counts, neighbours = adjacency.neighbour_runs(rows)
+    # The joint's column: its entries found by a scan, their rows by the row pointers.
     column = np.zeros(before.shape[0])
-    mask = before.indices == joint
-    column[entry_rows(before)[mask]] = before.data[mask]
+    positions = np.flatnonzero(before.indices == joint)
+    column[np.searchsorted(before.indptr, positions, side="right") - 1] = before.data[positions]
     runs = np.repeat(np.arange(len(rows)), counts)
     sums = np.bincount(runs, column[neighbours], minlength=len(rows))
-    return np.where(counts > 0, sums / np.maximum(counts, 1), column[rows])
+    return np.where(counts > 0, sums / np.maximum(counts, 1), weight)
 
 
-def _normalised_rows(context: _Context, sub, rows, joint: int, painted: np.ndarray):
-    """The (K, J) rows ``sub`` with the joint at ``painted`` ((K,)) and the row
-    normalised as the module says: canonical CSR."""
-    count = len(rows)
-    entry = entry_rows(sub)
-    is_joint = sub.indices == joint
-    locked = context.locks[sub.indices] & ~is_joint
-    others = ~locked & ~is_joint
-    lock_sum = np.bincount(entry[locked], sub.data[locked], minlength=count)
-    other_sum = np.bincount(entry[others], sub.data[others], minlength=count)
-    weight = np.bincount(entry[is_joint], sub.data[is_joint], minlength=count)
+def _normalised(context: _Context, old: RowEntries, joint: int, painted, weight, num_joints):
+    """The rows of ``old`` with the joint at ``painted`` ((K,); ``weight`` before) and
+    the row normalised as the module says: the (E,) new values of the old entries (0:
+    gone) and the entries added, (rows among the K, columns, values > 0)."""
+    count, entry = len(old.rows), old.entry
+    is_joint = old.indices == joint
+    if context.locks.any():
+        locked = context.locks[old.indices] & ~is_joint
+        others = ~locked & ~is_joint
+        lock_sum = np.bincount(entry[locked], old.data[locked], minlength=count)
+    else:  # the usual stroke: every other joint shares
+        others, lock_sum = ~is_joint, np.zeros(count)
+    other_sum = np.bincount(entry[others], old.data[others], minlength=count)
     # What keeps the sum at 1 limits a rise (never turning it into a fall by rounding).
     capped = np.minimum(painted, np.maximum(1.0 - lock_sum, 0.0))
     painted = np.where(painted > weight, np.maximum(capped, weight), capped)
@@ -309,32 +317,38 @@ def _normalised_rows(context: _Context, sub, rows, joint: int, painted: np.ndarr
     scale = np.where(other_sum > 0, rest / np.where(other_sum > 0, other_sum, 1.0), 0.0)
     # Nothing to share the rest: the nearest unlocked bone takes it, or the joint.
     orphans = np.flatnonzero((other_sum == 0) & (rest > 0))
-    heirs = _nearest_unlocked(context, rows[orphans], joint, sub.shape[1])
+    heirs = _nearest_unlocked(context, old.rows[orphans], joint, num_joints)
     keep = heirs < 0
     painted[orphans[keep]] += rest[orphans[keep]]
     orphans, heirs = orphans[~keep], heirs[~keep]
-    data = np.where(others, sub.data * scale[entry], sub.data)
-    data[is_joint] = painted[entry[is_joint]]
-    missing = np.ones(count, dtype=bool)
-    missing[entry[is_joint]] = False
-    missing &= painted > 0
-    if not missing.any() and not len(orphans):  # the usual stroke: no entry is new
-        new = scipy.sparse.csr_array((data, sub.indices.copy(), sub.indptr.copy()), sub.shape)
-    else:
-        added = np.flatnonzero(missing)
-        new = scipy.sparse.csr_array(
-            (
-                np.concatenate([data, painted[added], rest[orphans]]),
-                (
-                    np.concatenate([entry, added, orphans]),
-                    np.concatenate([sub.indices, np.full(len(added), joint), heirs]),
-                ),
-            ),
-            shape=sub.shape,
-        )
-        new.sum_duplicates()  # sorted: canonical
-    new.eliminate_zeros()
-    return new
+    values = np.where(others, old.data * scale[entry], old.data)
+    values[is_joint] = painted[entry[is_joint]]
+    has_joint = np.zeros(count, dtype=bool)
+    has_joint[entry[is_joint]] = True
+    missing = np.flatnonzero(~has_joint & (painted > 0))
+    added = (
+        np.concatenate([missing, orphans]),
+        np.concatenate([np.full(len(missing), joint, dtype=np.int64), heirs]),
+        np.concatenate([painted[missing], rest[orphans]]),
+    )
+    return values, added
+
+
+def _assembled(old: RowEntries, values, added, num_joints: int):
+    """The new entries of the rows of ``old``, canonical: the old ones at their
+    ``values`` (zeros dropped) with the ``added`` ones merged in by column. Returns
+    ((K,) counts, (E',) indices, (E',) data)."""
+    kept = values != 0
+    entry, indices, data = old.entry[kept], old.indices[kept], values[kept]
+    rows, columns, added_values = added
+    if len(rows):
+        keys = rows * num_joints + columns
+        order = np.argsort(keys, kind="stable")
+        at = np.searchsorted(entry * num_joints + indices, keys[order])
+        entry = np.insert(entry, at, rows[order])
+        indices = np.insert(indices, at, columns[order].astype(indices.dtype))
+        data = np.insert(data, at, added_values[order])
+    return np.bincount(entry, minlength=len(old.rows)), indices, data
 
 
 def _nearest_unlocked(context: _Context, rows, joint: int, num_joints: int) -> np.ndarray:
@@ -357,45 +371,6 @@ def _nearest_unlocked(context: _Context, rows, joint: int, num_joints: int) -> n
         closer = distances < nearest
         heirs[closer], nearest[closer] = candidate, distances[closer]
     return heirs
-
-
-def _spliced(before, rows: np.ndarray, new) -> scipy.sparse.csr_array:
-    """A new CSR matrix: ``before`` with its (K,) sorted ``rows`` replaced by the (K, J)
-    canonical CSR ``new``."""
-    new_counts = np.diff(new.indptr)
-    if np.array_equal(new_counts, np.diff(before.indptr)[rows]):
-        # Each row keeps its number of entries (the usual stroke): copy, then overwrite.
-        positions = _entry_positions(before.indptr, rows, new_counts)
-        data, indices = before.data.copy(), before.indices.copy()
-        data[positions], indices[positions] = new.data, new.indices
-        return scipy.sparse.csr_array((data, indices, before.indptr.copy()), shape=before.shape)
-    old_counts = np.diff(before.indptr)
-    counts = old_counts.copy()
-    counts[rows] = new_counts
-    indptr = np.zeros(len(counts) + 1, dtype=np.int64)
-    np.cumsum(counts, out=indptr[1:])
-    indices = new.indices.astype(before.indices.dtype)
-    runs = 1 + 2 * int(np.count_nonzero(np.diff(rows) > 1))
-    if runs * _ENTRIES_PER_RUN < before.nnz:  # a few long runs: copied as slices
-        parts = {"data": new.data, "indices": indices}
-        arrays = spliced_entries(before, indptr, rows, parts)
-        data, indices = arrays["data"], arrays["indices"]
-    else:  # rows scattered through the matrix: one gather
-        changed = np.zeros(len(counts), dtype=bool)
-        changed[rows] = True
-        kept_before, kept_after = np.repeat(~changed, old_counts), np.repeat(~changed, counts)
-        data = np.empty(indptr[-1])
-        data[kept_after], data[~kept_after] = before.data[kept_before], new.data
-        indices, new_indices = np.empty(indptr[-1], dtype=indices.dtype), indices
-        indices[kept_after], indices[~kept_after] = before.indices[kept_before], new_indices
-    return scipy.sparse.csr_array((data, indices, indptr), shape=before.shape)
-
-
-def _entry_positions(indptr: np.ndarray, rows: np.ndarray, counts: np.ndarray) -> np.ndarray:
-    """The storage positions of the entries of (K,) ``rows`` holding (K,) ``counts``
-    entries each, row after row: (sum counts,) int64."""
-    starts = np.cumsum(counts) - counts
-    return np.arange(int(counts.sum()), dtype=np.int64) + np.repeat(indptr[rows] - starts, counts)
 
 
 # --- arguments, structures, the report ------------------------------------------------

@@ -123,6 +123,29 @@ def test_rebinding_rows_is_a_full_bind_bit_for_bit(influences, keep):
             assert a.dtype == b.dtype and a.tobytes() == b.tobytes(), name
 
 
+@pytest.mark.parametrize("influences", [4, 6])  # the fixed and the CSR layout
+def test_rebinding_rows_of_the_same_joints_shares_the_arrays_they_leave(influences):
+    """Rows whose weights change but not their joints (a brush stroke inside a joint's
+    reach): bit for bit a full bind, sharing the read-only joint offsets (and row
+    pointers) with the layout before instead of copying them."""
+    rig = chain_rig(num_joints=10, side=16, influences=influences)
+    rows = np.arange(rig.num_vertices // 4, rig.num_vertices // 2)
+    weights = _dense(rig.weights).copy()
+    weights[rows] *= 0.5
+    before = rig.skin_weights
+    spliced = before.with_rows(weights, rows)
+    full = SkinWeights(weights)
+    for name in ("table_offsets", "weights", "indptr", "row_sums"):
+        a, b = getattr(spliced, name), getattr(full, name)
+        if b is None:
+            assert a is None
+        else:
+            assert a.dtype == b.dtype and a.tobytes() == b.tobytes(), name
+    assert spliced.table_offsets is before.table_offsets
+    assert spliced.indptr is before.indptr  # None in the fixed layout
+    assert spliced.weights is not before.weights and not spliced.weights.flags.writeable
+
+
 def test_dominant_joints_follow_the_changed_rows():
     rig = chain_rig(num_joints=10, side=16, influences=6)
     assert rig.dominant_joints is not None  # computed before the repair, then carried
