@@ -8,7 +8,7 @@ import numpy as np
 import pyvista as pv
 
 SEGMENTS = 64
-COLOUR = "#ffd040"
+COLOUR = "#ff3860"  # red: apart from every colour map's hues and the grey skin
 
 
 class BrushCursor:

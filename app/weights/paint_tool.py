@@ -5,8 +5,9 @@ In paint mode (``PaintSettings.active``) the viewport gives this tool the left b
 a drag paints the selected joint's weights with ``skeleton_core.weights.paint_stroke``
 (Ctrl turns add and subtract round, Shift smooths), a Ctrl+click selects the dominant
 joint of the vertex under the cursor (Blender's sample tool). The brush's radius in
-screen pixels becomes a world radius where the stroke starts. The stroke measures on
-the posed skin as it was at its start (what one sees), and each drag step repaints
+screen pixels becomes a world radius where the stroke starts; between drag events on
+the skin the stroke lays dabs a quarter radius apart. The stroke measures on the
+posed skin as it was at its start (what one sees), and each drag step repaints
 the whole stroke from the rig before it (Blender's Accumulate off), showing it at once;
 only the rows that changed since the step before are bound and skinned again. The
 release pushes one ``PaintStrokeCommand``: undo puts back the rig before the stroke.
@@ -30,6 +31,9 @@ from app.widgets.viewport import CLICK_TOLERANCE_PX, Viewport
 from skeleton_core import Rig
 from skeleton_core.weights.paint import PaintResult, paint_stroke
 
+# Between two drag events on the skin the stroke lays dabs this many radii apart at
+# most, in a straight line (Blender's Spacing): a quick drag paints a line, not dots.
+DAB_SPACING = 0.25
 CONTROL = QtCore.Qt.KeyboardModifier.ControlModifier
 SHIFT = QtCore.Qt.KeyboardModifier.ShiftModifier
 
@@ -47,6 +51,7 @@ class Stroke:
     pressed: tuple[float, float]
     sample: bool  # Ctrl: a click samples the joint, a drag subtracts
     dabs: list[np.ndarray] = field(default_factory=list)
+    on_skin: bool = True  # the last event was on the skin
     live: Rig | None = None
     changed: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     result: PaintResult | None = None
@@ -185,8 +190,12 @@ class PaintTool(QtCore.QObject):
                 return  # still a click, perhaps
         found = self.viewport.surface_at(x, y)
         if found is not None:
-            stroke.dabs.append(found[0])
+            if stroke.on_skin:  # dabs at most DAB_SPACING radii apart from the last
+                stroke.dabs.extend(_spaced(stroke.dabs[-1], found[0], stroke.radius * DAB_SPACING))
+            else:  # back on the skin: no bridge over what lay between
+                stroke.dabs.append(found[0])
             self._apply()
+        stroke.on_skin = found is not None
         self.hover(x, y)
 
     def release(self, x: float, y: float, modifiers=None) -> bool:
@@ -249,6 +258,13 @@ class PaintTool(QtCore.QObject):
         self.status_message.emit(
             f"Paint joint {joint}: {self.state.rig.skeleton.names[joint]} (vertex {vertex})"
         )
+
+
+def _spaced(start: np.ndarray, end: np.ndarray, step: float) -> list[np.ndarray]:
+    """Points from the (3,) ``start`` (left out) to ``end`` (the last), evenly, at
+    most ``step`` apart."""
+    count = max(int(np.ceil(np.linalg.norm(end - start) / step)), 1)
+    return [start + (end - start) * (k / count) for k in range(1, count + 1)]
 
 
 def _differing_rows(new, old, candidates: np.ndarray) -> np.ndarray:

@@ -120,3 +120,34 @@ def test_a_joint_locked_in_the_joint_tree_keeps_its_weights(make_window, models_
     assert np.all(after[changed[~rose], JOINT] == before[changed[~rose], JOINT])
     assert np.all(np.abs(before[changed[~rose]].sum(axis=1) - 1.0) > 1e-6)
     np.testing.assert_allclose(after[changed].sum(axis=1), 1.0, atol=1e-12)
+
+
+def test_a_quick_drag_lays_dabs_a_quarter_radius_apart_but_not_off_the_skin(
+    make_window, models_dir
+):
+    from app.weights.paint_tool import DAB_SPACING
+
+    window = make_window(models_dir / "Model1")
+    viewport, tool = window.viewport, window.paint_tool
+    window.toggle_paint()
+    window.weights.paint.radius_px = 6
+    first, *_, last = forearm_screen_points(window)
+    strokes = []
+    drag(viewport, [first, last], before_release=lambda: strokes.append(tool.stroke))
+    stroke = strokes[0]
+    dabs = np.array(stroke.dabs)
+    ends = [viewport.surface_at(*point)[0] for point in (first, last)]
+    assert len(dabs) > 4
+    np.testing.assert_allclose(dabs[[0, -1]], ends)
+    steps = np.linalg.norm(np.diff(dabs, axis=0), axis=1)
+    assert steps.max() <= DAB_SPACING * stroke.radius * (1 + 1e-9)
+    np.testing.assert_allclose(steps, steps[0])  # evenly, along the straight line
+    direction = (ends[1] - ends[0]) / np.linalg.norm(ends[1] - ends[0])
+    offsets = dabs - ends[0]
+    np.testing.assert_allclose(offsets - np.outer(offsets @ direction, direction), 0, atol=1e-9)
+    # Off the skin between two events: the two ends only, no bridge across the gap.
+    off = (first[0], viewport.plotter.height() - 2)  # the top edge: the background
+    assert viewport.surface_at(*off) is None
+    window.undo_stack.undo()
+    drag(viewport, [first, off, last], before_release=lambda: strokes.append(tool.stroke))
+    np.testing.assert_allclose(np.array(strokes[1].dabs), ends)
