@@ -5,53 +5,13 @@ before the stroke exactly. Mouse events go through the viewport's own picking.""
 from __future__ import annotations
 
 import numpy as np
-from PySide6 import QtCore, QtGui, QtWidgets
+from PySide6 import QtCore
+from window_paint import FOREARM_JOINT, drag, forearm_screen_points, send
 
 from app.model.state import DisplayMode
 
 Qt = QtCore.Qt
-JOINT = 13  # Model1's left upper arm: painted onto the forearm (joint 14's)
-
-
-def send(viewport, kind, x: float, y: float, buttons, modifiers=Qt.KeyboardModifier.NoModifier):
-    """A mouse event at VTK display position (x, y) to the plotter widget."""
-    position = viewport.widget_position(x, y)
-    button = (
-        Qt.MouseButton.LeftButton
-        if kind != QtCore.QEvent.Type.MouseMove
-        else Qt.MouseButton.NoButton
-    )
-    event = QtGui.QMouseEvent(
-        kind, position, viewport.plotter.mapToGlobal(position), button, buttons, modifiers
-    )
-    QtWidgets.QApplication.sendEvent(viewport.plotter, event)
-
-
-def forearm_screen_points(window, count: int = 6) -> list[tuple[float, float]]:
-    """Display positions along the left forearm's skin (elbow to wrist) that are on the
-    skin as drawn."""
-    viewport = window.viewport
-    rig = window.state.rig
-    from skeleton_core.weights import bind_positions
-
-    elbow = bind_positions(rig)[14]
-    hand = rig.mesh.vertices[np.argmin(rig.mesh.vertices[:, 0])]
-    found = []
-    for t in np.linspace(0.15, 0.85, count):
-        x, y, _ = viewport._to_display(viewport.plotter.renderer, elbow + t * (hand - elbow))
-        assert viewport.surface_at(x, y) is not None
-        found.append((x, y))
-    return found
-
-
-def drag(viewport, points, modifiers=Qt.KeyboardModifier.NoModifier, before_release=None):
-    types, left = QtCore.QEvent.Type, Qt.MouseButton.LeftButton
-    send(viewport, types.MouseButtonPress, *points[0], left, modifiers)
-    for point in points[1:]:
-        send(viewport, types.MouseMove, *point, left, modifiers)
-    if before_release is not None:
-        before_release()
-    send(viewport, types.MouseButtonRelease, *points[-1], Qt.MouseButton.NoButton, modifiers)
+JOINT = FOREARM_JOINT
 
 
 def test_a_stroke_paints_the_forearm_live_and_undoes_exactly(make_window, models_dir, qtbot):
@@ -132,3 +92,62 @@ def test_the_cursor_is_a_circle_of_the_brush_radius(make_window, models_dir):
     np.testing.assert_allclose(radii, 20, rtol=0.1)  # on screen, the radius asked for
     window.toggle_paint()
     assert not cursor.visible and viewport.tool is None
+
+
+def test_a_joint_locked_in_the_joint_tree_keeps_its_weights(make_window, models_dir):
+    from app.widgets.joint_tree import LOCK_COLUMN
+
+    window = make_window(models_dir / "Model1")
+    tree, settings = window.joint_tree, window.weights.paint
+    assert tree.isColumnHidden(LOCK_COLUMN)
+    window.toggle_paint()
+    assert not tree.isColumnHidden(LOCK_COLUMN)  # shown in paint mode
+    tree.item_for_joint(14).setCheckState(LOCK_COLUMN, Qt.CheckState.Checked)
+    assert settings.locked == (14,)
+    assert window.diagnostics.paint.locks.text() == "Locked (1): joint 14"  # the Paint tab
+    before = np.asarray(window.state.rig.weights).copy()
+    window.state.select_joint(JOINT)
+    settings.radius_px, settings.strength = 12, 0.5
+    drag(window.viewport, forearm_screen_points(window))
+    after = window.state.rig.weights.toarray()
+    changed = np.flatnonzero(np.any(after != before, axis=1))
+    assert len(changed) > 0
+    assert np.array_equal(after[:, 14], before[:, 14])  # the locked forearm, bit for bit
+    rose = after[changed, JOINT] > before[changed, JOINT]
+    assert rose.sum() > 10
+    # The others: rows of Model1 summing to 1.0001, which 13 cannot rise in beside the
+    # locked 14 but which the brush normalises (another joint gives up the 0.0001).
+    assert np.all(after[changed[~rose], JOINT] == before[changed[~rose], JOINT])
+    assert np.all(np.abs(before[changed[~rose]].sum(axis=1) - 1.0) > 1e-6)
+    np.testing.assert_allclose(after[changed].sum(axis=1), 1.0, atol=1e-12)
+
+
+def test_a_quick_drag_lays_dabs_a_quarter_radius_apart_but_not_off_the_skin(
+    make_window, models_dir
+):
+    from app.weights.paint_tool import DAB_SPACING
+
+    window = make_window(models_dir / "Model1")
+    viewport, tool = window.viewport, window.paint_tool
+    window.toggle_paint()
+    window.weights.paint.radius_px = 6
+    first, *_, last = forearm_screen_points(window)
+    strokes = []
+    drag(viewport, [first, last], before_release=lambda: strokes.append(tool.stroke))
+    stroke = strokes[0]
+    dabs = np.array(stroke.dabs)
+    ends = [viewport.surface_at(*point)[0] for point in (first, last)]
+    assert len(dabs) > 4
+    np.testing.assert_allclose(dabs[[0, -1]], ends)
+    steps = np.linalg.norm(np.diff(dabs, axis=0), axis=1)
+    assert steps.max() <= DAB_SPACING * stroke.radius * (1 + 1e-9)
+    np.testing.assert_allclose(steps, steps[0])  # evenly, along the straight line
+    direction = (ends[1] - ends[0]) / np.linalg.norm(ends[1] - ends[0])
+    offsets = dabs - ends[0]
+    np.testing.assert_allclose(offsets - np.outer(offsets @ direction, direction), 0, atol=1e-9)
+    # Off the skin between two events: the two ends only, no bridge across the gap.
+    off = (first[0], viewport.plotter.height() - 2)  # the top edge: the background
+    assert viewport.surface_at(*off) is None
+    window.undo_stack.undo()
+    drag(viewport, [first, off, last], before_release=lambda: strokes.append(tool.stroke))
+    np.testing.assert_allclose(np.array(strokes[1].dabs), ends)

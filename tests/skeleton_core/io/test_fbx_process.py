@@ -135,6 +135,5 @@ def test_a_missing_or_broken_ufbx_is_one_clear_message(tmp_path, monkeypatch, no
     with pytest.raises(RigFormatError) as error:
         fbx_format.read_fbx(DATA / "chain.fbx")
     assert str(error.value).endswith(
-        "chain.fbx: reading FBX needs the ufbx package (pip install ufbx): "
-        "built for another Python"
+        "chain.fbx: reading FBX needs the ufbx package (pip install ufbx): built for another Python"
     )
