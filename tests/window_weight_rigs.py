@@ -1,5 +1,6 @@
 """6.837 rigs with known weight faults, written beside the test, for the window's weight
-tests: Model1's skeleton and skin with one stray weight (an island of one joint)."""
+tests: Model1's skeleton and skin with one stray weight (an island of one joint); and
+the helpers those tests share (triggering a menu action, comparing weights bit for bit)."""
 
 from __future__ import annotations
 
@@ -47,3 +48,30 @@ def write_stray_rig(models_dir: Path, folder: Path, name: str = "Stray") -> tupl
     weights[vertex] /= weights[vertex].sum()
     write_attach(base.with_suffix(".attach"), weights)
     return base, vertex
+
+
+def trigger(window, slot: str) -> None:
+    """Trigger the Weights menu's action calling ``slot``, as a click would."""
+    action = next(qt for spec, qt in window.menu_actions.items() if spec.slot == slot)
+    action.trigger()
+
+
+def skin_arrays(rig) -> dict[str, np.ndarray]:
+    """Copies of the kernels' weight arrays of ``rig``."""
+    skin = rig.skin_weights
+    arrays = {"table_offsets": skin.table_offsets, "weights": skin.weights}
+    if skin.indptr is not None:
+        arrays["indptr"] = skin.indptr
+    return {name: np.array(array) for name, array in arrays.items()}
+
+
+def assert_same_bits(a: np.ndarray, b: np.ndarray) -> None:
+    assert a.dtype == b.dtype and a.shape == b.shape
+    assert a.tobytes() == b.tobytes()
+
+
+def assert_csr_equal(matrix, expected) -> None:
+    """Two canonical CSR matrices hold the same entries, bit for bit."""
+    for name in ("indptr", "indices", "data"):
+        np.testing.assert_array_equal(getattr(matrix, name), getattr(expected, name))
+    assert matrix.shape == expected.shape

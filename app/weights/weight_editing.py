@@ -30,6 +30,7 @@ from app.document.weight_recovery import (
 )
 from app.model.paint import PaintSettings
 from app.model.state import ViewerState
+from app.weights.automatic import AutomaticWeights
 from app.widgets.parameters_dialog import ask_parameters
 from skeleton_core import Rig
 from skeleton_core.io.attach_format import write_attach
@@ -118,6 +119,7 @@ class WeightEditing(QtCore.QObject):
         self._recovery_written: dict = {}  # recovery file -> the weights it holds
         # The parameter dialogs of the menu's "…" entries; tests replace it.
         self.ask: Callable[..., dict | None] = ask_parameters
+        self.automatic = AutomaticWeights(self)  # Weights → Automatic Weights
         state.events.rig.connect(self._forget)
         document.add_part(
             DocumentPart(
@@ -205,6 +207,15 @@ class WeightEditing(QtCore.QObject):
             return None
         try:
             result = function(rig, self.target_vertices())
+        except ValueError as error:
+            QtWidgets.QMessageBox.critical(self.window, "Cannot repair the weights", str(error))
+            return None
+        return self.apply(rig, result)
+
+    def apply(self, rig: Rig, result: RepairResult) -> Repaired | None:
+        """Show ``result``'s weights of ``rig`` (the rig shown) as one undo step, none
+        if nothing changed (binding the methods in use first; cancelled, nothing)."""
+        try:
             # Only the changed rows are bound anew and, on screen, skinned again.
             after = rig.with_weights(result.weights, changed_rows=result.changed)
         except ValueError as error:

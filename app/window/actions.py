@@ -240,6 +240,9 @@ MENUS: tuple[tuple[str, tuple[Entry, ...]], ...] = (
         (
             *(repair_action(repair) for repair in REPAIRS),
             SEPARATOR,
+            Action("&Automatic Weights", "weights.automatic.whole_skin"),
+            Action("Automatic Weights on &Highlighted Vertices", "weights.automatic.highlighted"),
+            SEPARATOR,
             Action("&Paint", "toggle_paint", ("P",), "weight paint mode: drag on the skin"),
             Action("Brush &Radius", "focus_brush", ("F",), "the brush's radius", ("radius",)),
             Action(

@@ -268,6 +268,8 @@ def test_the_dock_is_in_the_weights_menu(make_window, models_dir):
         "&Clean…",
         "&Limit Total…",
         "S&mooth…",
+        "&Automatic Weights",
+        "Automatic Weights on &Highlighted Vertices",
         "&Paint",
         "Brush &Radius",
         "Brush S&trength",

@@ -29,7 +29,8 @@ def test_the_command_line_offers_the_registry_s_flags():
     lint.add_repair_arguments(parser)
     group = next(g for g in parser._action_groups if g.title == "weights")
     flags = [a.option_strings[0] for a in group._group_actions if a.dest != "save_weights"]
-    assert flags == [r.flag for r in REPAIRS]
+    # The registry's repairs, in its order, then bone heat's two flags.
+    assert flags == [r.flag for r in REPAIRS] + ["--auto-weights", "--max-influences"]
 
 
 def test_each_flag_runs_its_repair(models_dir):

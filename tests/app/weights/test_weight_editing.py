@@ -6,7 +6,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from PySide6 import QtWidgets
-from window_weight_rigs import STRAY_JOINT, dense, write_stray_rig
+from window_weight_rigs import (
+    STRAY_JOINT,
+    assert_csr_equal,
+    assert_same_bits,
+    dense,
+    skin_arrays,
+    trigger,
+    write_stray_rig,
+)
 
 from app.document.weight_recovery import WEIGHTS_SUFFIX, read_weights, write_weights
 from app.model.state import DisplayMode
@@ -15,12 +23,6 @@ from skeleton_core.io.attach_format import read_attach
 from skeleton_core.weights import repair
 
 Button = QtWidgets.QMessageBox.StandardButton
-
-
-def trigger(window, slot: str) -> None:
-    """Trigger the Weights menu's action calling ``slot``, as a click would."""
-    action = next(qt for spec, qt in window.menu_actions.items() if spec.slot == slot)
-    action.trigger()
 
 
 def answers(window, **values):
@@ -33,27 +35,6 @@ def answers(window, **values):
 
     window.weights.ask = ask
     return asked
-
-
-def skin_arrays(rig) -> dict[str, np.ndarray]:
-    """Copies of the kernels' weight arrays of ``rig``."""
-    skin = rig.skin_weights
-    arrays = {"table_offsets": skin.table_offsets, "weights": skin.weights}
-    if skin.indptr is not None:
-        arrays["indptr"] = skin.indptr
-    return {name: np.array(array) for name, array in arrays.items()}
-
-
-def assert_same_bits(a: np.ndarray, b: np.ndarray) -> None:
-    assert a.dtype == b.dtype and a.shape == b.shape
-    assert a.tobytes() == b.tobytes()
-
-
-def assert_csr_equal(matrix, expected) -> None:
-    """Two canonical CSR matrices hold the same entries, bit for bit."""
-    for name in ("indptr", "indices", "data"):
-        np.testing.assert_array_equal(getattr(matrix, name), getattr(expected, name))
-    assert matrix.shape == expected.shape
 
 
 def test_limit_total_from_the_menu_is_the_core_result_and_the_colours_follow(
