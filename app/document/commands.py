@@ -104,7 +104,8 @@ class SetWeightsCommand(PartCommand):
 
     ``prepare(rig)`` binds the skinning methods in use to a rig before it is shown
     (the centres of rotation take seconds: off the GUI thread, behind a dialog), on
-    undo and redo alike, except a first redo of a rig its caller bound (``prepared``)."""
+    undo and redo alike, except a first redo of a rig its caller bound (``prepared``).
+    The rig it replaces becomes the state's ``previous_rig`` (undo's is ``rig``)."""
 
     part = WEIGHTS_PART
 
@@ -122,18 +123,19 @@ class SetWeightsCommand(PartCommand):
         # True when the caller bound ``rig`` already: the first redo (the push) skips it.
         self.prepared = False
 
-    def _show(self, rig: Rig) -> None:
+    def _show(self, rig: Rig, replaced: Rig) -> None:
         if self.prepared:
             self.prepared = False
         elif self.prepare is not None:
             self.prepare(rig)  # cancelled there: that method falls back to LBS
-        self.state.set_weights_rig(rig)
+        # ``replaced`` is what the difference map's "weights before" compares with.
+        self.state.set_weights_rig(rig, previous=replaced)
 
     def redo(self) -> None:
-        self._show(self.after)
+        self._show(self.after, self.before)
 
     def undo(self) -> None:
-        self._show(self.before)
+        self._show(self.before, self.after)
 
 
 class PaintStrokeCommand(SetWeightsCommand):

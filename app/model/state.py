@@ -83,9 +83,17 @@ METHOD_NAMES = {
 }
 
 
+# The difference map's reference that is not a method: the skin posed by the skinning
+# method but with the weights shown before the last weight change (``previous_rig``).
+PREVIOUS_WEIGHTS = "previous"
+PREVIOUS_LABEL = "weights before"
+
+
 def method_label(method: str) -> str:
     """ "LBS", "DQS", "CoR": a method's short name (its registered name, upper-cased, for
-    one the table does not know)."""
+    one the table does not know); "weights before" for PREVIOUS_WEIGHTS."""
+    if method == PREVIOUS_WEIGHTS:
+        return PREVIOUS_LABEL
     return METHOD_LABELS.get(method, method.upper())
 
 
@@ -177,6 +185,10 @@ def _check_joint(state: ViewerState, joint: Any) -> int:
     return int(joint)
 
 
+def _check_reference(_: ViewerState, reference: Any) -> str:
+    return reference if reference == PREVIOUS_WEIGHTS else check_method(reference)
+
+
 def _check_colormap(_: ViewerState, name: Any) -> str:
     if name not in COLORMAPS:
         raise ValueError(f"unknown colour map {name!r}; choose from {', '.join(COLORMAPS)}")
@@ -204,12 +216,13 @@ _CHECKS = {
     "colormap": _check_colormap,
     "up_axis": _check_up_axis,
     "skinning_method": lambda _, method: check_method(method),
-    "reference_method": lambda _, method: check_method(method),
+    "reference_method": _check_reference,
     "highlighted_vertices": _check_vertices,
 }
 # The fields only the state's methods write, and the method to use.
 _READ_ONLY = {
     "rig": "set_rig or set_weights_rig",
+    "previous_rig": "set_weights_rig",
     "pose": "set_pose or set_rotation",
     "base_pose": "set_base_pose",
     "morph_weights": "set_base_pose",
@@ -239,7 +252,10 @@ class ViewerState:
 
     ``skinning_method`` poses the skin; ``reference_method`` is what the difference
     map measures from. Both are names in ``skeleton_core.DEFORMERS``, LBS by default,
-    and are kept when another rig opens. ``highlighted_vertices`` ((K,) int64, sorted,
+    and are kept when another rig opens; the reference may also be PREVIOUS_WEIGHTS:
+    the skin posed by the skinning method with ``previous_rig``'s weights, the rig shown
+    before the last weight change (a repair, automatic weights, a stroke, an undo of
+    one; None until one, and when another rig opens). ``highlighted_vertices`` ((K,) int64, sorted,
     read-only) are a weight finding's, drawn over the skin; another rig clears them.
     """
 
@@ -247,6 +263,7 @@ class ViewerState:
         signal_group_class=StateEvents,
         equality_operators={
             "rig": operator.is_,
+            "previous_rig": operator.is_,
             "pose": np.array_equal,
             "highlighted_vertices": np.array_equal,
         },
@@ -255,6 +272,7 @@ class ViewerState:
     )
 
     rig: Rig | None
+    previous_rig: Rig | None  # the rig shown before the last weight change
     pose: np.ndarray  # (J, 3) radians, read-only
     base_pose: Pose | None  # the sampled pose playback shows, if any
     morph_weights: dict[int, np.ndarray]  # and its morph weights
@@ -268,7 +286,8 @@ class ViewerState:
 
     def __init__(self) -> None:
         empty = _read_only(np.zeros((0, 3)))
-        self._write(rig=None, pose=empty, base_pose=None, morph_weights={}, selected_joint=0)
+        self._write(rig=None, previous_rig=None)
+        self._write(pose=empty, base_pose=None, morph_weights={}, selected_joint=0)
         self._write(display_mode=DisplayMode.BOTH, colormap=COLORMAPS[0], up_axis="y")
         self._write(skinning_method="lbs", reference_method="lbs")
         self._write(highlighted_vertices=_read_only(np.zeros(0, dtype=np.int64)))
@@ -301,6 +320,7 @@ class ViewerState:
             selected = int(joints[0]) if joints else selected
         old_rig, old_joint, old_vertices = self.rig, self.selected_joint, self.highlighted_vertices
         self._write(rig=rig, pose=pose, base_pose=None, morph_weights={}, selected_joint=selected)
+        self._write(previous_rig=None)  # quietly: events.rig says the rest is new
         self._write(highlighted_vertices=_read_only(np.zeros(0, dtype=np.int64)))
         self._base_euler = pose
         self.events.rig.emit(rig, old_rig)
@@ -308,18 +328,26 @@ class ViewerState:
         if len(old_vertices):
             self.events.highlighted_vertices.emit(self.highlighted_vertices, old_vertices)
 
-    def set_weights_rig(self, rig: Rig) -> None:
+    def set_weights_rig(self, rig: Rig, previous: Rig | None = None) -> None:
         """Show ``rig``, the shown rig with other weights (a repair, its undo): same
         skeleton and mesh objects. Pose, selection and everything else stay; one
-        ``events.weights``, none if it is the rig shown."""
+        ``events.weights``, none if it is the rig shown. ``previous`` (a rig of the same
+        skeleton and mesh) becomes ``previous_rig``, emitting its event after the
+        weights'; None keeps it (a brush stroke's live steps)."""
         current = self.rig
         if current is None:
             raise ValueError("no rig is shown: open one before changing its weights")
-        if rig.skeleton is not current.skeleton or rig.mesh is not current.mesh:
-            raise ValueError("new weights must bind the shown rig's own skeleton and mesh")
+        for other in (rig, previous or rig):
+            if other.skeleton is not current.skeleton or other.mesh is not current.mesh:
+                raise ValueError("new weights must bind the shown rig's own skeleton and mesh")
+        old_previous = self.previous_rig
+        if previous is not None:
+            self._write(previous_rig=previous)
         if rig is not current:
             self._write(rig=rig)
             self.events.weights.emit(rig, current)
+        if self.previous_rig is not old_previous:
+            self.events.previous_rig.emit(self.previous_rig, old_previous)
 
     @property
     def num_joints(self) -> int:

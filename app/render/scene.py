@@ -116,6 +116,7 @@ class Scene:
             "colormap": self._show_colormap,
             "skinning_method": self._method_changed,
             "reference_method": self._methods_changed,
+            "previous_rig": self._methods_changed,
             "weights": self._weights_changed,
         }
         for name, handler in self._handlers.items():
@@ -278,7 +279,8 @@ class Scene:
         if self._world is None or self.maps.current:
             return
         mode = self.state.display_mode
-        self.maps.update(mode, self.rig, self._points, self._world, self._methods())
+        previous = self.state.previous_rig
+        self.maps.update(mode, self.rig, self._points, self._world, self._methods(), previous)
         if mode is DisplayMode.DIFFERENCE:
             self.scalar_bar.SetLabelFormat(self.maps.difference_format())
 
@@ -286,8 +288,11 @@ class Scene:
         return self.state.skinning_method, self.state.reference_method
 
     def reference_points(self) -> np.ndarray:
-        """(N, 3) float32: the skin posed as on screen but by the reference method."""
-        return self.maps.reference_points(self.rig, self._points, self._world, self._methods())
+        """(N, 3) float32: the skin posed as on screen but by the reference method (or
+        with the weights before the last change, for the reference PREVIOUS_WEIGHTS)."""
+        return self.maps.reference_points(
+            self.rig, self._points, self._world, self._methods(), self.state.previous_rig
+        )
 
     @property
     def closedness(self) -> Closedness:

@@ -2,8 +2,11 @@
 
 ``SkinMaps`` owns two point arrays of the scene's mesh, "difference" (in % of the
 model's size) and "area_change" (log2 of posed over bind area), and the lookup tables
-that colour them. ``update`` writes the core's measures (``SkinMeasures``) into those
-arrays in place, for the skin on screen; the scene calls it as a frame starts.
+that colour them. The difference measures from the skin posed by the reference method,
+or, for the reference PREVIOUS_WEIGHTS, from the skin posed by the same method with the
+weights before the last weight change: |skin(new) − skin(old)| per vertex. ``update``
+writes the core's measures (``SkinMeasures``) into those arrays in place, for the skin
+on screen; the scene calls it as a frame starts.
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ import matplotlib
 import numpy as np
 import pyvista as pv
 
-from app.model.state import DisplayMode, method_label
+from app.model.state import PREVIOUS_WEIGHTS, DisplayMode, method_label
 from skeleton_core import Rig
 from skeleton_core.deform.distortion import Closedness, SkinMeasures
 
@@ -100,15 +103,17 @@ class SkinMaps:
         points: np.ndarray,
         world: np.ndarray,
         methods: tuple[str, str],
+        previous: Rig | None = None,
     ) -> None:
         """Compute ``mode``'s map for the skin at (N, 3) ``points``, posed for (J, 4, 4)
         ``world`` transforms by the first of ``methods`` (the difference measures from
-        the second), into its array; nothing if already current."""
+        the second; see ``reference_points`` for ``previous``), into its array; nothing
+        if already current."""
         if self.current or not mode.is_map:
             return
         values = self._arrays[mode]
         if mode is DisplayMode.DIFFERENCE:
-            reference = self.reference_points(rig, points, world, methods)
+            reference = self.reference_points(rig, points, world, methods, previous)
             self.measures.difference(points, reference, out=values)
             values *= 100.0
             top = difference_top(float(values.max(initial=0.0)))
@@ -120,14 +125,24 @@ class SkinMaps:
         self.current = True
 
     def reference_points(
-        self, rig: Rig, points: np.ndarray, world: np.ndarray, methods: tuple[str, str]
+        self,
+        rig: Rig,
+        points: np.ndarray,
+        world: np.ndarray,
+        methods: tuple[str, str],
+        previous: Rig | None = None,
     ) -> np.ndarray:
         """(N, 3) float32: the skin posed for ``world`` by the reference method, the
-        second of ``methods`` (a copy of ``points``, posed by the first, when the same)."""
+        second of ``methods`` (a copy of ``points``, posed by the first, when the same).
+        For PREVIOUS_WEIGHTS, ``previous`` (the rig before the last weight change: the
+        same skeleton and mesh) posed by the first method; with none, ``points``."""
         method, reference = methods
         if self._reference_points is None:
             self._reference_points = np.empty_like(points)
-        if reference == method:
+        same = reference == method
+        if reference == PREVIOUS_WEIGHTS:  # the same method, the weights before
+            rig, reference, same = previous, method, previous is None
+        if same:
             self._reference_points[:] = points
         else:
             matrices = rig.skinning_matrices(world)
@@ -159,6 +174,12 @@ class SkinMaps:
         """(bar title, label format, number of labels, annotated, legend) for ``mode``,
         the skin posed by ``method``, the difference measured from ``reference``."""
         shown = method_label(method)
+        if mode is DisplayMode.DIFFERENCE and reference == PREVIOUS_WEIGHTS:
+            legend = (
+                f"distance from the weights before the last\nchange to the weights now "
+                f"({shown}),\nin % of the model's size"
+            )
+            return f"{shown}: now - before\n% of size", self.difference_format(), 6, False, legend
         if mode is DisplayMode.DIFFERENCE:
             reference = method_label(reference)
             legend = f"distance from {reference} to {shown},\nin % of the model's size"

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 from PySide6 import QtCore, QtGui, QtWidgets
 
-from app.model.state import DisplayMode
+from app.model.state import PREVIOUS_WEIGHTS, DisplayMode
 from skeleton_core.weights import REPAIRS
 
 Key = QtGui.QKeySequence.StandardKey
@@ -219,6 +219,12 @@ MENUS: tuple[tuple[str, tuple[Entry, ...]], ...] = (
             ),
             Action(
                 "Compare with C&oR", "skinning.choose_reference", args=("cor",), group="reference"
+            ),
+            Action(
+                "Compare with the &Weights Before",
+                "skinning.choose_reference",
+                args=(PREVIOUS_WEIGHTS,),
+                group="reference",
             ),
         ),
     ),

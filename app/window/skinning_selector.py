@@ -1,7 +1,8 @@
 """The window's Skinning selector and the volume readout.
 
 ``SkinningSelector`` switches the method posing the skin (LBS / DQS / CoR) and the one
-the difference map compares with, from the Skinning menu or the dock's combo boxes.
+the difference map compares with (or "weights before": the same method with the weights
+before the last weight change), from the Skinning menu or the dock's combo boxes.
 A method with a precomputation (CoR) is bound first, on a worker thread under a
 progress dialog with Cancel, while the event loop goes on; cancelled or failed, the
 method stays as it was. ``VolumeReadout`` is the status bar's "volume 0.93× bind (LBS)".
@@ -14,6 +15,8 @@ from PySide6 import QtCore, QtGui, QtWidgets
 from app.model.state import (
     METHOD_LABELS,
     METHOD_NAMES,
+    PREVIOUS_LABEL,
+    PREVIOUS_WEIGHTS,
     ViewerState,
     check_method,
     file_skinning,
@@ -54,6 +57,13 @@ class SkinningSelector(QtCore.QObject):
         self.dialog: QtWidgets.QProgressDialog | None = None  # while a bind runs
         self.method_box = self._combo("skinningMethod", self.choose_method)
         self.reference_box = self._combo("referenceMethod", self.choose_reference)
+        self.reference_box.addItem(PREVIOUS_LABEL.capitalize(), PREVIOUS_WEIGHTS)
+        self.reference_box.setItemData(
+            self.reference_box.count() - 1,
+            "the skin posed by the same method with the weights before the last weight "
+            "change (a repair, automatic weights, a stroke, an undo)",
+            QtCore.Qt.ItemDataRole.ToolTipRole,
+        )
         self._menu: dict[str, dict[str, QtGui.QAction]] = {}
         # (the method a file started its rig in, the one it replaced), until another opens
         self._file_set: tuple[str, str] | None = None
@@ -88,19 +98,34 @@ class SkinningSelector(QtCore.QObject):
         return self._skin_by(method)
 
     def _skin_by(self, method: str) -> bool:
-        return self._choose(method, self.state.set_skinning_method, self.state.skinning_method)
+        state = self.state
+        binds = [(state.rig, method)]
+        if state.reference_method == PREVIOUS_WEIGHTS and state.previous_rig is not None:
+            binds.append((state.previous_rig, method))  # compared under that method too
+        return self._choose(method, state.set_skinning_method, state.skinning_method, binds)
 
     def choose_reference(self, method: str) -> bool:
-        """Compare the difference map with ``method`` (binding it first)."""
-        return self._choose(method, self.state.set_reference_method, self.state.reference_method)
+        """Compare the difference map with ``method`` (binding it first), or with the
+        weights before (PREVIOUS_WEIGHTS: that rig bound to the skinning method)."""
+        state = self.state
+        binds = [(state.rig, method)]
+        if method == PREVIOUS_WEIGHTS:
+            previous = state.previous_rig
+            binds = [] if previous is None else [(previous, state.skinning_method)]
+        return self._choose(method, state.set_reference_method, state.reference_method, binds)
 
-    def _choose(self, method: str, apply, current: str) -> bool:
+    def _choose(self, method: str, apply, current: str, binds: list) -> bool:
+        """Bind each (rig, method) of ``binds``, then ``apply(method)``."""
         if method == current:
             return True
-        rig = self.state.rig
-        if rig is None or self.dialog is not None or not self.prepare(rig, method):
+        if (
+            self.state.rig is None
+            or self.dialog is not None
+            or not all(self.prepare(rig, bound) for rig, bound in binds)
+        ):
             self._show_choices()  # the menu and the combo box go back to the state's
             return False
+        rig = self.state.rig
         try:
             apply(method)
         except Exception as error:  # the skin could not be posed by it: back to before
@@ -118,12 +143,13 @@ class SkinningSelector(QtCore.QObject):
     def prepare_rig(self, rig: Rig, fallback: bool = True) -> bool:
         """Before ``rig`` is shown: bind the state's methods to it (those already bound
         cost nothing). False if one could not be (cancelled, failed); that method then
-        falls back to LBS, unless ``fallback`` is False and the caller gives up."""
+        falls back to LBS, unless ``fallback`` is False and the caller gives up. (The
+        weights before are those of the rig shown now: bound to the skinning method.)"""
         for current, apply in (
             (self.state.skinning_method, self.state.set_skinning_method),
             (self.state.reference_method, self.state.set_reference_method),
         ):
-            if current == "lbs" or rig.is_bound(current):
+            if current in ("lbs", PREVIOUS_WEIGHTS) or rig.is_bound(current):
                 continue
             if not self.prepare(rig, current):
                 if not fallback:

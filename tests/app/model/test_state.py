@@ -9,7 +9,14 @@ import pytest
 from handmade_rigs import carrier_rig
 from real_rigs import cached_rig
 
-from app.model.state import COLORMAPS, DisplayMode, ViewerState, to_degrees, to_radians
+from app.model.state import (
+    COLORMAPS,
+    PREVIOUS_WEIGHTS,
+    DisplayMode,
+    ViewerState,
+    to_degrees,
+    to_radians,
+)
 from skeleton_core import Rig
 
 
@@ -352,6 +359,7 @@ def test_the_state_declares_one_event_per_field_and_the_weights():
         "skinning_method",
         "reference_method",
         "highlighted_vertices",
+        "previous_rig",
         "weights",
     }
 
@@ -404,6 +412,29 @@ def test_other_weights_are_one_weights_event_and_no_rig_event(state, rig):
     state.set_weights_rig(repaired)
     assert state.rig is repaired
     assert recorder.calls == [("weights", (repaired,))]
+
+
+def test_the_rig_before_a_weight_change_is_kept_for_the_difference_map(state, rig):
+    assert state.previous_rig is None
+    recorder = Recorder(state)
+    repaired = Rig(rig.skeleton, rig.mesh, rig.weights, name=rig.name)
+    state.set_weights_rig(repaired, previous=rig)
+    assert state.rig is repaired and state.previous_rig is rig
+    assert recorder.calls == [("weights", (repaired,)), ("previous_rig", (rig,))]
+    recorder.clear()
+    state.set_weights_rig(rig, previous=repaired)  # an undo: compared with what it undid
+    assert state.previous_rig is repaired
+    recorder.clear()
+    stroke = Rig(rig.skeleton, rig.mesh, rig.weights, name=rig.name)
+    state.set_weights_rig(stroke)  # a stroke's live step keeps it
+    assert state.previous_rig is repaired and recorder.names() == ["weights"]
+    state.reference_method = PREVIOUS_WEIGHTS
+    assert state.reference_method == "previous"
+    with pytest.raises(ValueError, match="own skeleton and mesh"):
+        state.set_weights_rig(rig, previous=carrier_rig())
+    assert state.previous_rig is repaired
+    state.set_rig(rig)  # another rig (or the same, again): nothing before it
+    assert state.previous_rig is None
 
 
 def test_display_modes_say_whether_they_are_maps():

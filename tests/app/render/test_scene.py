@@ -16,7 +16,7 @@ from real_rigs import cached_rig
 from vtkmodules.util.numpy_support import vtk_to_numpy
 from vtkmodules.vtkRenderingCore import vtkGlyph3DMapper
 
-from app.model.state import COLORMAPS, DisplayMode, ViewerState
+from app.model.state import COLORMAPS, PREVIOUS_WEIGHTS, DisplayMode, ViewerState
 from app.render.scene import VIEWS, Scene, configure_plotter, joint_radius, view_frame
 from skeleton_core import Mesh, Rig, Skeleton, load_rig
 
@@ -853,6 +853,41 @@ def test_the_difference_map_follows_the_states_reference_method(plotter, model1)
     measures = scene.measures
     expected = measures.area_change(state.posed_points())
     np.testing.assert_array_equal(scene.mesh.point_data["area_change"], expected)
+
+
+@pytest.mark.parametrize("method", ["lbs", "dqs"])
+def test_the_difference_map_compares_the_weights_before_and_now(plotter, model1, method):
+    from skeleton_core.weights import repair
+
+    scene = make_scene(
+        plotter,
+        model1,
+        display_mode="difference",
+        skinning_method=method,
+        reference_method=PREVIOUS_WEIGHTS,
+    )
+    state = scene.state
+    pose = elbow_pose(model1)
+    pose[5, 0] = 0.6
+    state.set_pose(pose)
+    draw(plotter)
+    assert not np.any(scene.mesh.point_data["difference"]), "no weight change yet"
+    assert f"{method.upper()}: now - before" in scene.scalar_bar.GetTitle()
+    after = model1.with_weights(repair.limit_total(model1, 1).weights)
+    state.set_weights_rig(after, previous=model1)
+    draw(plotter)
+    # |skin(now) - skin(before)| under the pose, in % of the rest mesh's box diagonal.
+    rest = np.asarray(model1.mesh.vertices, dtype=np.float64)
+    size = np.linalg.norm(rest.max(axis=0) - rest.min(axis=0))
+    now = after.skin(pose, method=method).astype(np.float64)
+    before = model1.skin(pose, method=method).astype(np.float64)
+    expected = 100.0 * np.sqrt(((now - before) ** 2).sum(axis=1)) / size
+    assert expected.max() > 1.0
+    difference = scene.mesh.point_data["difference"]
+    np.testing.assert_allclose(difference, expected, rtol=1e-5, atol=1e-5)
+    state.set_weights_rig(model1, previous=after)  # undone: against the weights undone
+    draw(plotter)
+    np.testing.assert_allclose(scene.mesh.point_data["difference"], expected, atol=1e-5)
 
 
 def test_the_views_take_the_states_up_axis(plotter, model1):

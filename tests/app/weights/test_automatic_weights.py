@@ -61,6 +61,7 @@ def test_automatic_weights_of_the_whole_skin_are_one_undo_step(make_window, mode
     assert seen == sorted(seen) and seen[-1] == 1.0
     assert window.undo_stack.count() == 1
     assert window.undo_stack.undoText() == expected.title
+    assert window.state.previous_rig is original  # the Difference map's "weights before"
     assert window.statusBar().currentMessage() == expected.report
     # The diagnostics follow the new weights.
     panel = window.diagnostics

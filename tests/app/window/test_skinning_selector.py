@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from PySide6 import QtCore, QtWidgets
 
-from app.model.state import DisplayMode
+from app.model.state import PREVIOUS_WEIGHTS, DisplayMode
 from app.render import offscreen
 from app.render.skin_maps import DIFFERENCE_STEPS
 from app.window.actions import group_actions
@@ -177,6 +177,46 @@ def test_difference_scalars_are_the_core_difference_of_the_frame(
     reference = window.findChild(QtWidgets.QComboBox, "referenceMethod")
     assert reference.currentText() == "CoR"
     assert group_actions(window.menu_actions, "reference")["cor"].isChecked()
+
+
+def plain_difference(rig_now, rig_before, pose, method: str) -> np.ndarray:
+    """100 |skin(now) - skin(before)| / the rest box's diagonal, per vertex."""
+    rest = np.asarray(rig_now.mesh.vertices, dtype=np.float64)
+    size = np.linalg.norm(rest.max(axis=0) - rest.min(axis=0))
+    now = rig_now.skin(pose, method=method).astype(np.float64)
+    before = rig_before.skin(pose, method=method).astype(np.float64)
+    return 100.0 * np.sqrt(((now - before) ** 2).sum(axis=1)) / size
+
+
+def test_the_difference_map_compares_the_weights_before_a_repair(
+    qtbot, make_window, models_dir, tmp_path
+):
+    window = model1_window(make_window, models_dir, tmp_path)
+    state, original = window.state, window.state.rig
+    bend(state)
+    window.weights.limit_total(1)
+    repaired = state.rig
+    assert state.previous_rig is original
+    reference = window.findChild(QtWidgets.QComboBox, "referenceMethod")
+    reference.setCurrentIndex(reference.findData(PREVIOUS_WEIGHTS))
+    assert state.reference_method == PREVIOUS_WEIGHTS
+    assert group_actions(window.menu_actions, "reference")[PREVIOUS_WEIGHTS].isChecked()
+    state.set_display_mode(DisplayMode.DIFFERENCE)
+    wait_drawn(qtbot, window)
+    expected = plain_difference(repaired, original, state.pose, "lbs")
+    assert expected.max() > 0.5
+    np.testing.assert_allclose(scalars(window, "difference"), expected, rtol=1e-5, atol=1e-5)
+    assert "LBS: now - before" in window.viewport.scene.scalar_bar.GetTitle()
+    # Under CoR: both rigs are bound (off the GUI thread) and posed by it.
+    assert window.skinning.choose_method("cor")
+    assert original.is_bound("cor") and repaired.is_bound("cor")
+    wait_drawn(qtbot, window)
+    expected = plain_difference(repaired, original, state.pose, "cor")
+    np.testing.assert_allclose(scalars(window, "difference"), expected, rtol=1e-5, atol=1e-5)
+    window.undo_stack.undo()  # the rig before, against the weights undone
+    assert state.rig is original and state.previous_rig is repaired
+    wait_drawn(qtbot, window)
+    np.testing.assert_allclose(scalars(window, "difference"), expected, rtol=1e-5, atol=1e-5)
 
 
 def test_area_change_scalars_follow_pose_edits_and_playback(
