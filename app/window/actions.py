@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 from PySide6 import QtCore, QtGui, QtWidgets
 
-from app.model.state import DisplayMode
+from app.model.state import PREVIOUS_WEIGHTS, DisplayMode
 from skeleton_core.weights import REPAIRS
 
 Key = QtGui.QKeySequence.StandardKey
@@ -220,6 +220,12 @@ MENUS: tuple[tuple[str, tuple[Entry, ...]], ...] = (
             Action(
                 "Compare with C&oR", "skinning.choose_reference", args=("cor",), group="reference"
             ),
+            Action(
+                "Compare with the &Weights Before",
+                "skinning.choose_reference",
+                args=(PREVIOUS_WEIGHTS,),
+                group="reference",
+            ),
         ),
     ),
     (
@@ -239,6 +245,9 @@ MENUS: tuple[tuple[str, tuple[Entry, ...]], ...] = (
         "&Weights",
         (
             *(repair_action(repair) for repair in REPAIRS),
+            SEPARATOR,
+            Action("&Automatic Weights", "weights.automatic.whole_skin"),
+            Action("Automatic Weights on &Highlighted Vertices", "weights.automatic.highlighted"),
             SEPARATOR,
             Action("&Paint", "toggle_paint", ("P",), "weight paint mode: drag on the skin"),
             Action("Brush &Radius", "focus_brush", ("F",), "the brush's radius", ("radius",)),
