@@ -320,7 +320,8 @@ def bone_heat_rows(model: Rig, tube: Rig, config: BenchConfig) -> list[Row]:
             None,
             "≤ 30 s" if big else "",
             seconds <= 30 if big else None,
-            f"{tube.num_joints - 1} bones; one splu factorisation, the bones 8 at a time",
+            f"{tube.num_joints - 1} bones; METIS order, one SuperLU factorisation, "
+            "every bone swept through L, 32 at a time",
         )
     )
     return found

@@ -619,3 +619,45 @@ def segments_blocked(
         out,
     )
     return out.view(bool)
+
+
+def ldl_solve(
+    indptr: npt.ArrayLike,
+    indices: npt.ArrayLike,
+    data: npt.ArrayLike,
+    diagonal: npt.ArrayLike,
+    x: np.ndarray,
+) -> np.ndarray:
+    """``x`` (n, m) float64, C-contiguous, overwritten by L^-T D^-1 L^-1 x: the solution
+    of (L D L^T) y = x for each of its m columns. L (n, n) is unit lower triangular,
+    given as CSC ``indptr`` (n + 1,), ``indices`` and ``data`` (its diagonal entries, if
+    stored, are not read); D = diag(``diagonal``) (n,). Returns ``x``."""
+    x = _output("x", x, np.float64)
+    _ckernels.ldl_solve(
+        _input(indptr, np.int64),
+        _input(indices, np.int64),
+        _input(data, np.float64),
+        _input(diagonal, np.float64),
+        x,
+    )
+    return x
+
+
+def nearest_segments(
+    points: npt.ArrayLike, starts: npt.ArrayLike, ends: npt.ArrayLike, tolerance: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each of the (n, 3) ``points``' nearest of the B segments (B, 3) ``starts`` ->
+    ``ends``: (distance (n,) float64 to the nearest, indptr (n + 1,) int64, segments
+    int64), point i's segments within (1 + ``tolerance``) of that distance being
+    ``segments[indptr[i]:indptr[i + 1]]``, in increasing order. The closest point on a
+    segment is start + t (end - start), t clipped to [0, 1] (0 on a segment of no
+    length)."""
+    points = _input(points, np.float64)
+    starts, ends = _input(starts, np.float64), _input(ends, np.float64)
+    n = len(points)
+    distance = np.empty(n, dtype=np.float64)
+    indptr = np.empty(n + 1, dtype=np.int64)
+    _ckernels.nearest_segments(float(tolerance), points, starts, ends, distance, indptr)
+    segments = np.empty(int(indptr[-1]), dtype=np.int64)
+    _ckernels.nearest_segments(float(tolerance), points, starts, ends, distance, indptr, segments)
+    return distance, indptr, segments

@@ -2,7 +2,8 @@
  * blend skinning, dual quaternion and centre-of-rotation skinning and the centres'
  * precompute, vertex normals, the text-parsing fast paths and the one-pass
  * conversions and checks that loading a big mesh needs, animation clips' sampling, and
- * the segment-triangle visibility test of automatic weights.
+ * the nearest segments, the segment-triangle visibility test and the sparse LDL^T
+ * solves of automatic weights.
  *
  * C11 with OpenMP (and GCC's vector extension, which clang shares), built when
  * the package is installed (setup.py). Arrays arrive as C-contiguous buffers (the
@@ -2186,6 +2187,173 @@ fail:
     return NULL;
 }
 
+/* --- nearest segments --------------------------------------------------------------- */
+/* nearest_segments(tolerance, points, starts, ends, distance, indptr[, segments]): each
+ * point's distance to the nearest of the B segments starts -> ends ((B, 3)), into
+ * distance (n,), and how many lie within (1 + tolerance) of it, into indptr[1:]
+ * (indptr (n + 1,) then holds their running count); given segments (indptr[n],), those
+ * segments' indices, in order, after a first call filled indptr. The closest point on a
+ * segment is start + t (end - start), t = (p - start).(end - start) / |end - start|^2
+ * clipped to [0, 1] (0 for a segment of no length). */
+
+static double segment_distance(const double *p, const double *a, const double *b) {
+    double d[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+    double o[3] = {p[0] - a[0], p[1] - a[1], p[2] - a[2]};
+    double length2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    double t = length2 > 0.0 ? (o[0] * d[0] + o[1] * d[1] + o[2] * d[2]) / length2 : 0.0;
+    t = t < 0.0 ? 0.0 : t > 1.0 ? 1.0 : t;
+    double e[3] = {p[0] - (a[0] + t * d[0]), p[1] - (a[1] + t * d[1]), p[2] - (a[2] + t * d[2])};
+    return sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+}
+
+static PyObject *nearest_segments(PyObject *self, PyObject *tuple) {
+    static const char *names[] = {"points", "starts", "ends", "distance", "indptr", "segments"};
+    Arg a[6] = {0};
+    double tolerance;
+    if (leading_double(tuple, "tolerance", &tolerance) ||
+        buffers_after_first(tuple, "rrrww|w", a, names) < 0)
+        return NULL;
+    Py_ssize_t n = items(&a[0], 24), bones = items(&a[1], 24);
+    if (n < 0 || bones < 0 || expect(&a[2], 24, bones) || expect(&a[3], 8, n) ||
+        expect(&a[4], 8, n + 1))
+        goto fail;
+    if (bones == 0 && n > 0) {
+        PyErr_SetString(PyExc_ValueError, "no segment to be near");
+        goto fail;
+    }
+    const double *points = a[0].view.buf, *starts = a[1].view.buf, *ends = a[2].view.buf;
+    double *distance = a[3].view.buf;
+    int64_t *indptr = a[4].view.buf, *segments = NULL;
+    if (a[5].view.obj) {
+        indptr[0] = 0;
+        for (Py_ssize_t i = 0; i < n; i++)
+            if (indptr[i + 1] < indptr[i]) {
+                PyErr_SetString(PyExc_ValueError, "indptr must not decrease: fill it first");
+                goto fail;
+            }
+        if (expect(&a[5], 8, n ? indptr[n] : 0)) goto fail;
+        segments = a[5].view.buf;
+    }
+    double factor = 1.0 + tolerance;
+    Py_BEGIN_ALLOW_THREADS
+#pragma omp parallel for schedule(static) if (n > PARALLEL_MIN)
+    for (Py_ssize_t i = 0; i < n; i++) {
+        const double *p = points + 3 * i;
+        double best = DBL_MAX;
+        for (Py_ssize_t b = 0; b < bones; b++) {
+            double d = segment_distance(p, starts + 3 * b, ends + 3 * b);
+            if (d < best) best = d;
+        }
+        distance[i] = best;
+        int64_t count = 0, at = segments ? indptr[i] : 0;
+        for (Py_ssize_t b = 0; b < bones; b++)
+            if (segment_distance(p, starts + 3 * b, ends + 3 * b) <= best * factor) {
+                if (segments) segments[at + count] = b;
+                count++;
+            }
+        if (!segments) indptr[i + 1] = count;
+    }
+    Py_END_ALLOW_THREADS
+    if (!segments) {
+        indptr[0] = 0;
+        for (Py_ssize_t i = 0; i < n; i++) indptr[i + 1] += indptr[i];
+    }
+    RELEASE(a);
+    Py_RETURN_NONE;
+fail:
+    RELEASE(a);
+    return NULL;
+}
+
+/* --- sparse LDL^T solves ---------------------------------------------------------- */
+/* ldl_solve(indptr, indices, data, diagonal, x): x (n, m) <- L^-T D^-1 L^-1 x, with L
+ * (n, n) unit lower triangular as CSC (indptr (n + 1,), indices, data; its diagonal
+ * entries, if stored, are skipped) and D = diag(diagonal). The right-hand sides are
+ * x's m columns: each thread sweeps L for its share of them (rows of x are contiguous,
+ * so a column of L updates a few contiguous values per row it touches). */
+
+static void ldl_sweep(const int64_t *indptr, const int64_t *indices, const double *data,
+                      const double *diagonal, double *x, int64_t n, Py_ssize_t m,
+                      Py_ssize_t c0, Py_ssize_t c1) {
+    for (int64_t j = 0; j < n; j++) { /* L z = x: column j updates the rows below it */
+        const double *xj = x + j * m;
+        for (int64_t k = indptr[j]; k < indptr[j + 1]; k++) {
+            int64_t i = indices[k];
+            if (i == j) continue;
+            double v = data[k], *xi = x + i * m;
+            for (Py_ssize_t c = c0; c < c1; c++) xi[c] -= v * xj[c];
+        }
+    }
+    for (int64_t j = 0; j < n; j++) {
+        double *xj = x + j * m, inverse = 1.0 / diagonal[j];
+        for (Py_ssize_t c = c0; c < c1; c++) xj[c] *= inverse;
+    }
+    for (int64_t j = n - 1; j >= 0; j--) { /* L^T x = z: row j of L^T is column j of L */
+        double *xj = x + j * m;
+        for (int64_t k = indptr[j]; k < indptr[j + 1]; k++) {
+            int64_t i = indices[k];
+            if (i == j) continue;
+            double v = data[k];
+            const double *xi = x + i * m;
+            for (Py_ssize_t c = c0; c < c1; c++) xj[c] -= v * xi[c];
+        }
+    }
+}
+
+static PyObject *ldl_solve(PyObject *self, PyObject *tuple) {
+    static const char *names[] = {"indptr", "indices", "data", "diagonal", "x"};
+    Arg a[5] = {0};
+    if (get_buffers(tuple, "rrrrw", a, names) < 0) return NULL;
+    Py_ssize_t columns = items(&a[0], 8) - 1, entries = items(&a[1], 8);
+    if (columns < 0 || entries < 0 || expect(&a[2], 8, entries) || expect(&a[3], 8, columns))
+        goto fail;
+    Py_ssize_t values = items(&a[4], 8);
+    if (values < 0) goto fail;
+    if (columns == 0 ? values != 0 : values % columns) {
+        PyErr_Format(PyExc_ValueError, "x: %zd values are not rows of %zd", values, columns);
+        goto fail;
+    }
+    const int64_t *indptr = a[0].view.buf, *indices = a[1].view.buf;
+    const double *data = a[2].view.buf, *diagonal = a[3].view.buf;
+    int64_t n = columns;
+    if (indptr[0] != 0 || indptr[n] != entries) {
+        PyErr_SetString(PyExc_ValueError, "indptr must run from 0 to the number of entries");
+        goto fail;
+    }
+    for (int64_t j = 0; j < n; j++) {
+        if (indptr[j + 1] < indptr[j]) {
+            PyErr_SetString(PyExc_ValueError, "indptr must not decrease");
+            goto fail;
+        }
+        for (int64_t k = indptr[j]; k < indptr[j + 1]; k++)
+            if (indices[k] < j || indices[k] >= n) {
+                PyErr_Format(PyExc_IndexError,
+                             "column %lld has row %lld: L must be lower triangular in 0..%lld",
+                             (long long)j, (long long)indices[k], (long long)(n - 1));
+                goto fail;
+            }
+        if (!(diagonal[j] != 0.0)) {
+            PyErr_Format(PyExc_ValueError, "diagonal %lld is not a nonzero number", (long long)j);
+            goto fail;
+        }
+    }
+    Py_ssize_t m = n ? values / n : 0;
+    double *x = a[4].view.buf;
+    Py_BEGIN_ALLOW_THREADS
+#pragma omp parallel if (n > PARALLEL_MIN && m > 1)
+    {
+        Py_ssize_t c0, c1;
+        thread_share(m, &c0, &c1);
+        if (c1 > c0) ldl_sweep(indptr, indices, data, diagonal, x, n, m, c0, c1);
+    }
+    Py_END_ALLOW_THREADS
+    RELEASE(a);
+    Py_RETURN_NONE;
+fail:
+    RELEASE(a);
+    return NULL;
+}
+
 static PyMethodDef methods[] = {
     {"forward_kinematics", forward_kinematics, METH_VARARGS,
         "forward_kinematics(translations, rotations, scales, parents, order, world[, "
@@ -2257,6 +2425,13 @@ static PyMethodDef methods[] = {
     {"graph_components", graph_components, METH_VARARGS,
         "graph_components(indptr, targets, labels) -> count: the connected components"
         " of an undirected CSR graph, labels (n,) int64."},
+    {"nearest_segments", nearest_segments, METH_VARARGS,
+        "nearest_segments(tolerance, points, starts, ends, distance, indptr[, "
+        "segments]): each point's distance to its nearest segment and (running count "
+        "in indptr, then their indices) the segments within (1 + tolerance) of it."},
+    {"ldl_solve", ldl_solve, METH_VARARGS,
+        "ldl_solve(indptr, indices, data, diagonal, x): x (n, m) <- L^-T D^-1 L^-1 x, "
+        "L unit lower triangular CSC, D = diag(diagonal), in place."},
     {"segments_blocked", segments_blocked, METH_VARARGS,
         "segments_blocked(grid, starts, ends, skip, points, faces, dims, indptr, "
         "triangles, out): whether each segment crosses a triangle, through a uniform "

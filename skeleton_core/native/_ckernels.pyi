@@ -152,6 +152,24 @@ def sample_tracks(
     /,
 ) -> bool: ...
 def graph_components(indptr: np.ndarray, targets: np.ndarray, labels: np.ndarray, /) -> int: ...
+def nearest_segments(
+    tolerance: float,
+    points: np.ndarray,
+    starts: np.ndarray,
+    ends: np.ndarray,
+    distance: np.ndarray,
+    indptr: np.ndarray,
+    segments: np.ndarray = ...,
+    /,
+) -> None: ...
+def ldl_solve(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    data: np.ndarray,
+    diagonal: np.ndarray,
+    x: np.ndarray,
+    /,
+) -> None: ...
 def segments_blocked(
     grid: np.ndarray,
     starts: np.ndarray,

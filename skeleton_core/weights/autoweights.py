@@ -274,12 +274,22 @@ def nearest_visible_bones(
 
 def _nearest_block(points, bones: HeatBones, visibility, skip):
     """``nearest_visible_bones`` for one block: (distance, vertex, segment, hidden)."""
-    closest, distances = closest_on_segments(points, bones.starts, bones.ends)
-    best = distances.min(axis=1)
-    vertex, segment = np.nonzero(distances <= best[:, None] * (1 + TIE_TOLERANCE))
-    seen = ~visibility.blocked(points[vertex], closest[vertex, segment], skip[vertex])
+    best, indptr, segment = native.nearest_segments(points, bones.starts, bones.ends, TIE_TOLERANCE)
+    vertex = np.repeat(np.arange(len(points)), np.diff(indptr))
+    closest = _closest_points(points[vertex], bones.starts[segment], bones.ends[segment])
+    seen = ~visibility.blocked(points[vertex], closest, skip[vertex])
     hidden = np.bincount(vertex[seen], minlength=len(points)) == 0
     return best, vertex[seen], segment[seen], hidden
+
+
+def _closest_points(points: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """(K, 3): each of the (K, 3) ``points``' closest point on its own segment, the
+    (K, 3) ``starts`` -> ``ends`` (``closest_on_segments`` pair by pair)."""
+    direction = ends - starts
+    length2 = np.einsum("kc,kc->k", direction, direction)
+    along = np.einsum("kc,kc->k", points - starts, direction)
+    t = np.clip(np.divide(along, length2, out=np.zeros_like(along), where=length2 > 0), 0, 1)
+    return starts + t[:, None] * direction
 
 
 @dataclass(frozen=True, eq=False)
@@ -452,7 +462,7 @@ class _Welded:
         return values
 
 
-_BLOCK = 8  # bones solved per call between progress reports
+_BLOCK = 32  # bones solved per sweep of L between progress reports
 
 
 def _solve(welded: _Welded, heat, targets, fixed, report: _Steps) -> np.ndarray:
@@ -468,28 +478,90 @@ def _solve(welded: _Welded, heat, targets, fixed, report: _Steps) -> np.ndarray:
     solution = fixed.copy()
     if not free.any():
         return solution
-    rhs = diagonal[free, None] * targets[free]
-    system = matrix[free][:, free]
-    if not free.all():  # the held rows' weights as boundary values
+    if free.all():  # no copies of the (M, m) arrays
+        rhs, system, free_rows = diagonal[:, None] * targets, matrix, slice(None)
+    else:  # the held rows' weights as boundary values
         held = ~free
-        rhs -= matrix[free][:, held] @ fixed[held]
-    # SPD: symmetric mode with no pivoting, minimum degree on A + A^T, is Cholesky's fill.
-    factor = scipy.sparse.linalg.splu(
-        scipy.sparse.csc_matrix(system),
-        permc_spec="MMD_AT_PLUS_A",
-        diag_pivot_thresh=0.0,
-        options={"SymmetricMode": True},
-    )
+        rhs = diagonal[free, None] * targets[free] - matrix[free][:, held] @ fixed[held]
+        system, free_rows = matrix[free][:, free], np.flatnonzero(free)
+    factor = SymmetricFactor(system)
     report(0.6)
-    free_rows = np.flatnonzero(free)
     count = targets.shape[1]
     for start in range(0, count, _BLOCK):
         block = slice(start, min(start + _BLOCK, count))
-        solution[free_rows, block] = factor.solve(np.ascontiguousarray(rhs[:, block])).reshape(
-            len(free_rows), -1
-        )
+        solution[free_rows, block] = factor.solve(rhs[:, block])
         report(0.6 + 0.35 * min(start + _BLOCK, count) / count)
     return solution
+
+
+def fill_reducing_order(matrix: scipy.sparse.sparray) -> np.ndarray | None:
+    """(n,) int64 order (new -> old) of the rows of a symmetric (n, n) ``matrix`` that
+    keeps its Cholesky factor sparse: METIS's nested dissection (pymetis) of its graph;
+    None without pymetis."""
+    try:
+        import pymetis
+    except ImportError:  # then SuperLU's own minimum degree orders it
+        return None
+    graph = scipy.sparse.csr_array(matrix, copy=True)
+    graph.setdiag(0)
+    graph.eliminate_zeros()
+    if graph.shape[0] < 2 or graph.nnz == 0:
+        return np.arange(graph.shape[0], dtype=np.int64)
+    order, _ = pymetis.nested_dissection(
+        pymetis.CSRAdjacency(graph.indptr.astype(np.int64), graph.indices.astype(np.int64))
+    )
+    return np.asarray(order, dtype=np.int64)
+
+
+class SymmetricFactor:
+    """A sparse symmetric positive definite (n, n) ``system`` factored once as L D L^T
+    (SuperLU in symmetric mode without pivoting, after ``fill_reducing_order``); ``solve``
+    then sweeps L for many right-hand sides at once (``native.ldl_solve``): SuperLU's own
+    solve takes one column at a time, ten times slower at a million rows."""
+
+    def __init__(self, system: scipy.sparse.sparray) -> None:
+        order = fill_reducing_order(system)
+        if order is not None:
+            system = system[order][:, order]
+        factor = scipy.sparse.linalg.splu(
+            scipy.sparse.csc_matrix(system),
+            permc_spec="NATURAL" if order is not None else "MMD_AT_PLUS_A",
+            diag_pivot_thresh=0.0,
+            options={"SymmetricMode": True},
+        )
+        order = np.arange(system.shape[0]) if order is None else order
+        # Pr S Pc = L U with U = D L^T when Pr = Pc^T (no pivot was needed: SPD).
+        self._pivoted = not np.array_equal(factor.perm_r, factor.perm_c)
+        self._factor, self._order = factor, order
+        if not self._pivoted:
+            within = np.empty_like(factor.perm_r)
+            within[factor.perm_r] = np.arange(len(within))
+            self._gather = order[within]  # L's row j is the system's row _gather[j]
+            lower = factor.L
+            # As the kernel takes them, once: each solve sweeps L again.
+            self._lower = tuple(
+                np.ascontiguousarray(array, dtype=dtype)
+                for array, dtype in (
+                    (lower.indptr, np.int64),
+                    (lower.indices, np.int64),
+                    (lower.data, np.float64),
+                )
+            )
+            self._diagonal = factor.U.diagonal()
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        """(n, k) float64: the system's solution for each of the (n, k) ``rhs`` columns."""
+        rhs = np.asarray(rhs, dtype=np.float64).reshape(len(self._order), -1)
+        if self._pivoted:  # never for an SPD system; SuperLU's solve then
+            solution = np.empty_like(rhs)
+            solution[self._order] = self._factor.solve(np.ascontiguousarray(rhs[self._order]))
+            return solution
+        swept = native.ldl_solve(
+            *self._lower, self._diagonal, np.ascontiguousarray(rhs[self._gather])
+        )
+        solution = np.empty_like(rhs)
+        solution[self._gather] = swept
+        return solution
 
 
 def _trimmed(values: np.ndarray, targets: np.ndarray, max_influences: int) -> np.ndarray:

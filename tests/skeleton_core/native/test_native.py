@@ -901,3 +901,104 @@ def test_graph_components_refuses_a_target_outside_the_graph():
         native.graph_components(np.array([0, 1, 1, 1]), np.array([3]))
     with pytest.raises(ValueError, match="indptr"):
         native.graph_components(np.array([0, 2, 1, 1]), np.array([1]))
+
+
+# --- the kernels of automatic weights: nearest segments, L D L^T solves ----------------
+
+
+def plain_segment_distance(point, start, end) -> float:
+    """|p − c|, c the closest point of the segment: start + t (end − start), t clipped."""
+    direction = end - start
+    length2 = float(direction @ direction)
+    t = float((point - start) @ direction) / length2 if length2 > 0 else 0.0
+    return float(np.linalg.norm(point - (start + min(max(t, 0.0), 1.0) * direction)))
+
+
+@pytest.mark.parametrize("count", [7, 5000])  # one thread; split between threads
+def test_nearest_segments_finds_the_nearest_and_the_ties_a_plain_loop_finds(count):
+    rng = np.random.default_rng(count)
+    starts = rng.normal(size=(9, 3))
+    ends = starts + rng.normal(size=(9, 3))
+    starts[3], ends[3] = starts[1], ends[1]  # a double: always a tie
+    ends[5] = starts[5]  # a segment of no length: a point
+    points = rng.normal(size=(count, 3)) * 2
+    points[0] = starts[1]  # on both copies of segment 1
+    distance, indptr, segments = native.nearest_segments(points, starts, ends, 1e-5)
+    assert indptr[0] == 0 and len(segments) == indptr[-1]
+    for i, point in enumerate(points[:300]):
+        plain = np.array(
+            [plain_segment_distance(point, s, e) for s, e in zip(starts, ends, strict=True)]
+        )
+        assert distance[i] == pytest.approx(plain.min(), rel=1e-12, abs=1e-15)
+        near = np.flatnonzero(plain <= plain.min() * (1 + 1e-5)).tolist()
+        assert segments[indptr[i] : indptr[i + 1]].tolist() == near
+    assert {1, 3} <= set(segments[indptr[0] : indptr[1]].tolist())
+    lists = np.split(segments, indptr[1:-1])
+    assert all((1 in found) == (3 in found) for found in lists), "a double is a tie"
+
+
+def test_nearest_segments_refuses_no_segment_and_a_bad_indptr():
+    with pytest.raises(ValueError, match="no segment"):
+        native.nearest_segments(np.zeros((2, 3)), np.zeros((0, 3)), np.zeros((0, 3)), 0.0)
+    distance, indptr = np.empty(2), np.array([0, 2, 1])
+    with pytest.raises(ValueError, match="indptr must not decrease"):
+        _ckernels.nearest_segments(
+            0.0,
+            np.zeros((2, 3)),
+            np.zeros((1, 3)),
+            np.ones((1, 3)),
+            distance,
+            indptr,
+            np.empty(1, dtype=np.int64),
+        )
+
+
+def unit_lower(n: int, per_column: int, seed: int):
+    """A random sparse unit lower triangular (n, n) CSC matrix, its diagonal stored."""
+    import scipy.sparse
+
+    rng = np.random.default_rng(seed)
+    rows = np.concatenate([np.arange(n), rng.integers(0, n, n * per_column)])
+    columns = np.concatenate([np.arange(n), rng.integers(0, n, n * per_column)])
+    below = rows > columns
+    values = np.concatenate([np.ones(n), rng.uniform(-0.5, 0.5, n * per_column)])
+    keep = below | (rows == columns)
+    keep[n:] &= below[n:]
+    lower = scipy.sparse.coo_array(
+        (values[keep], (rows[keep], columns[keep])), shape=(n, n)
+    ).tocsc()
+    lower.sum_duplicates()
+    return lower
+
+
+@pytest.mark.parametrize("n, columns", [(40, 1), (40, 3), (6000, 5)])
+def test_ldl_solve_solves_as_two_triangular_solves_and_a_division(n, columns):
+    """x = L^-T D^-1 L^-1 b, against scipy's triangular solves one column at a time."""
+    from scipy.sparse.linalg import spsolve_triangular
+
+    lower = unit_lower(n, 3, seed=n + columns)
+    rng = np.random.default_rng(columns)
+    diagonal = rng.uniform(0.5, 2.0, n)
+    b = rng.normal(size=(n, columns))
+    x = b.copy()
+    assert native.ldl_solve(lower.indptr, lower.indices, lower.data, diagonal, x) is x
+    csr = lower.tocsr()
+    z = spsolve_triangular(csr, b, lower=True, unit_diagonal=True) / diagonal[:, None]
+    expected = spsolve_triangular(csr.T.tocsr(), z, lower=False, unit_diagonal=True)
+    np.testing.assert_allclose(x, expected, rtol=1e-9, atol=1e-9)
+    if n <= 40:  # and the dense L D L^T it factors
+        dense = lower.toarray()
+        np.testing.assert_allclose(dense @ np.diag(diagonal) @ dense.T @ x, b, atol=1e-9)
+
+
+def test_ldl_solve_refuses_an_upper_entry_a_zero_pivot_and_a_wrong_x():
+    lower = unit_lower(5, 1, seed=1)
+    upper = lower.T.tocsc()
+    upper.data[:] = 1.0
+    x = np.ones((5, 2))
+    with pytest.raises(IndexError, match="lower triangular"):
+        native.ldl_solve(upper.indptr, upper.indices, upper.data, np.ones(5), x)
+    with pytest.raises(ValueError, match="diagonal 2 is not a nonzero number"):
+        native.ldl_solve(lower.indptr, lower.indices, lower.data, [1, 1, 0, 1, 1], x)
+    with pytest.raises(ValueError, match="not rows of 5"):
+        native.ldl_solve(lower.indptr, lower.indices, lower.data, np.ones(5), np.ones(7))

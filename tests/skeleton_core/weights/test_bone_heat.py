@@ -123,6 +123,46 @@ def test_the_laplacian_of_a_closed_box_is_symmetric_and_kills_constants():
     np.testing.assert_allclose(matrix @ np.ones(8), 0.0, atol=1e-12)
 
 
+# --- the solve --------------------------------------------------------------------
+
+
+def heat_system(seed: int, pieces: int = 1) -> scipy.sparse.csr_array:
+    """(−C + diag(A h)), h > 0 random: the kind of SPD system bone heat solves, over
+    ``pieces`` jittered sheets that share no vertex."""
+    rng = np.random.default_rng(seed)
+    blocks = []
+    for piece in range(pieces):
+        points, faces = jittered_grid(9, 11, seed + piece)
+        matrix, areas = cotangent_laplacian(points, faces)
+        heat = rng.uniform(1.0, 5.0, len(points))
+        blocks.append(scipy.sparse.diags_array(areas * heat) - matrix)
+    return scipy.sparse.csr_array(scipy.sparse.block_diag(blocks))
+
+
+@pytest.mark.parametrize("ordered", [True, False], ids=["metis", "superlu-mmd"])
+@pytest.mark.parametrize("pieces", [1, 3])
+def test_the_factor_solves_every_column_as_a_dense_solve_does(monkeypatch, ordered, pieces):
+    from skeleton_core.weights import autoweights
+
+    system = heat_system(pieces, pieces)
+    if not ordered:  # as without pymetis
+        monkeypatch.setattr(autoweights, "fill_reducing_order", lambda matrix: None)
+    rhs = np.random.default_rng(pieces).normal(size=(system.shape[0], 5))
+    solved = autoweights.SymmetricFactor(system).solve(rhs)
+    expected = np.linalg.solve(system.toarray(), rhs)
+    np.testing.assert_allclose(solved, expected, rtol=1e-9, atol=1e-11)
+
+
+def test_the_fill_reducing_order_is_a_permutation_of_every_row():
+    from skeleton_core.weights.autoweights import fill_reducing_order
+
+    system = heat_system(5, pieces=2)
+    order = fill_reducing_order(system)
+    assert sorted(order.tolist()) == list(range(system.shape[0]))
+    lonely = scipy.sparse.csr_array(np.eye(3))  # rows sharing no entry: any order
+    assert sorted(fill_reducing_order(lonely).tolist()) == [0, 1, 2]
+
+
 # --- visibility -------------------------------------------------------------------
 
 
