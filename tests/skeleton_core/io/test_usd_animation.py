@@ -171,7 +171,8 @@ def test_blenders_chain_stage_keeps_its_growing_leafs_scale_to_half_precision():
     # sample at the action's first and last frames (the stage holds the next one's)
     path, rig, clip, codes = blender_clip("chain")
     stage = Usd.Stage.Open(str(path))  # kept: its prims expire with it
-    scales = stage.GetPrimAtPath("/root/Rig/Rig/RigAction").GetAttribute("scales")
+    action = "/root/Rig/Rig/RigAction"  # a prim path in the stage (allowed)
+    scales = stage.GetPrimAtPath(action).GetAttribute("scales")
     assert str(scales.GetTypeName()) == "half3[]"
     assert scales.GetTimeSamples() == codes[1:-1].tolist()
     ref = blender("chain", USD_DATA)

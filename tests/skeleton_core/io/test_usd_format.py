@@ -258,11 +258,14 @@ def test_blenders_props_are_rigid_nodes_under_the_stage():
     joints = {n for n, j in zip(skeleton.names, skeleton.is_joint, strict=True) if j}
     assert joints == {"b0", "b1", "b2"}
     weights = rig.weights.toarray()
-    names = {part.name: part for part in rig.mesh.parts}
-    assert rig.mesh.parts[0].name == "/root/Rig/Ribbon/Ribbon"  # the skinned, then the rigid
-    assert set(names) == {f"/root/Rig/{n}/{n}" for n in ("Ribbon", "Prop", "Base")}
+    names = {part.name.rsplit("/", 2)[-2]: part for part in rig.mesh.parts}
+    prim_paths = [part.name for part in rig.mesh.parts]  # Blender's: Rig/<object>/<mesh>
+    assert prim_paths[0].endswith("Rig/Ribbon/Ribbon")  # the skinned, then the rigid
+    assert {p.removeprefix("/root") for p in prim_paths} == {
+        f"/Rig/{n}/{n}" for n in ("Ribbon", "Prop", "Base")
+    }
     for node in ("Prop", "Base"):
-        part = names[f"/root/Rig/{node}/{node}"]
+        part = names[node]
         rows = weights[part.vertex_start : part.vertex_stop]
         assert part.vertex_stop - part.vertex_start == 8
         np.testing.assert_array_equal(rows[:, skeleton.names.index(node)], 1.0)
