@@ -77,7 +77,11 @@ def _ask(request: bytes) -> tuple[bytes | None, str]:
         if _WORKER is None or _WORKER.loads >= MAX_LOADS or not _WORKER.alive():
             if _WORKER is not None:
                 _WORKER.close()
-            _WORKER = _Worker()
+            try:
+                _WORKER = _Worker()
+            except OSError as error:  # no interpreter to start, no file descriptors left
+                _WORKER = None
+                return None, f"cannot start the FBX reader ({error})"
         worker = _WORKER
         try:
             answer = worker.ask(request, TIMEOUT_SECONDS)
@@ -89,6 +93,7 @@ def _ask(request: bytes) -> tuple[bytes | None, str]:
             worker.loads += 1
             return answer, ""
         failure = worker.failure()
+        worker.close()
         _WORKER = None
         if worker.loads == 0:
             break

@@ -137,3 +137,9 @@ def test_a_missing_or_broken_ufbx_is_one_clear_message(tmp_path, monkeypatch, no
     assert str(error.value).endswith(
         "chain.fbx: reading FBX needs the ufbx package (pip install ufbx): built for another Python"
     )
+
+
+def test_a_reader_that_cannot_start_is_a_format_error(tmp_path, monkeypatch, no_worker):
+    monkeypatch.setattr(sys, "executable", str(tmp_path / "no-python"))
+    with pytest.raises(RigFormatError, match=r"chain\.fbx: cannot start the FBX reader"):
+        fbx_format.read_fbx(DATA / "chain.fbx")
