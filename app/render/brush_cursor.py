@@ -16,33 +16,27 @@ class BrushCursor:
 
     def __init__(self, plotter: pv.BasePlotter) -> None:
         self.plotter = plotter
-        self.circle = pv.PolyData(np.zeros((SEGMENTS, 3)), lines=_loop(SEGMENTS))
-        self.actor = plotter.add_mesh(
-            self.circle,
-            color=COLOUR,
-            line_width=2,
-            pickable=False,
-            reset_camera=False,
-            render=False,
-            name="brush_cursor",
-            lighting=False,
-        )
-        self.actor.visibility = False
-        self.inner = pv.PolyData(np.zeros((SEGMENTS, 3)), lines=_loop(SEGMENTS))
-        self.inner_actor = plotter.add_mesh(
-            self.inner,
-            color=COLOUR,
-            line_width=1,
-            pickable=False,
-            reset_camera=False,
-            render=False,
-            name="brush_cursor_inner",
-            lighting=False,
-        )
-        self.inner_actor.visibility = False
+        self.circle, self.actor = self._loop("brush_cursor", 2)
+        self.inner, self.inner_actor = self._loop("brush_cursor_inner", 1)
         self.center: np.ndarray | None = None
         self.radius = 0.0
         self._ring = np.zeros((SEGMENTS, 3))  # the unit circle facing the camera
+
+    def _loop(self, name: str, width: int) -> tuple[pv.PolyData, object]:
+        """A hidden closed line of SEGMENTS points and its actor."""
+        loop = pv.PolyData(np.zeros((SEGMENTS, 3)), lines=_loop(SEGMENTS))
+        actor = self.plotter.add_mesh(
+            loop,
+            color=COLOUR,
+            line_width=width,
+            pickable=False,
+            reset_camera=False,
+            render=False,
+            name=name,
+            lighting=False,
+        )
+        actor.visibility = False
+        return loop, actor
 
     def place(self, center: np.ndarray, radius: float) -> None:
         """A circle of ``radius`` (world units) about the (3,) ``center``, in the plane
