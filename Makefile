@@ -10,6 +10,11 @@ GUI_PACKAGES := libxcb-cursor0 libxcb-icccm4 libxcb-image0 libxcb-keysyms1 libxc
 	libegl1 libgl1 libgl1-mesa-dri libfontconfig1 libdbus-1-3
 # ...the C compiler that builds skeleton_core's kernels at install...
 BUILD_PACKAGES := gcc libc6-dev
+# ...SuiteSparse's CHOLMOD, which scikit-sparse builds against (bone heat's factor at a
+# million vertices), and OpenBLAS for its supernodal BLAS-3 (the reference BLAS is slow)...
+CHOLMOD_PACKAGES := libsuitesparse-dev libopenblas0-pthread
+# scikit-sparse 0.5 needs SuiteSparse 7; Debian 12 and Ubuntu 24.04 have 5 or 6.
+CHOLMOD_PIN := scikit-sparse<0.5
 # ...and the virtual X server the tests run under.
 TEST_PACKAGES := $(GUI_PACKAGES) xvfb xauth
 # Node.js and npm run the Khronos glTF validator the export tests use. Asked of apt only
@@ -33,8 +38,8 @@ $(VENV)/.installed-run: pyproject.toml $(KERNELS) | $(BIN)/python
 	touch $@
 
 $(VENV)/.installed-test: pyproject.toml $(KERNELS) | $(BIN)/python
-	@scripts/system-packages $(BUILD_PACKAGES)
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	@scripts/system-packages $(BUILD_PACKAGES) $(CHOLMOD_PACKAGES)
+	$(BIN)/python -m pip install --quiet -e '.[test,cholmod]' '$(CHOLMOD_PIN)'
 	touch $@ $(VENV)/.installed-run
 
 # The validator goes into the venv (.venv/node_modules), outside the tracked files;

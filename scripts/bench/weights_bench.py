@@ -49,6 +49,8 @@ from skeleton_core.weights import (
     paint_stroke,
     smooth,
 )
+from skeleton_core.weights._common import as_csr
+from skeleton_core.weights.cholesky import default_backend
 
 SECTION = "(g) weights"
 TUBE_AROUND = 1_000  # vertices per ring of the tube rig
@@ -287,11 +289,69 @@ def paint_rows(model: Rig, tube: Rig, config: BenchConfig) -> list[Row]:
     return found
 
 
-# Blender 5.0.1's "With Automatic Weights" on Model1 over the same bone segments, as
+# Blender 5.0.1's "With Automatic Weights" over the same bone segments, as
 # scripts/blender_bone_heat.py measured it on this machine (its parent_set call; bpy is
-# no dependency of the bench): the time to beat. Its mean TV distance to the course's
-# weights was 0.0970 (ours, 4 influences: 0.0686; all kept: 0.0633).
-BLENDER_BONE_HEAT_SECONDS = 1.2
+# no dependency of the bench): Model1's time to beat, and each model's mean TV
+# distance to the course's weights (all of Blender's influences kept).
+BLENDER_BONE_HEAT_SECONDS = 0.71
+BLENDER_TV = {"Model1": 0.0621, "Model2": 0.0582, "Model3": 0.0591, "Model4": 0.0439}
+POSED_TARGET = 0.003  # of the diagonal, the issue's
+FACTORS = {"cholmod": "CHOLMOD (AMD order)", "superlu": "SuperLU (METIS order)"}
+
+
+def mean_tv(weights, reference) -> float:
+    """Mean over vertices of ½ Σ_j |w_ij − r_ij|, the reference rows normalised."""
+    ours, theirs = as_csr(weights).toarray(), as_csr(reference).toarray()
+    theirs /= theirs.sum(axis=1, keepdims=True)
+    return float(0.5 * np.abs(ours - theirs).sum(axis=1).mean())
+
+
+def posed_error(rig: Rig, weights, poses: int = 8, seed: int = 7) -> float:
+    """Mean over random ±0.6 rad poses and vertices of |skin by ``weights`` − skin by
+    the rig's own| / the mesh's diagonal."""
+    ours = rig.with_weights(weights)
+    diagonal = float(np.linalg.norm(np.ptp(rig.mesh.vertices, axis=0)))
+    rng = np.random.default_rng(seed)
+    errors = []
+    for _ in range(poses):
+        pose = rng.uniform(-0.6, 0.6, (rig.num_joints, 3))
+        difference = rig.skin(pose).astype(float) - ours.skin(pose).astype(float)
+        errors.append(np.linalg.norm(difference, axis=1).mean() / diagonal)
+    return float(np.mean(errors))
+
+
+def bone_heat_quality_rows(models: Path) -> list[Row]:
+    """Bone heat's weights (4 influences) of the four 6.837 models against the
+    course's: their TV distance beside Blender's, and the posed skin's error."""
+    names = sorted(BLENDER_TV)
+    rigs = {name: load_rig(models / name) for name in names}
+    weights = {name: bone_heat(rig) for name, rig in rigs.items()}
+    tv = {name: mean_tv(weights[name], rigs[name].weights) for name in names}
+    posed = {name: posed_error(rigs[name], weights[name]) for name in names}
+    span = f"{names[0]}–{names[-1][-1]}"
+    return [
+        Row(
+            SECTION,
+            f"bone heat quality, {span}: mean TV to the course's weights",
+            None,
+            " / ".join(f"{BLENDER_TV[n]:.3f}" for n in names),
+            "≤ Blender's",
+            all(tv[n] <= BLENDER_TV[n] for n in names),
+            "ours, 4 influences: "
+            + " / ".join(f"{tv[n]:.3f}" for n in names)
+            + "; baseline: Blender 5.0.1 on the same segments, all influences",
+        ),
+        Row(
+            SECTION,
+            f"bone heat quality, {span}: posed skin against the course's",
+            None,
+            None,
+            "≤ 0.3% of the diagonal",
+            all(posed[n] <= POSED_TARGET for n in names),
+            "mean over 8 random ±0.6 rad poses: "
+            + " / ".join(f"{100 * posed[n]:.2f}%" for n in names),
+        ),
+    ]
 
 
 def bone_heat_rows(model: Rig, tube: Rig, config: BenchConfig) -> list[Row]:
@@ -320,8 +380,8 @@ def bone_heat_rows(model: Rig, tube: Rig, config: BenchConfig) -> list[Row]:
             None,
             "≤ 30 s" if big else "",
             seconds <= 30 if big else None,
-            f"{tube.num_joints - 1} bones; METIS order, one SuperLU factorisation, "
-            "every bone swept through L, 32 at a time",
+            f"{tube.num_joints - 1} bones; {FACTORS[default_backend()]}: one factorisation, "
+            "every bone solved against it",
         )
     )
     return found
@@ -339,6 +399,7 @@ def rows(base: Path, config: BenchConfig) -> list[Row]:
     found.append(reskin_row(tube, config))
     found += paint_rows(model, tube, config)
     found += bone_heat_rows(model, tube, config)
+    found += bone_heat_quality_rows(base.parent)
     return found
 
 

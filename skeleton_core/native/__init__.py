@@ -661,3 +661,22 @@ def nearest_segments(
     segments = np.empty(int(indptr[-1]), dtype=np.int64)
     _ckernels.nearest_segments(float(tolerance), points, starts, ends, distance, indptr, segments)
     return distance, indptr, segments
+
+
+def largest_weights(
+    columns: npt.ArrayLike, k: int, drop_below: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each row's ``k`` largest positive values of the (n, m) values given column by
+    column, ``columns`` (m, n) (a Fortran-ordered (n, m) array's transpose), less those
+    below ``drop_below`` times their sum, normalised to sum 1: CSR (indptr (n + 1,)
+    int64, indices int64 in increasing column order, data float64). NaN counts as 0;
+    among equal values the lower column is kept. A row with no positive value is
+    empty."""
+    columns = _input(columns, np.float64)
+    n = columns.shape[1] if columns.ndim == 2 else 0
+    indptr = np.empty(n + 1, dtype=np.int64)
+    _ckernels.largest_weights(float(drop_below), int(k), columns, indptr)
+    indices = np.empty(int(indptr[-1]), dtype=np.int64)
+    data = np.empty(int(indptr[-1]), dtype=np.float64)
+    _ckernels.largest_weights(float(drop_below), int(k), columns, indptr, indices, data)
+    return indptr, indices, data

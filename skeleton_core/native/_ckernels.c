@@ -2354,6 +2354,136 @@ fail:
     return NULL;
 }
 
+/* --- largest weights per row --------------------------------------------------------- */
+/* largest_weights(drop_below, k, columns, indptr[, indices, data]): for each row i of the
+ * (n, m) values given column by column (columns (m, n), C-contiguous: value (i, c) at
+ * columns[c * n + i], as a Fortran-ordered solution lies), its k largest positive
+ * values (NaN counts as 0; among equal values the lower column), less those below
+ * drop_below times their sum, normalised to sum 1, in increasing column order. Without
+ * indices and data it fills indptr (n + 1,) with the running count of each row's kept
+ * values; with them, it writes those columns and values. */
+
+static int64_t keep_largest(const double *columns, int64_t n, Py_ssize_t m, int64_t i,
+                            Py_ssize_t k, double drop_below, int64_t *kept, double *value) {
+    int64_t count = 0; /* kept[0..count) in decreasing value, ties by increasing column */
+    for (Py_ssize_t c = 0; c < m; c++) {
+        double v = columns[c * n + i];
+        if (!(v > 0.0)) continue;
+        if (count == k && !(v > value[count - 1])) continue;
+        int64_t at = count < k ? count++ : count - 1;
+        while (at > 0 && v > value[at - 1]) {
+            value[at] = value[at - 1], kept[at] = kept[at - 1];
+            at--;
+        }
+        value[at] = v, kept[at] = c;
+    }
+    double sum = 0.0;
+    for (int64_t j = 0; j < count; j++) sum += value[j];
+    int64_t left = 0;
+    for (int64_t j = 0; j < count; j++)
+        if (!(value[j] < drop_below * sum)) value[left] = value[j], kept[left++] = kept[j];
+    sum = 0.0;
+    for (int64_t j = 0; j < left; j++) sum += value[j];
+    for (int64_t j = 0; j < left; j++) value[j] /= sum;
+    for (int64_t j = 1; j < left; j++) { /* by column */
+        int64_t c = kept[j], at = j;
+        double v = value[j];
+        while (at > 0 && kept[at - 1] > c) {
+            kept[at] = kept[at - 1], value[at] = value[at - 1];
+            at--;
+        }
+        kept[at] = c, value[at] = v;
+    }
+    return left;
+}
+
+static PyObject *largest_weights(PyObject *self, PyObject *tuple) {
+    static const char *names[] = {"columns", "indptr", "indices", "data"};
+    Arg a[4] = {0};
+    double drop_below;
+    Py_ssize_t k;
+    if (PyTuple_GET_SIZE(tuple) < 2) {
+        PyErr_SetString(PyExc_TypeError, "expected drop_below and k first");
+        return NULL;
+    }
+    if (leading_double(tuple, "drop_below", &drop_below)) return NULL;
+    k = PyLong_AsSsize_t(PyTuple_GET_ITEM(tuple, 1));
+    if (k == -1 && PyErr_Occurred()) return NULL;
+    if (k < 1) {
+        PyErr_SetString(PyExc_ValueError, "k must be at least 1");
+        return NULL;
+    }
+    PyObject *buffers = PyTuple_GetSlice(tuple, 2, PyTuple_GET_SIZE(tuple));
+    int got = buffers ? get_buffers(buffers, "rw|ww", a, names) : -1;
+    Py_XDECREF(buffers);
+    if (got < 0) return NULL;
+    Py_ssize_t rows = items(&a[1], 8) - 1, values = items(&a[0], 8);
+    if (rows < 0 || values < 0) goto fail;
+    if (rows == 0 ? values != 0 : values % rows) {
+        PyErr_Format(PyExc_ValueError, "columns: %zd values are not columns of %zd", values,
+                     rows);
+        goto fail;
+    }
+    int64_t n = rows;
+    Py_ssize_t m = n ? values / n : 0;
+    if (k > m) k = m;
+    int64_t *indptr = a[1].view.buf, *indices = NULL;
+    double *data = NULL;
+    if (a[2].view.obj) {
+        if (!a[3].view.obj) {
+            PyErr_SetString(PyExc_TypeError, "indices and data go together");
+            goto fail;
+        }
+        indptr[0] = 0;
+        for (int64_t i = 0; i < n; i++)
+            if (indptr[i + 1] < indptr[i] || indptr[i + 1] - indptr[i] > k) {
+                PyErr_SetString(PyExc_ValueError, "indptr is not a count of kept values");
+                goto fail;
+            }
+        if (expect(&a[2], 8, indptr[n]) || expect(&a[3], 8, indptr[n])) goto fail;
+        indices = a[2].view.buf, data = a[3].view.buf;
+    }
+    const double *columns = a[0].view.buf;
+    int failed = 0;
+    Py_BEGIN_ALLOW_THREADS
+#pragma omp parallel if (n > PARALLEL_MIN)
+    {
+        int64_t *kept = malloc((k ? k : 1) * sizeof *kept);
+        double *value = malloc((k ? k : 1) * sizeof *value);
+        if (!kept || !value) {
+#pragma omp atomic write
+            failed = 1;
+        } else {
+#pragma omp for schedule(static)
+            for (int64_t i = 0; i < n; i++) {
+                int64_t count = keep_largest(columns, n, m, i, k, drop_below, kept, value);
+                if (indices) {
+                    memcpy(indices + indptr[i], kept, count * sizeof *kept);
+                    memcpy(data + indptr[i], value, count * sizeof *value);
+                } else {
+                    indptr[i + 1] = count;
+                }
+            }
+        }
+        free(kept);
+        free(value);
+    }
+    Py_END_ALLOW_THREADS
+    if (failed) {
+        PyErr_NoMemory();
+        goto fail;
+    }
+    if (!indices) {
+        indptr[0] = 0;
+        for (int64_t i = 0; i < n; i++) indptr[i + 1] += indptr[i];
+    }
+    RELEASE(a);
+    Py_RETURN_NONE;
+fail:
+    RELEASE(a);
+    return NULL;
+}
+
 static PyMethodDef methods[] = {
     {"forward_kinematics", forward_kinematics, METH_VARARGS,
         "forward_kinematics(translations, rotations, scales, parents, order, world[, "
@@ -2436,6 +2566,10 @@ static PyMethodDef methods[] = {
         "segments_blocked(grid, starts, ends, skip, points, faces, dims, indptr, "
         "triangles, out): whether each segment crosses a triangle, through a uniform "
         "grid, into out (S,) uint8."},
+    {"largest_weights", largest_weights, METH_VARARGS,
+        "largest_weights(drop_below, k, columns, indptr[, indices, data]): each row's "
+        "k largest positive values, less those below drop_below of their sum, "
+        "normalised (running count in indptr, then their columns and values)."},
     {"threads", threads, METH_NOARGS, "The number of OpenMP threads a parallel loop uses."},
     {NULL, NULL, 0, NULL},
 };

@@ -170,6 +170,15 @@ def ldl_solve(
     x: np.ndarray,
     /,
 ) -> None: ...
+def largest_weights(
+    drop_below: float,
+    k: int,
+    columns: np.ndarray,
+    indptr: np.ndarray,
+    indices: np.ndarray = ...,
+    data: np.ndarray = ...,
+    /,
+) -> None: ...
 def segments_blocked(
     grid: np.ndarray,
     starts: np.ndarray,

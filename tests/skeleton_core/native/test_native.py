@@ -1002,3 +1002,48 @@ def test_ldl_solve_refuses_an_upper_entry_a_zero_pivot_and_a_wrong_x():
         native.ldl_solve(lower.indptr, lower.indices, lower.data, [1, 1, 0, 1, 1], x)
     with pytest.raises(ValueError, match="not rows of 5"):
         native.ldl_solve(lower.indptr, lower.indices, lower.data, np.ones(5), np.ones(7))
+
+
+def plain_largest_weights(row: np.ndarray, k: int, drop_below: float) -> dict[int, float]:
+    """One row by the rule, value by value: positives only, the k largest (the lower
+    column among equals), those below drop_below of their sum dropped, normalised."""
+    candidates = [(value, column) for column, value in enumerate(row) if value > 0]
+    kept = sorted(candidates, key=lambda pair: (-pair[0], pair[1]))[:k]
+    total = sum(value for value, _ in kept)
+    kept = [(value, column) for value, column in kept if not value < drop_below * total]
+    total = sum(value for value, _ in kept)
+    return {column: value / total for value, column in kept}
+
+
+@pytest.mark.parametrize("n, m, k", [(50, 7, 3), (6000, 20, 4), (30, 3, 5)])
+def test_largest_weights_keeps_what_a_plain_loop_keeps(n, m, k):
+    rng = np.random.default_rng(n + m)
+    values = rng.uniform(-0.2, 1.0, size=(n, m)) ** 3
+    values[0] = 0.0  # an empty row
+    values[1] = 0.0
+    values[1, [1, 2] + [m - 2, m - 1] * (m > 3)] = 0.5  # ties: the lower columns win
+    values[2, 0], values[2, 1] = np.nan, 1.0  # NaN counts as nothing
+    values[3, :2] = [1.0, 1e-5]  # one dropped below 1e-3 of the row
+    values[3, 2:] = 0.0
+    fortran = np.asfortranarray(values)
+    indptr, indices, data = native.largest_weights(fortran.T, k, 1e-3)
+    assert indptr[0] == 0 and indptr[-1] == len(indices) == len(data)
+    for i in range(n):
+        row = slice(indptr[i], indptr[i + 1])
+        found = dict(zip(indices[row].tolist(), data[row], strict=True))
+        expected = plain_largest_weights(values[i], k, 1e-3)
+        assert sorted(found) == list(found) == sorted(expected), i
+        np.testing.assert_allclose(
+            list(found.values()), [expected[c] for c in sorted(expected)], rtol=1e-14
+        )
+    assert indptr[1] == 0
+    ties = [1, 2] + [m - 2, m - 1] * (m > 3)
+    assert indices[indptr[1] : indptr[2]].tolist() == ties[:k]
+    assert indices[indptr[3] : indptr[4]].tolist() == [0]
+
+
+def test_largest_weights_refuses_values_that_are_not_whole_columns_and_no_k():
+    with pytest.raises(ValueError, match="not columns of"):
+        _ckernels.largest_weights(1e-3, 2, np.zeros(7), np.empty(4, dtype=np.int64))
+    with pytest.raises(ValueError, match="k must be at least 1"):
+        _ckernels.largest_weights(1e-3, 0, np.zeros(6), np.empty(4, dtype=np.int64))

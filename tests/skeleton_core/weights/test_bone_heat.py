@@ -28,7 +28,7 @@ from skeleton_core.weights._common import as_csr
 # Blender 5.0.1's own automatic weights (parent_set ARMATURE_AUTO over the same bone
 # segments), mean total-variation distance per vertex to the course's weights, measured
 # by scripts/blender_bone_heat.py: the target is to be no farther.
-BLENDER_TV = {"Model1": 0.0970, "Model2": 0.0875, "Model3": 0.0991, "Model4": 0.0441}
+BLENDER_TV = {"Model1": 0.0621, "Model2": 0.0582, "Model3": 0.0591, "Model4": 0.0439}
 
 
 # --- plain references -------------------------------------------------------------
@@ -139,22 +139,47 @@ def heat_system(seed: int, pieces: int = 1) -> scipy.sparse.csr_array:
     return scipy.sparse.csr_array(scipy.sparse.block_diag(blocks))
 
 
-@pytest.mark.parametrize("ordered", [True, False], ids=["metis", "superlu-mmd"])
+@pytest.mark.parametrize(
+    ("backend", "ordered"),
+    [("cholmod", True), ("superlu", True), ("superlu", False)],
+    ids=["cholmod", "superlu-metis", "superlu-mmd"],
+)
 @pytest.mark.parametrize("pieces", [1, 3])
-def test_the_factor_solves_every_column_as_a_dense_solve_does(monkeypatch, ordered, pieces):
-    from skeleton_core.weights import autoweights
+def test_the_factor_solves_every_column_as_a_dense_solve_does(
+    monkeypatch, backend, ordered, pieces
+):
+    from skeleton_core.weights import cholesky
 
     system = heat_system(pieces, pieces)
     if not ordered:  # as without pymetis
-        monkeypatch.setattr(autoweights, "fill_reducing_order", lambda matrix: None)
+        monkeypatch.setattr(cholesky, "fill_reducing_order", lambda matrix: None)
     rhs = np.random.default_rng(pieces).normal(size=(system.shape[0], 5))
-    solved = autoweights.SymmetricFactor(system).solve(rhs)
+    factor = cholesky.SymmetricFactor(system, backend=backend)
+    assert factor.backend == backend
+    solved = factor.solve(rhs)
     expected = np.linalg.solve(system.toarray(), rhs)
     np.testing.assert_allclose(solved, expected, rtol=1e-9, atol=1e-11)
 
 
+def test_cholmod_is_the_default_factor_where_scikit_sparse_is_installed():
+    # make test installs scikit-sparse (and SuiteSparse): a missing one fails here.
+    import sksparse.cholmod  # noqa: F401
+
+    from skeleton_core.weights.cholesky import SymmetricFactor, default_backend
+
+    assert default_backend() == "cholmod"
+    assert SymmetricFactor(heat_system(1, 1)).backend == "cholmod"
+
+
+def test_an_unknown_factor_backend_is_refused():
+    from skeleton_core.weights.cholesky import SymmetricFactor
+
+    with pytest.raises(ValueError, match="backend must be one of"):
+        SymmetricFactor(heat_system(1, 1), backend="umfpack")
+
+
 def test_the_fill_reducing_order_is_a_permutation_of_every_row():
-    from skeleton_core.weights.autoweights import fill_reducing_order
+    from skeleton_core.weights.cholesky import fill_reducing_order
 
     system = heat_system(5, pieces=2)
     order = fill_reducing_order(system)
@@ -220,6 +245,67 @@ def test_a_6837_rig_has_no_root_bone_and_each_column_runs_to_its_children(models
             assert np.linalg.norm(end - start) > 0
 
 
+def leg_rig(with_foot: bool = True) -> Rig:
+    """A leg as a course rig places it: hip (root), knee, and the leaf at the ankle, the
+    shin a tube down to it and the foot a box reaching forward (+z) from below it."""
+    skeleton = Skeleton([(0, 2, 0), (0, -1, 0), (0, -0.9, 0)], [-1, 0, 1])
+    shin, shin_faces = tube((0, 2, 0), (0, 0.15, 0), 0.12, 10, 12)
+    pieces, faces = [shin], [shin_faces]
+    if with_foot:
+        foot, foot_faces = flat_box((0, 0.05, 0.25), 0.1)
+        foot[:, 2] = np.where(foot[:, 2] > 0.25, 0.6, -0.05)  # a box from z -0.05 to 0.6
+        pieces.append(foot)
+        faces.append(foot_faces + len(shin))
+    points = np.concatenate(pieces)
+    weights = np.zeros((len(points), 3))
+    weights[:, 1] = 1.0
+    return Rig(skeleton, Mesh(points, np.concatenate(faces)), weights)
+
+
+def reference_leaf_end(points, joints, leaf, parent) -> np.ndarray:
+    """The leaf's bone end by its rule, point by point: of the points nearest the leaf
+    (over every joint) and past it along its parent bone, toward their mean, as far as
+    the farthest."""
+    along = joints[leaf] - joints[parent]
+    past = []
+    for point in points:
+        nearest = int(np.argmin([np.linalg.norm(point - joint) for joint in joints]))
+        if nearest == leaf and (point - joints[leaf]) @ along > 0:
+            past.append(point - joints[leaf])
+    toward = np.mean(past, axis=0)
+    toward /= np.linalg.norm(toward)
+    return joints[leaf] + toward * max(float(p @ toward) for p in past)
+
+
+def test_a_leaf_bone_runs_into_the_skin_past_it():
+    rig = leg_rig()
+    joints = np.array([[0, 2, 0], [0, 1, 0], [0, 0.1, 0]], dtype=float)
+    bones = heat_bones(rig)
+    end = bones.ends[bones.columns == 2][0]
+    np.testing.assert_allclose(end, reference_leaf_end(rig.mesh.vertices, joints, 2, 1))
+    # Into the foot, forward and down from the ankle, to near its toe (z = 0.6).
+    direction = (end - joints[2]) / np.linalg.norm(end - joints[2])
+    assert direction[2] > 0.9 and direction[1] < 0 and end[2] > 0.5
+
+
+def test_a_leaf_with_no_skin_past_it_continues_its_parent_for_half_its_length():
+    rig = leg_rig(with_foot=False)  # the shin stops above the ankle
+    bones = heat_bones(rig)
+    np.testing.assert_allclose(bones.ends[bones.columns == 2][0], [0, 0.1 - 0.45, 0])
+
+
+def test_the_course_head_sitting_on_the_root_runs_up_into_the_head(models_dir):
+    rig = cached_rig(str(models_dir / "Model1"))
+    bones = heat_bones(rig)
+    positions = np.linalg.inv(rig.inverse_bind_matrices)[:, :3, 3]
+    head = bones.ends[bones.columns == 3][0] - positions[3]
+    up = np.ptp(rig.mesh.vertices[:, 1])
+    # Up (y) into the head, about as far as the head reaches above the shoulders.
+    top = rig.mesh.vertices[:, 1].max() - positions[3, 1]
+    assert head[1] / np.linalg.norm(head) > 0.8
+    assert 0.5 * top < head[1] < 1.1 * top and top < 0.25 * up
+
+
 def test_a_gltf_rigs_joints_are_bones_and_its_carrier_nodes_get_no_weight():
     rig = blender_character()
     bones = heat_bones(rig, root_bone=True)
@@ -252,6 +338,7 @@ def test_the_course_weights_are_no_farther_than_blenders(models_dir, name):
     limited = bone_heat(rig)
     every_row_sums_to_one(limited)
     print(f"{name}: mean TV, 4 influences, {mean_tv(limited, rig.weights):.4f}")
+    assert mean_tv(limited, rig.weights) <= BLENDER_TV[name]
 
 
 def posed_error(rig: Rig, weights, poses: int = 8, seed: int = 7) -> float:
@@ -267,17 +354,12 @@ def posed_error(rig: Rig, weights, poses: int = 8, seed: int = 7) -> float:
     return float(np.mean(errors))
 
 
-# The issue's target is 0.3% of the diagonal. Model3 misses it (0.39% measured; the
-# README and the bench say so): held to what it reaches, so that it cannot get worse.
-POSED_BOUND = {"Model1": 0.003, "Model2": 0.003, "Model3": 0.0042, "Model4": 0.003}
-
-
-@pytest.mark.parametrize("name", POSED_BOUND)
+@pytest.mark.parametrize("name", sorted(BLENDER_TV))
 def test_the_posed_skin_stays_near_the_courses(models_dir, name):
     rig = cached_rig(str(models_dir / name))
     error = posed_error(rig, bone_heat(rig))
     print(f"{name}: posed error {100 * error:.3f}% of the diagonal")
-    assert error <= POSED_BOUND[name]
+    assert error <= 0.003  # the issue's target: 0.3% of the diagonal
 
 
 def test_every_vertex_of_the_gltf_samples_is_weighted(gltf_dir):
@@ -356,6 +438,8 @@ def test_progress_rises_to_one_and_cancel_stops(models_dir):
     seen = []
     bone_heat(rig, progress=seen.append)
     assert seen == sorted(seen) and seen[-1] == 1.0 and len(seen) > 3
+    # Between the factor's ordering and its numeric factorisation too: a chance to cancel.
+    assert {0.5, 0.55, 0.6} <= set(seen)
     calls = []
 
     def cancel_after_two() -> bool:
