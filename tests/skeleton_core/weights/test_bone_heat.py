@@ -186,6 +186,9 @@ def test_the_fill_reducing_order_is_a_permutation_of_every_row():
     assert sorted(order.tolist()) == list(range(system.shape[0]))
     lonely = scipy.sparse.csr_array(np.eye(3))  # rows sharing no entry: any order
     assert sorted(fill_reducing_order(lonely).tolist()) == [0, 1, 2]
+    path = scipy.sparse.diags_array([-1.0, 2.0, -1.0], offsets=[-1, 0, 1], shape=(4, 4))
+    mixed = scipy.sparse.csr_array(scipy.sparse.block_diag([path, np.eye(2)]))  # + 2 alone
+    assert sorted(fill_reducing_order(mixed).tolist()) == list(range(6))
 
 
 # --- visibility -------------------------------------------------------------------
