@@ -11,7 +11,8 @@ Two backends behind ``SymmetricFactor``:
   one column at a time, ten times slower at a million rows).
 
 The default is CHOLMOD where scikit-sparse imports (it needs the SuiteSparse library),
-else SuperLU.
+else SuperLU; a system CHOLMOD finds not positive definite goes to SuperLU, which then
+pivots.
 """
 
 from __future__ import annotations
@@ -72,8 +73,15 @@ class SymmetricFactor:
             raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, not {backend!r}")
         self.backend = backend
         progress = progress or (lambda fraction: None)
-        solver = _Cholmod if backend == "cholmod" else _SuperLU
-        self._solver = solver(system, progress)
+        if backend == "cholmod":
+            from sksparse.cholmod import CholmodNotPositiveDefiniteError
+
+            try:
+                self._solver = _Cholmod(system, progress)
+                return
+            except CholmodNotPositiveDefiniteError:  # rounding: SuperLU may pivot
+                self.backend = backend = "superlu"
+        self._solver = _SuperLU(system, progress)
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         """(n, k) float64: the system's solution for each of the (n, k) ``rhs`` columns."""

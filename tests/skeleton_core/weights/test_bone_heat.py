@@ -171,6 +171,17 @@ def test_cholmod_is_the_default_factor_where_scikit_sparse_is_installed():
     assert SymmetricFactor(heat_system(1, 1)).backend == "cholmod"
 
 
+def test_a_system_cholmod_finds_indefinite_goes_to_superlu():
+    from skeleton_core.weights.cholesky import SymmetricFactor
+
+    system = heat_system(1, 1).toarray()
+    system[0, 0] = -system[0, 0]  # symmetric, not positive definite, still invertible
+    factor = SymmetricFactor(scipy.sparse.csr_array(system), backend="cholmod")
+    assert factor.backend == "superlu"
+    rhs = np.random.default_rng(3).normal(size=(len(system), 2))
+    np.testing.assert_allclose(factor.solve(rhs), np.linalg.solve(system, rhs), rtol=1e-8)
+
+
 def test_an_unknown_factor_backend_is_refused():
     from skeleton_core.weights.cholesky import SymmetricFactor
 
