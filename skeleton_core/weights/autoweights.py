@@ -27,11 +27,13 @@ leaf's bone runs into the skin past it (``_SkinNearJoints.leaf_end``): a hand's 
 hand, a foot's along the foot, whichever way its parent bone points. (The issue asked
 for the parent's direction continued for half its length; into the skin, the distance
 to the course's weights falls by a third to a half on every model, Model3's posed error
-from 0.39% to 0.15% of the diagonal. With no skin past the leaf, that half length.) For a 6.837 rig the
-root has no column (the ``.attach`` format has none): the course's column k (joint k + 1)
-covers the segments from joint k + 1 to its children, which is what Pinocchio's weights
-match. For glTF, FBX and USD rigs every skin joint is a bone (the root too), and a node
-that is not a joint never gets weight.
+from 0.39% to 0.15% of the diagonal. With no skin past the leaf, that half length.)
+For a 6.837 rig the root has no column (the ``.attach`` format has none): the course's
+column k (joint k + 1) covers the segments from joint k + 1 to its children, which is
+what Pinocchio's weights match. For glTF, FBX and USD rigs every skin joint is a bone
+(the root too), and a node that is not a joint never gets weight. Vertices bound to
+such a node (a glTF rigid part, a binding node) are in that node's space, not the
+skeleton's bind space: they keep their weights and take no part (``skinned_vertices``).
 """
 
 from __future__ import annotations
@@ -340,13 +342,15 @@ class HeatResult:
     """What ``heat_weights`` made: weights (N, J) canonical float64 csr_array; solved
     (K,) int64, the vertices re-solved; bones, the segments; pieces, the mesh's connected
     pieces; hidden, how many solved vertices saw none of their nearest bones (heated by
-    their neighbours alone)."""
+    their neighbours alone); kept, how many of the vertices asked for are rigid parts'
+    (``skinned_vertices``), left as they were."""
 
     weights: scipy.sparse.csr_array
     solved: np.ndarray
     bones: HeatBones
     pieces: int
     hidden: int
+    kept: int = 0
 
 
 Progress = Callable[[float], None]
@@ -398,9 +402,17 @@ def heat_weights(
     bones = heat_bones(rig, root_bone)
     if not len(bones):
         raise ValueError("the skeleton has no bone to weight the skin to")
-    selected = selection_mask(vertices, rig.num_vertices)
-    welded = _Welded(rig, selected)
-    visibility = SegmentVisibility(rig.mesh.vertices, rig.mesh.faces)
+    skinned = skinned_vertices(rig)
+    selected = selection_mask(vertices, rig.num_vertices) & skinned
+    if not selected.any():
+        raise ValueError(
+            "no vertex to weight: those chosen are rigid parts of nodes that are not "
+            "joints, which keep their nodes"
+        )
+    faces = np.asarray(rig.mesh.faces, dtype=np.int64).reshape(-1, 3)
+    faces = faces[skinned[faces].all(axis=1)]
+    welded = _Welded(rig, selected, faces)
+    visibility = SegmentVisibility(rig.mesh.vertices, faces)
     report(0.05)
     moving = np.flatnonzero(welded.free)
     nearest = nearest_visible_bones(
@@ -414,7 +426,8 @@ def heat_weights(
     weights = _assembled(rig, rows, columns, selected)
     report(1.0)
     changed = np.flatnonzero(selected).astype(np.int64)
-    return HeatResult(weights, changed, bones, welded.pieces, unheated)
+    kept = int(np.count_nonzero(~skinned & selection_mask(vertices, rig.num_vertices)))
+    return HeatResult(weights, changed, bones, welded.pieces, unheated, kept)
 
 
 def _heat(welded: _Welded, moving, nearest: NearestBones, bones: HeatBones, column_of, count):
@@ -444,6 +457,18 @@ def _heat(welded: _Welded, moving, nearest: NearestBones, bones: HeatBones, colu
     return heat, targets, int(np.count_nonzero(ties == 0))
 
 
+def skinned_vertices(rig: Rig) -> np.ndarray:
+    """(N,) bool: the vertices bone heat may weight, those with no weight on a node that
+    is not a joint. A glTF rigid part's points are in its node's rest space (identity
+    bind) and a binding node's in its part's, not in the skeleton's bind space, where
+    the bones are: weighted to bones they would fly off (RobotExpressive's, 100×). They
+    keep their nodes."""
+    others = np.flatnonzero(~rig.skeleton.is_joint)
+    if not len(others):
+        return np.ones(rig.num_vertices, dtype=bool)
+    return np.diff(as_csr(rig)[:, others].indptr) == 0
+
+
 class _Steps:
     """Progress and cancellation: ``steps(fraction)`` reports, after checking."""
 
@@ -465,9 +490,10 @@ class _Welded:
     coincident pairs) as one node: node (N,) each vertex's node; first (M,) each node's
     lowest vertex; points (M, 3); faces (F', 3) without those a weld collapsed; free (M,)
     whether a node is solved (all its vertices selected), else it holds the current
-    weights of its lowest unselected vertex (``held``); pieces, its connected pieces."""
+    weights of its lowest unselected vertex (``held``); pieces, the connected pieces
+    having a solved node. Only the ``faces`` (F, 3) given count (the skinned ones)."""
 
-    def __init__(self, rig: Rig, selected: np.ndarray):
+    def __init__(self, rig: Rig, selected: np.ndarray, faces: np.ndarray):
         mesh = rig.mesh
         self.rig = rig
         first, other = mesh_adjacency(mesh).coincident
@@ -475,7 +501,7 @@ class _Welded:
         lowest[other] = first
         self.first, self.node = np.unique(lowest, return_inverse=True)
         self.points = np.asarray(mesh.vertices, dtype=np.float64)[self.first]
-        faces = self.node[np.asarray(mesh.faces, dtype=np.int64).reshape(-1, 3)]
+        faces = self.node[faces]
         proper = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2])
         self.faces = faces[proper & (faces[:, 2] != faces[:, 0])]
         unselected = np.flatnonzero(~selected)
@@ -484,7 +510,7 @@ class _Welded:
         # Each held node's lowest unselected vertex (reversed, so the lowest writes last).
         self.held = np.full(len(self.first), -1)
         self.held[self.node[unselected[::-1]]] = unselected[::-1]
-        count, self.piece = scipy.sparse.csgraph.connected_components(
+        _, self.piece = scipy.sparse.csgraph.connected_components(
             scipy.sparse.coo_array(
                 (
                     np.ones(len(self.faces) * 3),
@@ -494,7 +520,7 @@ class _Welded:
             ),
             directed=False,
         )
-        self.pieces = int(count)
+        self.pieces = len(np.unique(self.piece[self.free]))
 
     def fixed_values(self, columns: np.ndarray) -> np.ndarray:
         """(H, m) the held nodes' current weights in ``columns``, in node order."""
@@ -622,5 +648,8 @@ def auto_weights(
     if result.hidden:
         hidden = plural(result.hidden, "vertex", "vertices")
         report += f"; {hidden} see none of their nearest bones (heated by their neighbours)"
+    if result.kept:
+        kept = plural(result.kept, "vertex", "vertices")
+        report += f"; {kept} of rigid parts keep their nodes"
     title = f"Automatic weights {number(max_influences)}"
     return _result(result.weights, changed, title, report)

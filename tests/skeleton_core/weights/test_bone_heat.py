@@ -327,7 +327,41 @@ def test_a_gltf_rigs_joints_are_bones_and_its_carrier_nodes_get_no_weight():
     assert set(bones.columns.tolist()) <= set(joints.tolist())
     weights = bone_heat(rig, root_bone=True)
     carriers = np.flatnonzero(~rig.skeleton.is_joint)
-    assert weights[:, carriers].nnz == 0
+    # The hat, bound to its own node, keeps it; no other vertex gets a carrier's weight.
+    hat = next(p for p in rig.mesh.parts if p.name == "Hat")
+    rows = slice(hat.vertex_start, hat.vertex_stop)
+    assert (weights[rows] != as_csr(rig)[rows]).nnz == 0
+    assert (
+        weights[:, carriers].nnz
+        == weights[rows][:, carriers].nnz
+        == hat.vertex_stop - hat.vertex_start
+    )
+
+
+def test_rigid_parts_of_nodes_keep_them_and_the_skin_stays_in_place(gltf_dir):
+    # RobotExpressive: 19 meshes; its hands are skinned in a bind space 100 times the
+    # world's, the rest rigid parts of nodes that are not joints, in the world's.
+    rig = load_rig(Path(gltf_dir) / "RobotExpressive.glb")
+    result = auto_weights(rig)
+    rigid = np.diff(as_csr(rig)[:, np.flatnonzero(~rig.skeleton.is_joint)].indptr) > 0
+    assert 0 < rigid.sum() < rig.num_vertices
+    before, after = as_csr(rig), as_csr(result.weights)
+    assert (after[np.flatnonzero(rigid)] != before[np.flatnonzero(rigid)]).nnz == 0
+    assert not np.isin(result.changed, np.flatnonzero(rigid)).any()
+    assert f"{int(rigid.sum()):,} vertices of rigid parts keep their nodes" in result.report
+    pose = np.zeros((rig.num_joints, 3))
+    moved = np.linalg.norm(rig.with_weights(after).skin(pose) - rig.skin(pose), axis=1)
+    diagonal = float(np.linalg.norm(np.ptp(rig.mesh.vertices, axis=0)))
+    assert moved[rigid].max() == 0.0
+    # The hands' rest pose is not their bind pose, so new weights move them a little.
+    assert moved.max() < 0.05 * diagonal
+
+
+def test_bone_heat_with_only_rigid_parts_chosen_says_so(gltf_dir):
+    rig = load_rig(Path(gltf_dir) / "RobotExpressive.glb")
+    rigid = np.diff(as_csr(rig)[:, np.flatnonzero(~rig.skeleton.is_joint)].indptr) > 0
+    with pytest.raises(ValueError, match="rigid parts"):
+        bone_heat(rig, vertices=np.flatnonzero(rigid)[:10])
 
 
 # --- the weights ------------------------------------------------------------------
