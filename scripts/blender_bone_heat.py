@@ -24,16 +24,13 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
+sys.path.insert(0, str(HERE / "bench"))  # bone_heat_quality, beside the bench
+
+from bone_heat_quality import mean_tv  # noqa: E402
 
 from skeleton_core import load_rig  # noqa: E402
 from skeleton_core.weights import bone_heat, heat_bones  # noqa: E402
 from skeleton_core.weights._common import as_csr  # noqa: E402
-
-
-def mean_tv(weights: np.ndarray, reference: np.ndarray) -> float:
-    """Mean over vertices of ½ Σ_j |w_ij − r_ij|, the reference rows normalised."""
-    reference = reference / reference.sum(axis=1, keepdims=True)
-    return float(0.5 * np.abs(weights - reference).sum(axis=1).mean())
 
 
 def blender_weights(rig, blender: str, folder: Path) -> tuple[np.ndarray, float]:

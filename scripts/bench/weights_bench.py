@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 import scipy.sparse
+from bone_heat_quality import mean_tv, posed_error
 from common import BenchConfig, Row, median_times
 
 from skeleton_core import Mesh, PosedMesh, Rig, Skeleton, load_rig
@@ -49,7 +50,6 @@ from skeleton_core.weights import (
     paint_stroke,
     smooth,
 )
-from skeleton_core.weights._common import as_csr
 from skeleton_core.weights.cholesky import default_backend
 
 SECTION = "(g) weights"
@@ -297,27 +297,6 @@ BLENDER_BONE_HEAT_SECONDS = 0.71
 BLENDER_TV = {"Model1": 0.0621, "Model2": 0.0582, "Model3": 0.0591, "Model4": 0.0439}
 POSED_TARGET = 0.003  # of the diagonal, the issue's
 FACTORS = {"cholmod": "CHOLMOD (AMD order)", "superlu": "SuperLU (METIS order)"}
-
-
-def mean_tv(weights, reference) -> float:
-    """Mean over vertices of ½ Σ_j |w_ij − r_ij|, the reference rows normalised."""
-    ours, theirs = as_csr(weights).toarray(), as_csr(reference).toarray()
-    theirs /= theirs.sum(axis=1, keepdims=True)
-    return float(0.5 * np.abs(ours - theirs).sum(axis=1).mean())
-
-
-def posed_error(rig: Rig, weights, poses: int = 8, seed: int = 7) -> float:
-    """Mean over random ±0.6 rad poses and vertices of |skin by ``weights`` − skin by
-    the rig's own| / the mesh's diagonal."""
-    ours = rig.with_weights(weights)
-    diagonal = float(np.linalg.norm(np.ptp(rig.mesh.vertices, axis=0)))
-    rng = np.random.default_rng(seed)
-    errors = []
-    for _ in range(poses):
-        pose = rng.uniform(-0.6, 0.6, (rig.num_joints, 3))
-        difference = rig.skin(pose).astype(float) - ours.skin(pose).astype(float)
-        errors.append(np.linalg.norm(difference, axis=1).mean() / diagonal)
-    return float(np.mean(errors))
 
 
 def bone_heat_quality_rows(models: Path) -> list[Row]:

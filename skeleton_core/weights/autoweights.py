@@ -180,25 +180,32 @@ def cotangent_laplacian(
     points = np.asarray(points, dtype=np.float64)
     faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
     n = len(points)
-    corners = points[faces]  # (F, 3, 3): corner k of each triangle
-    # The edge opposite corner k runs between corners k+1 and k+2.
-    to_next = corners[:, [1, 2, 0]] - corners  # corner k -> k+1
-    to_prev = corners[:, [2, 0, 1]] - corners  # corner k -> k+2
-    twice_area = np.linalg.norm(np.cross(to_next[:, 0], to_prev[:, 0]), axis=1)
-    squares = np.einsum("fkc,fkc->f", to_next, to_next)
+    a, b, c = (points[faces[:, k]] for k in range(3))  # (F, 3) corners
+    edges = (b - a, c - b, a - c)  # edge k runs from corner k to corner k + 1
+    twice_area = np.linalg.norm(np.cross(edges[0], -edges[2]), axis=1)
+    squares = sum(np.einsum("fc,fc->f", edge, edge) for edge in edges)
     denominator = np.maximum(twice_area, 1e-12 * squares)
-    cot = np.einsum("fkc,fkc->fk", to_next, to_prev) / denominator[:, None]
-    i = faces[:, [1, 2, 0]].ravel()  # edge opposite corner k: (k+1, k+2)
+    # Corner k's angle lies between edge k and edge k + 2 reversed; its cotangent goes
+    # to the opposite edge, corners (k + 1, k + 2).
+    half = np.empty((len(faces), 3))
+    for k in range(3):
+        half[:, k] = np.einsum("fc,fc->f", edges[k], edges[(k + 2) % 3])
+    half *= -0.5 / denominator[:, None]
+    half = half.ravel()
+    i = faces[:, [1, 2, 0]].ravel()
     j = faces[:, [2, 0, 1]].ravel()
-    half = 0.5 * cot.ravel()
-    off = scipy.sparse.coo_array(
-        (np.concatenate([half, half]), (np.concatenate([i, j]), np.concatenate([j, i]))),
+    sums = np.bincount(i, half, minlength=n) + np.bincount(j, half, minlength=n)
+    every = np.arange(n)
+    matrix = scipy.sparse.coo_array(
+        (
+            np.concatenate([half, half, -sums]),
+            (np.concatenate([i, j, every]), np.concatenate([j, i, every])),
+        ),
         shape=(n, n),
     ).tocsr()
-    off.sum_duplicates()
-    diagonal = scipy.sparse.diags_array(-np.asarray(off.sum(axis=1)).ravel())
-    matrix = scipy.sparse.csr_array(off + diagonal)
-    matrix.sort_indices()
+    matrix.sum_duplicates()
+    matrix.eliminate_zeros()  # right angles' cotangents
+    matrix = scipy.sparse.csr_array(matrix)
     areas = np.bincount(faces.ravel(), weights=np.repeat(0.5 * twice_area, 3), minlength=n)
     return matrix, areas
 
@@ -231,9 +238,11 @@ class SegmentVisibility:
 
     def _bin(self, low: np.ndarray, pad: float) -> tuple[np.ndarray, np.ndarray]:
         """Each cell's triangles as CSR (indptr (cells + 1,), triangles), x-major cells."""
-        corners = self.points[self.faces]  # (F, 3, 3)
-        first = np.floor((corners.min(axis=1) - pad - low) / self.cell).astype(np.int64)
-        last = np.floor((corners.max(axis=1) + pad - low) / self.cell).astype(np.int64)
+        a, b, c = (self.points[self.faces[:, k]] for k in range(3))  # (F, 3) corners
+        lowest = np.minimum(np.minimum(a, b), c)  # a reduction over axis 1 of (F, 3, 3)
+        highest = np.maximum(np.maximum(a, b), c)  # is five times slower
+        first = np.floor((lowest - pad - low) / self.cell).astype(np.int64)
+        last = np.floor((highest + pad - low) / self.cell).astype(np.int64)
         first = np.clip(first, 0, self.dims - 1)
         last = np.clip(last, 0, self.dims - 1)
         sizes = last - first + 1  # (F, 3) cells per axis of each triangle's box
