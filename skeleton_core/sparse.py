@@ -19,6 +19,12 @@ def csr_parts(weights) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[int, i
     if issparse(weights):
         import scipy.sparse
 
+        if weights.format == "csr" and weights.has_sorted_indices:
+            # Already sorted: three plain copies (scipy's own copy costs several times
+            # more), zeros dropped only if there are any.
+            data = weights.data.astype(np.float64)
+            if np.all(data != 0):
+                return weights.indptr.copy(), weights.indices.copy(), data, weights.shape
         csr = scipy.sparse.csr_array(weights, dtype=np.float64, copy=True)
         csr.eliminate_zeros()
         csr.sort_indices()

@@ -9,8 +9,11 @@ screen pixels becomes a world radius where the stroke starts; between drag event
 the skin the stroke lays dabs a quarter radius apart. The stroke measures on the
 posed skin as it was at its start (what one sees), and each drag step repaints
 the whole stroke from the rig before it (Blender's Accumulate off), showing it at once;
-only the rows that changed since the step before are bound and skinned again. The
-release pushes one ``PaintStrokeCommand``: undo puts back the rig before the stroke.
+only the rows that changed since the step before are compared, bound and skinned
+again, the new weights staying ``EditedWeights`` (the matrix before the stroke, shared,
+with the stroke's rows), so a step costs in the stroke's rows, not in the mesh. The
+release pushes one ``PaintStrokeCommand``: undo puts back the rig before the stroke,
+whose weights and kernels' arrays the stroke never wrote.
 """
 
 from __future__ import annotations
@@ -19,7 +22,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse
 from PySide6 import QtCore
 
 from app.document.commands import PaintStrokeCommand
@@ -29,6 +31,7 @@ from app.model.state import DisplayMode, ViewerState
 from app.weights.brush_resize import BrushResize
 from app.widgets.viewport import CLICK_TOLERANCE_PX, Viewport
 from skeleton_core import Rig
+from skeleton_core.model.edited_weights import differing_rows
 from skeleton_core.weights.paint import PaintResult, paint_stroke
 
 # Between two drag events on the skin the stroke lays dabs this many radii apart at
@@ -239,13 +242,16 @@ class PaintTool(QtCore.QObject):
             mirror="x" if settings.mirror else None,
             points=stroke.points,
         )
-        stroke.result = result
-        candidates = np.union1d(stroke.changed, result.changed)
-        rows = _differing_rows(result.weights, stroke.live.weights, candidates)
+        previous, stroke.result = stroke.result, result
+        if previous is None:  # the first step: the rows that differ from the rig before
+            rows = result.changed
+        else:  # the live rig holds the step before's weights
+            candidates = np.union1d(stroke.changed, result.changed)
+            rows = differing_rows(result.edited, previous.edited, candidates)
         stroke.changed = result.changed
         if not len(rows):
             return
-        stroke.live = stroke.live.with_weights(result.weights, changed_rows=rows)
+        stroke.live = stroke.live.with_weights(result.edited, changed_rows=rows)
         self.state.set_weights_rig(stroke.live)
 
     def _sample(self, x: float, y: float) -> None:
@@ -265,13 +271,3 @@ def _spaced(start: np.ndarray, end: np.ndarray, step: float) -> list[np.ndarray]
     most ``step`` apart."""
     count = max(int(np.ceil(np.linalg.norm(end - start) / step)), 1)
     return [start + (end - start) * (k / count) for k in range(1, count + 1)]
-
-
-def _differing_rows(new, old, candidates: np.ndarray) -> np.ndarray:
-    """The (K,) ``candidates`` rows whose entries differ between two (N, J) weights."""
-    if not len(candidates):
-        return candidates
-    old_rows = old[candidates]
-    old_rows = scipy.sparse.csr_array(old_rows) if not scipy.sparse.issparse(old_rows) else old_rows
-    difference = new[candidates] - old_rows
-    return candidates[np.flatnonzero(np.diff(difference.indptr))]

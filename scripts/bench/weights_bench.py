@@ -16,8 +16,8 @@
   same run (target ≥ 2×);
 - weight painting (``paint_stroke``): a 20-dab stroke down Model1's left arm (target
   ≤ 5 ms), and one dab of radius 5% of the diagonal on the posed tube rig, applied and
-  skinned again, only the changed rows (``with_weights(new, changed_rows)`` and
-  ``PosedMesh.set_rig``; target ≤ 30 ms).
+  skinned again, only the changed rows (``with_weights(result.edited, changed_rows)``
+  and ``PosedMesh.set_rig``, what the window does per drag step; target ≤ 30 ms).
 
 The tube rig is what a real skin looks like to these tools: a grid of 1,000 rings of
 1,000 vertices, bound to a chain of joints along its axis by smooth falloffs with long
@@ -264,7 +264,7 @@ def paint_rows(model: Rig, tube: Rig, config: BenchConfig) -> list[Row]:
 
     def dab_applied():
         result = paint_stroke(tube, joint, dab, radius=radius, strength=0.5, mode="add")
-        after = tube.with_weights(result.weights, changed_rows=result.changed)
+        after = tube.with_weights(result.edited, changed_rows=result.changed)
         posed.set_rig(after, after.changed_rows(tube))
         return result
 

@@ -33,9 +33,26 @@ class LinearBlendSkinning(Deformer):
                 f"skinning matrices must be ({w.shape[1]}, 4, 4), got {np.shape(skinning_matrices)}"
             )
         table = np.ascontiguousarray(np.swapaxes(skinning_matrices, 1, 2), dtype=np.float64)
-        if w.layout == "fixed4":
-            native.skin_fixed4(self.rest_points, w.table_offsets, w.weights, table, out, rows)
-        else:
-            native.skin_csr(
-                self.rest_points, w.indptr, w.table_offsets, w.weights, table, out, rows
-            )
+        patch = w.patch
+        if patch is None:
+            _skin(w, self.rest_points, table, out, rows)
+            return
+        # Rows rebound apart (a brush stroke's): the others from the layout they were
+        # rebound in, those from their own, through (K, 3) copies of their points.
+        outside, inside = w.split_rows(rows)
+        _skin(patch.base, self.rest_points, table, out, outside)
+        if len(inside):
+            rest = self.rest_points.take(patch.rows, axis=0)
+            posed = np.empty_like(rest)
+            _skin(patch.part, rest, table, posed, inside)
+            # Each point as one 12-byte item: one copy each, not three.
+            points = np.dtype((np.void, 12))
+            np.put(out.view(points).ravel(), patch.rows[inside], posed.view(points).ravel()[inside])
+
+
+def _skin(w: SkinWeights, rest: np.ndarray, table: np.ndarray, out: np.ndarray, rows) -> None:
+    """The kernel of ``w``'s layout over (n, 3) ``rest`` into ``out``, ``rows`` or all."""
+    if w.layout == "fixed4":
+        native.skin_fixed4(rest, w.table_offsets, w.weights, table, out, rows)
+    else:
+        native.skin_csr(rest, w.indptr, w.table_offsets, w.weights, table, out, rows)

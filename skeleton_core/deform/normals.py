@@ -69,6 +69,12 @@ class VertexNormals:
         native.face_area_normals(points, self._faces, face_normals, faces)
         native.sum_and_normalize(face_normals, self._indptr, self._incident_faces, out, vertices)
 
+    def region(self, vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """What ``update`` recomputes after the (K,) int ``vertices`` moved: (the faces
+        touching them, those faces' corners), int64, each once, in no set order. Work in
+        the vertices' faces, not in N or F."""
+        return native.faces_around(self._indptr, self._incident_faces, self._faces, vertices)
+
     def faces_around(self, vertices: np.ndarray) -> np.ndarray:
         """Indices (int64) of the faces that touch any vertex of the (N,) bool mask."""
         # Through the vertices' incident faces: work in their number, not in F.

@@ -84,10 +84,7 @@ class PosedMesh:
         if len(vertices) > FULL_PASS_FRACTION * rig.num_vertices:
             return self.update(world)
         self.deformer.deform(rig.skinning_matrices(world), self.points, rows=vertices)
-        weighted = np.zeros(rig.num_vertices, dtype=bool)
-        weighted[vertices] = True
-        faces = self._normals_of.faces_around(weighted)
-        shaded = self._normals_of.corners_of(faces)
+        faces, shaded = self._normals_of.region(vertices)
         self._normals_of.update(self.points, self.normals, self._face_normals, faces, shaded)
         self._world = world
         return len(vertices)

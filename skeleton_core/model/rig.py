@@ -14,6 +14,7 @@ import numpy as np
 from .. import native
 from ..deform import Deformer, VertexNormals, deformer_class
 from ..sparse import csr_parts, issparse, row_argmax
+from .edited_weights import EditedWeights
 from .mesh import Mesh
 from .morph import MorphTargets, morphed_points
 from .pose import Pose
@@ -78,7 +79,8 @@ class Rig:
 
     ``weights`` is kept as given (dense ndarray or scipy.sparse); per-vertex
     ``Influences`` are kept only in the kernels' float32 layout, from which
-    ``rig.weights`` builds a sparse matrix on first use. The kernels
+    ``rig.weights`` builds a sparse matrix on first use, and ``EditedWeights`` (a brush
+    stroke's) as they are until ``rig.weights`` builds their matrix. The kernels
     use their own compact copy, ``skin_weights``. Weights are used as loaded: see
     ``normalized``. ``inverse_bind_matrices`` are general affine; by default the
     inverse of the rest pose's world transforms, so the rest pose leaves the skin
@@ -96,7 +98,7 @@ class Rig:
         _rest_points: np.ndarray | None = None,
     ) -> None:
         # _rest_points: another rig's of this mesh (``with_weights``), checked already.
-        if not (issparse(weights) or isinstance(weights, (Influences, SkinWeights))):
+        if not (issparse(weights) or isinstance(weights, (Influences, SkinWeights, EditedWeights))):
             weights = np.asarray(weights, dtype=np.float64)
         shape = (mesh.num_vertices, skeleton.num_joints)
         if weights.shape != shape:
@@ -144,11 +146,20 @@ class Rig:
 
     @property
     def weights(self):
-        """The (N, J) weights: as given, or a scipy.sparse matrix of given Influences
-        (built on first use)."""
+        """The (N, J) weights: as given, or a scipy.sparse matrix of given Influences or
+        EditedWeights (built on first use)."""
         if self._weights is None:
             self._weights = self.skin_weights.to_csr()
+        elif isinstance(self._weights, EditedWeights):
+            self._weights = self._weights.to_csr()
         return self._weights
+
+    @property
+    def edited_weights(self) -> EditedWeights | None:
+        """The EditedWeights these weights were given as (another rig's matrix with some
+        rows replaced: a brush stroke's), while ``weights`` has not built their matrix;
+        else None. Reading their rows costs in those rows only."""
+        return self._weights if isinstance(self._weights, EditedWeights) else None
 
     @property
     def num_vertices(self) -> int:
@@ -228,6 +239,8 @@ class Rig:
 
     def weight_column(self, joint: int) -> np.ndarray:
         """Joint ``joint``'s weight on every vertex, (N,) float64."""
+        if self.edited_weights is not None:  # without building the matrix
+            return self.edited_weights.column(joint)
         if issparse(self.weights):
             return self.weights[:, [joint]].toarray().ravel().astype(np.float64)
         return np.asarray(self.weights[:, joint], dtype=np.float64)
@@ -250,6 +263,8 @@ class Rig:
 
     def weight_row(self, vertex: int) -> np.ndarray:
         """Every joint's weight on vertex ``vertex``, (J,) float64."""
+        if self.edited_weights is not None:  # without building the matrix
+            return self.edited_weights.rows_of(np.array([vertex])).toarray().ravel()
         if issparse(self.weights):
             return self.weights[[vertex]].toarray().ravel().astype(np.float64)
         return np.asarray(self.weights[vertex], dtype=np.float64)
@@ -285,17 +300,21 @@ class Rig:
         return self.with_weights(weights)
 
     def with_weights(self, weights, changed_rows: np.ndarray | None = None) -> Rig:
-        """A new rig with (N, J) ``weights`` (dense, scipy.sparse or Influences, root
-        column included) in place of this one's, and all else shared: skeleton, mesh,
-        name, inverse bind matrices, rest points, what the reader recorded of the file
-        (source nodes, morph targets, skinning method, up axis, units).
+        """A new rig with (N, J) ``weights`` (dense, scipy.sparse, Influences or
+        EditedWeights, root column included) in place of this one's, and all else
+        shared: skeleton, mesh, name, inverse bind matrices, rest points, what the
+        reader recorded of the file (source nodes, morph targets, skinning method, up
+        axis, units).
         ValueError for weights of another shape or that the kernels cannot bind.
 
         ``changed_rows``: the (K,) sorted vertices whose rows differ from this rig's (a
         ``RepairResult.changed``), all others equal bit for bit. Then only those rows
         are bound (``SkinWeights.with_rows``), the deformers bound here that can be are
         carried over (``Deformer.rebound``), and ``changed_rows(this rig)`` gives them,
-        so a posed skin re-skins those rows only."""
+        so a posed skin re-skins those rows only. With EditedWeights too, the work is
+        in those rows (and the rows their layouts keep apart, see
+        ``SkinWeights.with_rows``), not in N: the matrix is built when ``weights`` is
+        asked for."""
         if changed_rows is None:
             layout = weights
         else:
@@ -310,7 +329,8 @@ class Rig:
             _rest_points=self.rest_points,  # as a reader left them (morph defaults in)
         )
         if layout is not weights and not isinstance(weights, Influences):
-            rig._weights = weights if issparse(weights) else np.asarray(weights, np.float64)
+            kept = issparse(weights) or isinstance(weights, EditedWeights)
+            rig._weights = weights if kept else np.asarray(weights, np.float64)
         for attribute in _FILE_FACTS:
             setattr(rig, attribute, getattr(self, attribute))
         if "vertex_normals" in self.__dict__:  # the same mesh: its normals' index sets

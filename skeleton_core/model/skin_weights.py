@@ -2,21 +2,22 @@
 
 from __future__ import annotations
 
-import copy
-import itertools
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from .. import native
 from ..sparse import csr_parts, issparse
+from .edited_weights import EditedWeights, row_positions, spliced_entries
 
 # Rigs with at most this many influences per vertex (the glTF / game-engine
 # convention) get the padded fixed-width layout and its faster kernel.
 FIXED_WIDTH = 4
 
-# Past this many runs of changed and unchanged rows, splicing gathers instead of slicing.
-_SLICED_RUNS = 4096
+# A layout with rows rebound (``with_rows``) keeps them apart while they are at most this
+# share of the rows; past it, it is laid out in full at once.
+PATCH_FRACTION = 0.25
 
 # The kernels' table holds each skinning matrix transposed, 16 doubles per joint.
 TABLE_STRIDE = 16
@@ -86,10 +87,17 @@ class SkinWeights:
     With at most FIXED_WIDTH influences per vertex (layout "fixed4") the pairs sit
     in (N, 4) arrays padded with zero weights; otherwise (layout "csr") in CSR rows.
 
-    weights: (N, J) dense ndarray or scipy.sparse, or Influences.
+    weights: (N, J) dense ndarray or scipy.sparse, Influences or EditedWeights.
+
+    ``patch``: None, or for a layout made by ``with_rows`` and not laid out yet, the
+    layout it was made from and the rebound rows (see ``with_rows``).
     """
 
+    patch: RowPatch | None = None
+
     def __init__(self, weights) -> None:
+        if isinstance(weights, EditedWeights):
+            weights = weights.to_csr()
         if isinstance(weights, Influences) and weights.joints.shape[1] <= FIXED_WIDTH:
             self._fixed_from_influences(weights)
             return
@@ -111,7 +119,8 @@ class SkinWeights:
         rows = np.repeat(np.arange(shape[0]), counts)
         self.max_influences = int(counts.max()) if len(counts) else 0
         self.row_sums = np.bincount(rows, weights=data, minlength=shape[0])
-        table_offsets = (indices * TABLE_STRIDE).astype(np.uint32)
+        table_offsets = indices.astype(np.uint32)  # < 16 J: checked by csr_parts
+        table_offsets *= np.uint32(TABLE_STRIDE)
         if self.max_influences <= FIXED_WIDTH:
             self.layout = "fixed4"
             slot = np.arange(self.nnz) - np.repeat(indptr[:-1], counts)
@@ -214,57 +223,79 @@ class SkinWeights:
 
     def with_rows(self, weights, rows: np.ndarray) -> SkinWeights:
         """This layout with the (K,) sorted unique ``rows`` rebound from the (N, J)
-        ``weights`` (dense, scipy.sparse or Influences), whose other rows must equal
-        this layout's: only the K rows are checked and converted to float32, the rest
-        are copied as bound (an array the K rows leave as it was is shared: they are
-        read-only). The layout is the one a full bind of ``weights`` picks."""
+        ``weights`` (dense, scipy.sparse, Influences or EditedWeights), whose other rows
+        must equal this layout's: only the K rows are checked and converted to float32.
+        The layout is the one a full bind of ``weights`` picks, bit for bit.
+
+        Work in the K rows only: the layout returned keeps this one and the K rows'
+        apart (``patch``; rows rebound again join them) and lays its arrays out in
+        full on their first use (the per-row skinning reads the two parts as they
+        are), or at once past PATCH_FRACTION of the rows."""
         rows = np.asarray(rows, dtype=np.int64)
+        base = self
+        if self.patch is not None:  # on the layout this one was made from
+            every = np.union1d(self.patch.rows, rows)
+            if len(every) <= PATCH_FRACTION * self.shape[0]:
+                base, rows = self.patch.base, every
         part = SkinWeights(rows_of(weights, rows))
-        counts = self.row_counts()
-        old_counts = counts[rows]
-        counts[rows] = part.row_counts()
-        most = int(counts.max()) if len(counts) else 0
-        if (most <= FIXED_WIDTH) != (self.layout == "fixed4"):
+        if base._layout_changes(rows, part):
             return SkinWeights(weights)  # the layout changes: bind afresh
-        spliced = copy.copy(self)
-        spliced.nnz, spliced.max_influences = int(counts.sum()), most
-        spliced.row_sums = self.row_sums.copy()
-        spliced.row_sums[rows] = part.row_sums
-        # The arrays are read-only: what the new rows leave as it was is shared.
+        patched = PatchedSkinWeights(base, rows, part)
+        if len(rows) > PATCH_FRACTION * self.shape[0]:
+            patched.lay_out()
+        return patched
+
+    def _layout_changes(self, rows: np.ndarray, part: SkinWeights) -> bool:
+        """Whether this layout with ``rows`` rebound as ``part`` binds to the other
+        layout: a fixed one gets a row of more than FIXED_WIDTH influences, or every row
+        of a CSR one with more is among ``rows`` and ``part`` has none."""
         if self.layout == "fixed4":
-            if not np.array_equal(self.table_offsets[rows], part.table_offsets):
-                spliced.table_offsets = _replaced(self.table_offsets, rows, part.table_offsets)
-            spliced.weights = _replaced(self.weights, rows, part.weights)
-            return spliced
-        if part.layout == "fixed4":  # the K rows' entries, in CSR order
-            used = part.weights != 0
-            part_offsets, part_weights = part.table_offsets[used], part.weights[used]
-        else:
-            part_offsets, part_weights = part.table_offsets, part.weights
-        if np.array_equal(counts[rows], old_counts):  # each row keeps its entries' places
-            positions = _positions(self.indptr, rows, old_counts)
-            if not np.array_equal(self.table_offsets[positions], part_offsets):
-                spliced.table_offsets = _replaced(self.table_offsets, positions, part_offsets)
-            spliced.weights = _replaced(self.weights, positions, part_weights)
-            return spliced
-        spliced.indptr = np.empty(len(counts) + 1, dtype=np.int64)
-        spliced.indptr[0] = 0
-        np.cumsum(counts, out=spliced.indptr[1:])
-        parts = {"table_offsets": part_offsets, "weights": part_weights}
-        for name, array in spliced_entries(self, spliced.indptr, rows, parts).items():
-            array.flags.writeable = False
-            setattr(spliced, name, array)
-        spliced.indptr.flags.writeable = False
-        return spliced
+            return part.max_influences > FIXED_WIDTH
+        if part.max_influences > FIXED_WIDTH:
+            return False
+        wide = self.__dict__.get("_wide_rows")
+        if wide is None:  # once per layout
+            wide = int(np.count_nonzero(self.row_counts() > FIXED_WIDTH))
+            self.__dict__["_wide_rows"] = wide
+        return int(np.count_nonzero(self.counts_of(rows) > FIXED_WIDTH)) == wide
+
+    def counts_of(self, rows: np.ndarray) -> np.ndarray:
+        """(K,) int64: the number of influences of each of the (K,) ``rows``."""
+        if self.layout == "fixed4":
+            return np.count_nonzero(self.weights[rows], axis=1).astype(np.int64)
+        return self.indptr[rows + 1] - self.indptr[rows]
+
+    def split_rows(self, rows: np.ndarray | None) -> tuple[np.ndarray | None, np.ndarray]:
+        """For a layout with a ``patch``: (the (k,) ``rows`` outside the patch's, None
+        for every row when ``rows`` is None; the positions among the patch's rows of
+        those inside). The skinning kernels read the first from the patch's base, the
+        second from its part."""
+        patched = self.patch.rows
+        if rows is None:
+            return None, np.arange(len(patched), dtype=np.int64)
+        rows = np.asarray(rows, dtype=np.int64)
+        if np.array_equal(rows, patched):  # the rows just rebound (re-skinning them)
+            return rows[:0], np.arange(len(patched), dtype=np.int64)
+        at = np.minimum(np.searchsorted(patched, rows), max(len(patched) - 1, 0))
+        inside = patched[at] == rows if len(patched) else np.zeros(len(rows), dtype=bool)
+        return rows[~inside], at[inside]
 
     def row_counts(self) -> np.ndarray:
         """(N,) int64: each row's number of influences (non-zero weights)."""
+        if self.patch is not None:
+            counts = self.patch.base.row_counts().copy()
+            counts[self.patch.rows] = self.patch.part.row_counts()
+            return counts
         if self.layout == "fixed4":
             return np.count_nonzero(self.weights, axis=1).astype(np.int64)
         return np.diff(self.indptr)
 
     def rows_using(self, joints: np.ndarray) -> np.ndarray:
         """(N,) bool: the vertices with non-zero weight on any of the (J,) bool ``joints``."""
+        if self.patch is not None:
+            used = self.patch.base.rows_using(joints).copy()
+            used[self.patch.rows] = self.patch.part.rows_using(joints)
+            return used
         used = joints[self.table_offsets // TABLE_STRIDE] & (self.weights > 0)
         if self.layout == "fixed4":
             return used.any(axis=1)
@@ -278,39 +309,96 @@ class SkinWeights:
         return self.table_offsets.nbytes + self.weights.nbytes + extra
 
 
-def spliced_entries(old, indptr: np.ndarray, rows: np.ndarray, parts: dict):
-    """The CSR entry arrays of ``old`` (a CSR SkinWeights, or a CSR matrix: its
-    ``indptr`` and the arrays ``parts`` names) with ``rows``' entries replaced by
-    ``parts`` (name -> the K rows' entries in row order, of the dtype wanted), laid out
-    by the new ``indptr``. Runs of rows
-    alike (all changed, or none) are copied as slices: a band of changed rows costs a
-    few copies; many scattered runs take one gather instead."""
-    changed = np.zeros(len(indptr) - 1, dtype=bool)
-    changed[rows] = True
-    bounds = np.concatenate([[0], np.flatnonzero(changed[1:] != changed[:-1]) + 1, [len(changed)]])
-    arrays = {name: np.empty(indptr[-1], dtype=parts[name].dtype) for name in parts}
-    if len(bounds) > _SLICED_RUNS:
-        kept_before = np.repeat(~changed, np.diff(old.indptr))
-        kept_after = np.repeat(~changed, np.diff(indptr))
-        for name, array in arrays.items():
-            array[kept_after] = getattr(old, name)[kept_before]
-            array[~kept_after] = parts[name]
-        return arrays
-    taken = 0  # entries of ``parts`` used so far
-    for start, stop in itertools.pairwise(bounds):
-        begin, end = indptr[start], indptr[stop]
-        for name, array in arrays.items():
-            if changed[start]:
-                array[begin:end] = parts[name][taken : taken + end - begin]
-            else:
-                array[begin:end] = getattr(old, name)[old.indptr[start] : old.indptr[stop]]
-        if changed[start]:
-            taken += end - begin
-    return arrays
+class RowPatch(NamedTuple):
+    """Rows rebound apart from a layout: ``base`` the layout they were rebound in (laid
+    out), ``rows`` (K,) increasing int64, ``part`` their own layout (of K rows)."""
+
+    base: SkinWeights
+    rows: np.ndarray
+    part: SkinWeights
+
+
+# What a patched layout lays out on first use.
+_LAID_OUT = ("table_offsets", "weights", "indptr", "row_sums", "max_influences")
+
+
+class PatchedSkinWeights(SkinWeights):
+    """``SkinWeights.with_rows``'s layout: ``base`` with ``rows`` rebound as ``part``
+    (``patch``). Its shape, layout and nnz are known at once; its arrays, row sums and
+    largest row are laid out on first use, as a full bind would lay them out, and the
+    patch let go (``lay_out``)."""
+
+    def __init__(self, base: SkinWeights, rows: np.ndarray, part: SkinWeights) -> None:
+        # No SkinWeights.__init__: nothing is bound here but the part.
+        self.shape, self.layout = base.shape, base.layout
+        self.nnz = base.nnz - int(base.counts_of(rows).sum()) + part.nnz
+        self.patch = RowPatch(base, rows, part)
+
+    def __getattr__(self, name: str):
+        # Called only for attributes not set yet: those laid out on first use.
+        patch = self.__dict__.get("patch")
+        if patch is None or name not in _LAID_OUT:
+            raise AttributeError(name)
+        if name == "row_sums":  # a copy of the base's, O(N), without the arrays
+            self.row_sums = patch.base.row_sums.copy()
+            self.row_sums[patch.rows] = patch.part.row_sums
+        elif name == "max_influences":
+            counts = self.row_counts()
+            self.max_influences = int(counts.max()) if len(counts) else 0
+        else:
+            self.lay_out()
+        return self.__dict__[name]
+
+    def lay_out(self) -> None:
+        """Lay the arrays out in full and let the patch go. What the rebound rows leave
+        as it was is the base's own read-only array, shared."""
+        patch = self.__dict__.get("patch")
+        if patch is None:
+            return
+        base, rows, part = patch
+        for name in ("row_sums", "max_influences"):  # from the patch, while it holds
+            getattr(self, name)
+        self.indptr = base.indptr
+        if self.layout == "fixed4":
+            self.table_offsets = base.table_offsets
+            if not np.array_equal(base.table_offsets[rows], part.table_offsets):
+                self.table_offsets = _replaced(base.table_offsets, rows, part.table_offsets)
+            self.weights = _replaced(base.weights, rows, part.weights)
+        else:
+            self._lay_out_csr(base, rows, part)
+        self.patch = None
+
+    def _lay_out_csr(self, base: SkinWeights, rows: np.ndarray, part: SkinWeights) -> None:
+        if part.layout == "fixed4":  # the K rows' entries, in CSR order
+            used = part.weights != 0
+            part_offsets, part_weights = part.table_offsets[used], part.weights[used]
+        else:
+            part_offsets, part_weights = part.table_offsets, part.weights
+        old_counts, counts = base.counts_of(rows), part.row_counts()
+        if np.array_equal(counts, old_counts):  # each row keeps its entries' places
+            positions = row_positions(base.indptr, rows, old_counts)
+            self.table_offsets = base.table_offsets
+            if not np.array_equal(base.table_offsets[positions], part_offsets):
+                self.table_offsets = _replaced(base.table_offsets, positions, part_offsets)
+            self.weights = _replaced(base.weights, positions, part_weights)
+            return
+        row_counts = base.row_counts()
+        row_counts[rows] = counts
+        self.indptr = np.empty(len(row_counts) + 1, dtype=np.int64)
+        self.indptr[0] = 0
+        np.cumsum(row_counts, out=self.indptr[1:])
+        parts = {"table_offsets": part_offsets, "weights": part_weights}
+        for name, array in spliced_entries(base, self.indptr, rows, parts).items():
+            array.flags.writeable = False
+            setattr(self, name, array)
+        self.indptr.flags.writeable = False
 
 
 def rows_of(weights, rows: np.ndarray):
-    """The (K, J) weights of ``rows`` of (N, J) dense, scipy.sparse or Influences weights."""
+    """The (K, J) weights of ``rows`` of (N, J) dense, scipy.sparse, Influences or
+    EditedWeights weights."""
+    if isinstance(weights, EditedWeights):
+        return weights.rows_of(rows)
     if isinstance(weights, Influences):
         return Influences(
             np.asarray(weights.joints)[rows], np.asarray(weights.weights)[rows], weights.num_joints
@@ -320,13 +408,6 @@ def rows_of(weights, rows: np.ndarray):
 
         return scipy.sparse.csr_array(weights)[rows]
     return np.asarray(weights)[rows]
-
-
-def _positions(indptr: np.ndarray, rows: np.ndarray, counts: np.ndarray) -> np.ndarray:
-    """The storage positions of the entries of (K,) ``rows`` holding (K,) ``counts``
-    entries each, row after row: (sum counts,) int64."""
-    starts = np.cumsum(counts) - counts
-    return np.arange(int(counts.sum()), dtype=np.int64) + np.repeat(indptr[rows] - starts, counts)
 
 
 def _replaced(array: np.ndarray, rows: np.ndarray, values: np.ndarray) -> np.ndarray:

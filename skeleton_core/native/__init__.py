@@ -350,6 +350,37 @@ def sum_and_normalize(
     )
 
 
+def faces_around(
+    indptr: npt.ArrayLike,
+    incident_faces: npt.ArrayLike,
+    faces: npt.ArrayLike,
+    vertices: npt.ArrayLike,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The faces touching the (K,) ``vertices`` (int64) and those faces' corners, each
+    once, in the order met: (faces, corners) int64. indptr (N+1,) uint32 and
+    incident_faces uint32 as for ``sum_and_normalize``; faces (F, 3) uint32. Works in
+    the vertices' faces: its (F,) and (N,) marks are zeroed pages touched only where
+    marked."""
+    indptr, incident_faces = _input(indptr, np.uint32), _input(incident_faces, np.uint32)
+    faces, vertices = _input(faces, np.uint32), _input(vertices, np.int64)
+    if len(vertices) and (vertices.min() < 0 or vertices.max() >= len(indptr) - 1):
+        raise IndexError("vertices outside the mesh")
+    room = int(np.sum(indptr[vertices + 1].astype(np.int64) - indptr[vertices]))
+    out_faces = np.empty(room, dtype=np.int64)
+    out_corners = np.empty(3 * room, dtype=np.int64)
+    found, corners = _ckernels.faces_around(
+        indptr,
+        incident_faces,
+        faces,
+        vertices,
+        np.zeros(len(faces), dtype=np.uint8),
+        np.zeros(len(indptr) - 1, dtype=np.uint8),
+        out_faces,
+        out_corners,
+    )
+    return out_faces[:found], out_corners[:corners]
+
+
 # --- loading: conversions and checks in one pass -----------------------------
 # Each reads (N,) or (N, K) values whose rows may lie any stride apart, at any
 # alignment (a reader's views of a file's bytes go in as they are), and copies them,
@@ -661,3 +692,123 @@ def nearest_segments(
     segments = np.empty(int(indptr[-1]), dtype=np.int64)
     _ckernels.nearest_segments(float(tolerance), points, starts, ends, distance, indptr, segments)
     return distance, indptr, segments
+
+
+# --- rows of edited weight matrices and the brush's pass ------------------------------
+# A matrix as ``skeleton_core.model.edited_weights.EditedWeights`` keeps it: a CSR base
+# (indptr, indices of int32 or int64, data float64) with some rows replaced by a patch
+# (rows (P,) int64 increasing; indptr (P+1,) int64, indices int32, data float64): the
+# seven arrays of ``EditedWeights.buffers()``, in that order. The kernels check them.
+
+EditedBuffers = tuple[np.ndarray, ...]
+
+
+def _index_input(array: np.ndarray) -> np.ndarray:
+    """An index array as the kernels read it: int32 or int64 kept (a big base matrix's
+    arrays are not copied), anything else as int64."""
+    if array.dtype in (np.int32, np.int64) and array.flags.c_contiguous:
+        return array
+    return _input(array, np.int64)
+
+
+def _edited_inputs(buffers: EditedBuffers) -> tuple[np.ndarray, ...]:
+    indptr, indices, data, rows, patch_indptr, patch_indices, patch_data = buffers
+    return (
+        _index_input(indptr),
+        _index_input(indices),
+        _input(data, np.float64),
+        _input(rows, np.int64),
+        _input(patch_indptr, np.int64),
+        _input(patch_indices, np.int32),
+        _input(patch_data, np.float64),
+    )
+
+
+def paint_sums(
+    joint: int, locks: npt.ArrayLike, buffers: EditedBuffers, rows: npt.ArrayLike
+) -> tuple[np.ndarray, np.ndarray]:
+    """For each of the (K,) ``rows`` of an edited matrix: (sums (K, 3) float64, counts
+    (K,) int64): the row's weight on ``joint``, the sum of its weights on the other
+    joints the (J,) bool ``locks`` lock and on the rest (each in column order, from
+    0.0); its number of entries. IndexError for a column outside 0..J-1."""
+    rows = _input(rows, np.int64)
+    sums = np.empty((len(rows), 3))
+    counts = np.empty(len(rows), dtype=np.int64)
+    locks = _input(locks, np.uint8)
+    _ckernels.paint_sums(int(joint), locks, *_edited_inputs(buffers), rows, sums, counts)
+    return sums, counts
+
+
+class BrushRows(NamedTuple):
+    """What ``paint_rows`` makes of each row: its new ``painted`` weight on the joint,
+    the ``scale`` of its unlocked other joints, and an ``heir`` (-1: none) taking
+    ``heir_value`` (all (K,))."""
+
+    painted: np.ndarray
+    scale: np.ndarray
+    heirs: np.ndarray
+    heir_values: np.ndarray
+
+
+def paint_rows(
+    joint: int,
+    locks: npt.ArrayLike,
+    buffers: EditedBuffers,
+    rows: npt.ArrayLike,
+    brush: BrushRows,
+    capacity: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """The brush's new (K,) ``rows`` of an edited matrix: each row's entry on ``joint``
+    becomes ``brush.painted``, those on ``locks``-ed joints stay, the others are
+    multiplied by ``brush.scale``; zeros dropped; (joint, painted) inserted where the
+    row had no entry there and painted > 0, (heir, heir_value) where heir >= 0 (a joint
+    the row has no entry on), each in column order.
+
+    Returns (changed (K,) bool: the rows that differ from the old, counts (K,) int64 of
+    their entries (0 elsewhere), indices int32, data float64: the changed rows' entries
+    one row after the other, largest |new - old| over the entries). ``capacity``: at
+    least the rows' old entries plus 2 K."""
+    rows = _input(rows, np.int64)
+    count = len(rows)
+    counts = np.empty(count, dtype=np.int64)
+    changed = np.empty(count, dtype=np.uint8)
+    indices = np.empty(capacity, dtype=np.int32)
+    data = np.empty(capacity)
+    entries, largest = _ckernels.paint_rows(
+        int(joint),
+        _input(locks, np.uint8),
+        *_edited_inputs(buffers),
+        rows,
+        _input(brush.painted, np.float64),
+        _input(brush.scale, np.float64),
+        _input(brush.heirs, np.int64),
+        _input(brush.heir_values, np.float64),
+        counts,
+        changed,
+        indices,
+        data,
+    )
+    return changed.view(bool), counts, indices[:entries], data[:entries], largest
+
+
+def edited_rows(
+    buffers: EditedBuffers, rows: npt.ArrayLike
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The (K,) ``rows`` of an edited matrix as CSR parts: (indptr (K+1,) int64,
+    indices int32, data float64)."""
+    inputs, rows = _edited_inputs(buffers), _input(rows, np.int64)
+    indptr = np.empty(len(rows) + 1, dtype=np.int64)
+    _ckernels.edited_copy(*inputs, rows, indptr)
+    indices = np.empty(int(indptr[-1]), dtype=np.int32)
+    data = np.empty(int(indptr[-1]))
+    _ckernels.edited_copy(*inputs, rows, indptr, indices, data)
+    return indptr, indices, data
+
+
+def edited_differ(first: EditedBuffers, second: EditedBuffers, rows: npt.ArrayLike) -> np.ndarray:
+    """(K,) bool: where the ``rows`` of two edited matrices (of as many rows) differ, in
+    their entries' number, columns or values."""
+    rows = _input(rows, np.int64)
+    out = np.empty(len(rows), dtype=np.uint8)
+    _ckernels.edited_differ(*_edited_inputs(first), *_edited_inputs(second), rows, out)
+    return out.view(bool)

@@ -2354,6 +2354,428 @@ fail:
     return NULL;
 }
 
+/* faces_around(indptr, incident_faces, faces, vertices, face_marks, vertex_marks,
+ * out_faces, out_corners) -> (faces, corners): the faces touching the (K,) vertices and
+ * those faces' corners, each once, in the order met, into out_faces and out_corners
+ * (int64, at least as many as the vertices' incident faces and three times that).
+ * face_marks (F,) and vertex_marks (N,) uint8 must be zero (calloc'ed: only the pages
+ * of what is marked are touched); they are left marked. */
+static PyObject *faces_around(PyObject *self, PyObject *tuple) {
+    static const char *names[] = {"indptr",     "incident_faces", "faces",     "vertices",
+                                  "face_marks", "vertex_marks",   "out_faces", "out_corners"};
+    Arg a[8] = {0};
+    if (get_buffers(tuple, "rrrrwwww", a, names) < 0) return NULL;
+    Py_ssize_t N = items(&a[0], 4) - 1, E = items(&a[1], 4), F = items(&a[2], 12), K;
+    Py_ssize_t face_room = items(&a[6], 8), corner_room = items(&a[7], 8);
+    const uint32_t *indptr = a[0].view.buf, *incident = a[1].view.buf, *faces = a[2].view.buf;
+    const int64_t *vertices;
+    if (N < 0 || E < 0 || F < 0 || face_room < 0 || corner_room < 0 ||
+        optional_rows(&a[3], N, &vertices, &K) || expect(&a[4], 1, F) || expect(&a[5], 1, N))
+        goto fail;
+    if (indptr[0] != 0 || indptr[N] > E) {
+        PyErr_SetString(PyExc_ValueError, "indptr does not fit the incident faces");
+        goto fail;
+    }
+    uint8_t *face_marks = a[4].view.buf, *vertex_marks = a[5].view.buf;
+    int64_t *out_faces = a[6].view.buf, *out_corners = a[7].view.buf;
+    Py_ssize_t found = 0, corners = 0;
+    for (Py_ssize_t k = 0; k < K; k++) {
+        int64_t v = vertices[k];
+        for (uint32_t n = indptr[v]; n < indptr[v + 1]; n++) {
+            uint32_t f = incident[n];
+            if (f >= F || face_marks[f]) continue;
+            if (found >= face_room || corners + 3 > corner_room) {
+                PyErr_SetString(PyExc_ValueError, "the outputs are too small");
+                goto fail;
+            }
+            face_marks[f] = 1, out_faces[found++] = f;
+            for (int c = 0; c < 3; c++) {
+                uint32_t corner = faces[3 * (int64_t)f + c];
+                if (corner < N && !vertex_marks[corner])
+                    vertex_marks[corner] = 1, out_corners[corners++] = corner;
+            }
+        }
+    }
+    RELEASE(a);
+    return Py_BuildValue("nn", found, corners);
+fail:
+    RELEASE(a);
+    return NULL;
+}
+
+/* --- rows of an edited weight matrix, and the brush's pass over them ------------- */
+/* A weight matrix as skeleton_core.model.edited_weights keeps a brush stroke's: a CSR
+ * base (indptr (N+1,) and indices (nnz,), each int32 or int64, data (nnz,) float64)
+ * with some rows replaced by a patch (rows (P,) int64, strictly increasing; their CSR
+ * parts: indptr (P+1,) int64, indices int32, data float64). The seven buffers come in
+ * that order. Each row read is found in the patch by bisection, else in the base. The
+ * kernels run on one thread: the rows a stroke touches are a few hundred thousand
+ * entries, read once. */
+
+#define ROWS_BUFFERS 7
+#define ROWS_NAMES                                                                        \
+    "base_indptr", "base_indices", "base_data", "patch_rows", "patch_indptr",            \
+        "patch_indices", "patch_data"
+
+typedef struct {
+    const char *indptr, *indices; /* int32 or int64, as `wide_*` say */
+    int wide_indptr, wide_indices;
+    const double *data;
+    Py_ssize_t rows, nnz;
+    const int64_t *patch_rows, *patch_indptr;
+    const int32_t *patch_indices;
+    const double *patch_data;
+    Py_ssize_t patched;
+} EditedRows;
+
+typedef struct {
+    const char *indices;
+    int wide;
+    const double *data;
+    int64_t count;
+} EditedRow;
+
+static inline int64_t index_at(const char *array, int wide, int64_t k) {
+    return wide ? ((const int64_t *)array)[k] : ((const int32_t *)array)[k];
+}
+
+static int index_width(const Arg *arg, int *wide) {
+    if (arg->view.itemsize != 4 && arg->view.itemsize != 8) {
+        PyErr_Format(PyExc_ValueError, "%s: expected int32 or int64 items", arg->name);
+        return -1;
+    }
+    *wide = arg->view.itemsize == 8;
+    return 0;
+}
+
+/* Check the seven buffers a[0..6] (their sizes, the row pointers' ends, the patch's rows
+ * and pointers in order) and describe them in *s. */
+static int edited_rows(const Arg *a, EditedRows *s) {
+    if (index_width(&a[0], &s->wide_indptr) || index_width(&a[1], &s->wide_indices))
+        return -1;
+    s->indptr = a[0].view.buf, s->indices = a[1].view.buf, s->data = a[2].view.buf;
+    s->nnz = items(&a[2], 8);
+    s->rows = a[0].view.len / a[0].view.itemsize - 1;
+    if (s->nnz < 0 || expect(&a[1], a[1].view.itemsize, s->nnz)) return -1;
+    if (s->rows < 0 || index_at(s->indptr, s->wide_indptr, 0) != 0 ||
+        index_at(s->indptr, s->wide_indptr, s->rows) != s->nnz) {
+        PyErr_SetString(PyExc_ValueError, "base_indptr does not span the entries");
+        return -1;
+    }
+    s->patched = items(&a[3], 8);
+    Py_ssize_t patch_nnz = items(&a[6], 8);
+    if (s->patched < 0 || patch_nnz < 0 || expect(&a[4], 8, s->patched + 1) ||
+        expect(&a[5], 4, patch_nnz))
+        return -1;
+    s->patch_rows = a[3].view.buf, s->patch_indptr = a[4].view.buf;
+    s->patch_indices = a[5].view.buf, s->patch_data = a[6].view.buf;
+    if (s->patch_indptr[0] != 0 || s->patch_indptr[s->patched] != patch_nnz) {
+        PyErr_SetString(PyExc_ValueError, "patch_indptr does not span the patch's entries");
+        return -1;
+    }
+    for (Py_ssize_t p = 0; p < s->patched; p++) {
+        int64_t row = s->patch_rows[p];
+        if (row < 0 || row >= s->rows || (p && row <= s->patch_rows[p - 1]) ||
+            s->patch_indptr[p + 1] < s->patch_indptr[p]) {
+            PyErr_SetString(PyExc_ValueError,
+                            "patch rows must increase within the matrix, their pointers "
+                            "must not decrease");
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* Row r (0 <= r < s->rows) into *row; -1 (an error set) if its base pointers are not in
+ * order. *cursor (start at 0) is where the last row was looked for in the patch: rows
+ * asked in increasing order walk the patch once, others are found by bisection. */
+static int edited_row(const EditedRows *s, int64_t r, Py_ssize_t *cursor, EditedRow *row) {
+    Py_ssize_t low = *cursor, high = s->patched;
+    if (low > 0 && s->patch_rows[low - 1] >= r) low = 0;
+    int step = 0;
+    for (; step < 8 && low < high && s->patch_rows[low] < r; step++) low++;
+    while (step == 8 && low < high) { /* still short of r: bisect the rest */
+        Py_ssize_t middle = low + (high - low) / 2;
+        if (s->patch_rows[middle] < r) low = middle + 1;
+        else high = middle;
+    }
+    *cursor = low;
+    if (low < s->patched && s->patch_rows[low] == r) {
+        int64_t start = s->patch_indptr[low];
+        row->indices = (const char *)(s->patch_indices + start), row->wide = 0;
+        row->data = s->patch_data + start;
+        row->count = s->patch_indptr[low + 1] - start;
+        return 0;
+    }
+    int64_t start = index_at(s->indptr, s->wide_indptr, r);
+    int64_t stop = index_at(s->indptr, s->wide_indptr, r + 1);
+    if (start < 0 || stop < start || stop > s->nnz) {
+        PyErr_Format(PyExc_ValueError, "base_indptr is out of order at row %lld", (long long)r);
+        return -1;
+    }
+    row->indices = s->indices + start * (s->wide_indices ? 8 : 4), row->wide = s->wide_indices;
+    row->data = s->data + start, row->count = stop - start;
+    return 0;
+}
+
+/* The leading joint and the (J,) uint8 locks a[0] (J = their length): -1 on an error. */
+static int brush_joint(PyObject *tuple, const Arg *locks, Py_ssize_t *joint) {
+    *joint = PyLong_AsSsize_t(PyTuple_GET_ITEM(tuple, 0));
+    if (*joint == -1 && PyErr_Occurred()) return -1;
+    if (*joint < 0 || *joint >= locks->view.len) {
+        PyErr_Format(PyExc_ValueError, "joint %zd outside 0..%zd", *joint, locks->view.len - 1);
+        return -1;
+    }
+    return 0;
+}
+
+/* paint_sums(joint, locks, <7 rows buffers>, rows, sums, counts): for each of the K rows,
+ * sums[k] = (its weight on `joint`, the sum of its weights on locked joints but
+ * `joint`, on the others), each sum taken in column order, and counts[k] its entries.
+ * An IndexError for a column outside the locks. */
+static PyObject *paint_sums(PyObject *self, PyObject *tuple) {
+    static const char *names[] = {"locks", ROWS_NAMES, "rows", "sums", "counts"};
+    Arg a[11] = {0};
+    if (PyTuple_GET_SIZE(tuple) < 1 || buffers_after_first(tuple, "rrrrrrrrrww", a, names) < 0)
+        return NULL;
+    EditedRows s;
+    Py_ssize_t joint, K;
+    const int64_t *rows;
+    const uint8_t *locks = a[0].view.buf;
+    if (brush_joint(tuple, &a[0], &joint) || edited_rows(a + 1, &s) ||
+        optional_rows(&a[8], s.rows, &rows, &K) || expect(&a[9], 8, 3 * K) ||
+        expect(&a[10], 8, K))
+        goto fail;
+    double *sums = a[9].view.buf;
+    int64_t *counts = a[10].view.buf;
+    Py_ssize_t cursor = 0;
+    for (Py_ssize_t k = 0; k < K; k++) {
+        EditedRow row;
+        if (edited_row(&s, rows[k], &cursor, &row)) goto fail;
+        double weight = 0.0, locked = 0.0, others = 0.0;
+        for (int64_t n = 0; n < row.count; n++) {
+            int64_t column = index_at(row.indices, row.wide, n);
+            if (column < 0 || column >= a[0].view.len) {
+                PyErr_Format(PyExc_IndexError, "row %lld: column %lld outside 0..%zd",
+                             (long long)rows[k], (long long)column, a[0].view.len - 1);
+                goto fail;
+            }
+            if (column == joint) weight = row.data[n];
+            else if (locks[column]) locked += row.data[n];
+            else others += row.data[n];
+        }
+        sums[3 * k] = weight, sums[3 * k + 1] = locked, sums[3 * k + 2] = others;
+        counts[k] = row.count;
+    }
+    RELEASE(a);
+    Py_RETURN_NONE;
+fail:
+    RELEASE(a);
+    return NULL;
+}
+
+/* The brush's row being written: its output so far and the entries still to insert. */
+typedef struct {
+    int32_t *indices;
+    double *data;
+    Py_ssize_t at, capacity;
+    int64_t insert[2];  /* columns to insert in increasing order, -1: none */
+    double values[2];
+    int inserts, next;
+} BrushRow;
+
+static int brush_emit(BrushRow *b, int64_t column, double value) {
+    if (b->at >= b->capacity) {
+        PyErr_SetString(PyExc_ValueError, "the output buffers are too small");
+        return -1;
+    }
+    b->indices[b->at] = (int32_t)column, b->data[b->at] = value, b->at++;
+    return 0;
+}
+
+/* Emit the inserts whose columns come before `column`. */
+static int brush_inserts_before(BrushRow *b, int64_t column) {
+    while (b->next < b->inserts && b->insert[b->next] < column) {
+        if (brush_emit(b, b->insert[b->next], b->values[b->next])) return -1;
+        b->next++;
+    }
+    return 0;
+}
+
+/* paint_rows(joint, locks, <7 rows buffers>, rows, painted, scale, heirs, heir_values,
+ * counts, changed, indices, data) -> (entries, largest): the brush's new rows. Row k's
+ * entry on `joint` becomes painted[k], those on locked joints stay, the others are
+ * multiplied by scale[k]; zeros are dropped; an entry (joint, painted[k]) is inserted
+ * if the row had none and painted[k] > 0, and (heirs[k], heir_values[k]) if heirs[k]
+ * >= 0 (a joint the row has no entry on). The rows that then differ from the old are
+ * written one after the other into indices (int32) and data, counts[k] their entries
+ * (0 for the others) and changed[k] 1; `largest` is the largest |new - old| over the
+ * entries (an inserted one's old being 0). ValueError if the outputs are too small. */
+static PyObject *paint_rows(PyObject *self, PyObject *tuple) {
+    static const char *names[] = {"locks",   ROWS_NAMES, "rows",    "painted", "scale",
+                                  "heirs",   "heir_values", "counts", "changed",
+                                  "indices", "data"};
+    Arg a[17] = {0};
+    if (PyTuple_GET_SIZE(tuple) < 1 ||
+        buffers_after_first(tuple, "rrrrrrrrrrrrrwwww", a, names) < 0)
+        return NULL;
+    EditedRows s;
+    Py_ssize_t joint, K;
+    const int64_t *rows;
+    const uint8_t *locks = a[0].view.buf;
+    if (brush_joint(tuple, &a[0], &joint) || edited_rows(a + 1, &s) ||
+        optional_rows(&a[8], s.rows, &rows, &K) || expect(&a[9], 8, K) ||
+        expect(&a[10], 8, K) || expect(&a[11], 8, K) || expect(&a[12], 8, K) ||
+        expect(&a[13], 8, K) || expect(&a[14], 1, K))
+        goto fail;
+    Py_ssize_t capacity = items(&a[16], 8);
+    if (capacity < 0 || expect(&a[15], 4, capacity)) goto fail;
+    const double *painted = a[9].view.buf, *scale = a[10].view.buf;
+    const double *heir_values = a[12].view.buf;
+    const int64_t *heirs = a[11].view.buf;
+    int64_t *counts = a[13].view.buf;
+    uint8_t *changed = a[14].view.buf;
+    BrushRow b = {.indices = a[15].view.buf, .data = a[16].view.buf, .capacity = capacity};
+    double largest = 0.0;
+    Py_ssize_t cursor = 0;
+    for (Py_ssize_t k = 0; k < K; k++) {
+        EditedRow row;
+        if (edited_row(&s, rows[k], &cursor, &row)) goto fail;
+        if (heirs[k] >= a[0].view.len || heirs[k] == joint) {
+            PyErr_Format(PyExc_ValueError, "heir %lld outside the joints", (long long)heirs[k]);
+            goto fail;
+        }
+        Py_ssize_t start = b.at;
+        int has_joint = 0, differs = 0;
+        for (int64_t n = 0; n < row.count; n++)
+            has_joint |= index_at(row.indices, row.wide, n) == joint;
+        b.inserts = b.next = 0;
+        if (!has_joint && painted[k] > 0) b.insert[0] = joint, b.values[0] = painted[k], b.inserts = 1;
+        if (heirs[k] >= 0) {
+            b.insert[b.inserts] = heirs[k], b.values[b.inserts++] = heir_values[k];
+            if (b.inserts == 2 && b.insert[1] < b.insert[0]) {
+                int64_t column = b.insert[0];
+                double value = b.values[0];
+                b.insert[0] = b.insert[1], b.values[0] = b.values[1];
+                b.insert[1] = column, b.values[1] = value;
+            }
+        }
+        for (int i = 0; i < b.inserts; i++) {
+            double change = fabs(b.values[i]);
+            largest = change > largest ? change : largest;
+        }
+        differs = b.inserts > 0;
+        for (int64_t n = 0; n < row.count; n++) {
+            int64_t column = index_at(row.indices, row.wide, n);
+            if (column < 0 || column >= a[0].view.len) {
+                PyErr_Format(PyExc_IndexError, "row %lld: column %lld outside 0..%zd",
+                             (long long)rows[k], (long long)column, a[0].view.len - 1);
+                goto fail;
+            }
+            if (column == heirs[k]) {
+                PyErr_Format(PyExc_ValueError, "row %lld has an entry on its heir %lld",
+                             (long long)rows[k], (long long)column);
+                goto fail;
+            }
+            double old = row.data[n];
+            double value = column == joint ? painted[k] : locks[column] ? old : old * scale[k];
+            double change = fabs(value - old);
+            largest = change > largest ? change : largest;
+            differs |= value != old;
+            if (brush_inserts_before(&b, column)) goto fail;
+            if (value != 0.0 && brush_emit(&b, column, value)) goto fail;
+        }
+        if (brush_inserts_before(&b, INT64_MAX)) goto fail;
+        if (!differs) b.at = start;
+        counts[k] = b.at - start, changed[k] = (uint8_t)differs;
+    }
+    RELEASE(a);
+    return Py_BuildValue("nd", b.at, largest);
+fail:
+    RELEASE(a);
+    return NULL;
+}
+
+/* edited_copy(<7 rows buffers>, rows, indptr[, indices, data]): the K rows' entries.
+ * Without the last two, indptr (K+1,) int64 gets their running counts (indptr[0] = 0);
+ * with them, indices (int32) and data the entries, row after row, as indptr says. */
+static PyObject *edited_copy(PyObject *self, PyObject *tuple) {
+    static const char *names[] = {ROWS_NAMES, "rows", "indptr", "indices", "data"};
+    Arg a[11] = {0};
+    if (get_buffers(tuple, "rrrrrrrrw|ww", a, names) < 0) return NULL;
+    EditedRows s;
+    Py_ssize_t K;
+    const int64_t *rows;
+    if (edited_rows(a, &s) || optional_rows(&a[7], s.rows, &rows, &K) ||
+        expect(&a[8], 8, K + 1))
+        goto fail;
+    int64_t *indptr = a[8].view.buf;
+    int fill = a[9].view.obj != NULL;
+    if (fill && (!a[10].view.obj || expect(&a[9], 4, indptr[K]) || expect(&a[10], 8, indptr[K])))
+        goto fail;
+    int32_t *indices = a[9].view.buf;
+    double *data = a[10].view.buf;
+    if (!fill) indptr[0] = 0;
+    Py_ssize_t cursor = 0;
+    for (Py_ssize_t k = 0; k < K; k++) {
+        EditedRow row;
+        if (edited_row(&s, rows[k], &cursor, &row)) goto fail;
+        if (!fill) {
+            indptr[k + 1] = indptr[k] + row.count;
+            continue;
+        }
+        if (indptr[k + 1] - indptr[k] != row.count) {
+            PyErr_SetString(PyExc_ValueError, "indptr does not count these rows");
+            goto fail;
+        }
+        for (int64_t n = 0; n < row.count; n++) {
+            indices[indptr[k] + n] = (int32_t)index_at(row.indices, row.wide, n);
+            data[indptr[k] + n] = row.data[n];
+        }
+    }
+    RELEASE(a);
+    Py_RETURN_NONE;
+fail:
+    RELEASE(a);
+    return NULL;
+}
+
+/* edited_differ(<7 rows buffers of a>, <7 of b>, rows, out): out[k] (uint8) 1 where row
+ * rows[k] of the two matrices (of as many rows) differs: in its number of entries, a
+ * column or a value. */
+static PyObject *edited_differ(PyObject *self, PyObject *tuple) {
+    static const char *names[] = {ROWS_NAMES, ROWS_NAMES, "rows", "out"};
+    Arg a[16] = {0};
+    if (get_buffers(tuple, "rrrrrrrrrrrrrrrw", a, names) < 0) return NULL;
+    EditedRows first, second;
+    Py_ssize_t K;
+    const int64_t *rows;
+    if (edited_rows(a, &first) || edited_rows(a + 7, &second)) goto fail;
+    if (first.rows != second.rows) {
+        PyErr_SetString(PyExc_ValueError, "the two matrices have different numbers of rows");
+        goto fail;
+    }
+    if (optional_rows(&a[14], first.rows, &rows, &K) || expect(&a[15], 1, K)) goto fail;
+    uint8_t *out = a[15].view.buf;
+    Py_ssize_t first_cursor = 0, second_cursor = 0;
+    for (Py_ssize_t k = 0; k < K; k++) {
+        EditedRow x, y;
+        if (edited_row(&first, rows[k], &first_cursor, &x) ||
+            edited_row(&second, rows[k], &second_cursor, &y))
+            goto fail;
+        int differs = x.count != y.count;
+        for (int64_t n = 0; n < x.count && !differs; n++)
+            differs = index_at(x.indices, x.wide, n) != index_at(y.indices, y.wide, n) ||
+                      x.data[n] != y.data[n];
+        out[k] = (uint8_t)differs;
+    }
+    RELEASE(a);
+    Py_RETURN_NONE;
+fail:
+    RELEASE(a);
+    return NULL;
+}
+
 static PyMethodDef methods[] = {
     {"forward_kinematics", forward_kinematics, METH_VARARGS,
         "forward_kinematics(translations, rotations, scales, parents, order, world[, "
@@ -2436,6 +2858,23 @@ static PyMethodDef methods[] = {
         "segments_blocked(grid, starts, ends, skip, points, faces, dims, indptr, "
         "triangles, out): whether each segment crosses a triangle, through a uniform "
         "grid, into out (S,) uint8."},
+    {"faces_around", faces_around, METH_VARARGS,
+        "faces_around(indptr, incident_faces, faces, vertices, face_marks, "
+        "vertex_marks, out_faces, out_corners) -> (faces, corners): the faces around "
+        "the vertices and their corners, each once."},
+    {"paint_sums", paint_sums, METH_VARARGS,
+        "paint_sums(joint, locks, <7 rows buffers>, rows, sums, counts): each row's "
+        "weight on the joint, on locked joints and on the others; its entries."},
+    {"paint_rows", paint_rows, METH_VARARGS,
+        "paint_rows(joint, locks, <7 rows buffers>, rows, painted, scale, heirs, "
+        "heir_values, counts, changed, indices, data) -> (entries, largest): the "
+        "brush's new rows, those that differ."},
+    {"edited_copy", edited_copy, METH_VARARGS,
+        "edited_copy(<7 rows buffers>, rows, indptr[, indices, data]): the rows' "
+        "running counts, then their entries."},
+    {"edited_differ", edited_differ, METH_VARARGS,
+        "edited_differ(<7 rows buffers>, <7 rows buffers>, rows, out): 1 where the "
+        "rows of two matrices differ."},
     {"threads", threads, METH_NOARGS, "The number of OpenMP threads a parallel loop uses."},
     {NULL, NULL, 0, NULL},
 };

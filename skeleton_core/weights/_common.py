@@ -10,9 +10,10 @@ from ..sparse import csr_parts
 
 
 def as_csr(weights) -> scipy.sparse.csr_array:
-    """(N, J) weights (dense ndarray, any scipy.sparse, a Rig, or Influences) as a fresh
-    float64 csr_array: columns sorted within each row, no explicit zeros, nothing shared
-    with the input."""
+    """(N, J) weights (dense ndarray, any scipy.sparse, a Rig, Influences or
+    EditedWeights) as a fresh float64 csr_array: columns sorted within each row, no
+    explicit zeros, nothing shared with the input."""
+    from ..model.edited_weights import EditedWeights
     from ..model.rig import Rig
     from ..model.skin_weights import Influences
 
@@ -20,6 +21,8 @@ def as_csr(weights) -> scipy.sparse.csr_array:
         weights = weights.weights
     if isinstance(weights, Influences):
         return weights.to_csr()
+    if isinstance(weights, EditedWeights):
+        weights = weights.to_csr()  # copied below
     indptr, indices, data, shape = csr_parts(weights)
     return scipy.sparse.csr_array((data, indices, indptr), shape=shape)
 

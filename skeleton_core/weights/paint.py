@@ -3,6 +3,11 @@ Weight Paint mode makes it (Auto Normalize on, Accumulate off).
 
 ``paint_stroke(rig, joint, dabs, radius=..., strength=..., mode=...)`` returns a
 ``PaintResult``: the new (N, J) weights, the rows that changed and a one-line report.
+The new weights are ``EditedWeights``: the matrix painted on, shared, with the changed
+rows' new entries; the work is in the rows within reach of the dabs (compiled passes
+over their entries), not in N, and the whole new matrix is built only when asked for
+(``PaintResult.weights``). ``rig.with_weights(result.edited, changed_rows=
+result.changed)`` binds and skins the changed rows only.
 
 - A vertex at distance d from the nearest of the stroke's (D, 3) dabs (measured on
   ``points``, the rest skin by default) takes the falloff f = F(d / radius), F being
@@ -40,9 +45,10 @@ import numpy as np
 import scipy.sparse
 from scipy.spatial import cKDTree
 
+from .. import native
+from ..model.edited_weights import EditedWeights
 from ..model.rig import Rig
 from ._common import as_csr, number, plural
-from ._csr_rows import RowEntries, row_entries, spliced
 from .adjacency import mesh_adjacency
 from .diagnostics import bind_positions, bone_distances, bone_segments, joint_label
 
@@ -58,18 +64,24 @@ MIRROR_TOLERANCE = 0.01
 class PaintResult:
     """What a stroke made.
 
-    weights: (N, J) scipy.sparse.csr_array float64, canonical, new (sharing no array
-             with the input).
+    edited:  the (N, J) weights after it, as EditedWeights: the matrix painted on
+             (shared, never written) with the changed rows' new entries.
     changed: (K,) int64, sorted, read-only: the rows that differ from the input's.
     title:   e.g. "Paint add joint 5" (an undo command's name).
     report:  one line, e.g. "Paint add joint 5: 212 vertices changed; largest weight
              change 0.31".
     """
 
-    weights: scipy.sparse.csr_array
+    edited: EditedWeights
     changed: np.ndarray
     title: str
     report: str
+
+    @property
+    def weights(self) -> scipy.sparse.csr_array:
+        """The (N, J) weights after the stroke as one scipy.sparse.csr_array float64,
+        canonical, new (sharing no array with the input): built on first use, kept."""
+        return self.edited.to_csr()
 
 
 def falloff_curve(t: np.ndarray, falloff: str = "smooth") -> np.ndarray:
@@ -110,7 +122,7 @@ def paint_stroke(
         default the rig's rest positions; the weights stay the rest mesh's.
     """
     rig = rig_or_weights if isinstance(rig_or_weights, Rig) else None
-    before = _csr_of(rig_or_weights)
+    before = _edited_of(rig_or_weights)
     num_vertices, num_joints = before.shape
     dabs = _checked(rig, before.shape, joint, dabs, radius, strength, mode, falloff, mirror)
     locks = _lock_mask(locked, num_joints)
@@ -131,8 +143,8 @@ def paint_stroke(
         after, rows, change = _paint_pass(context, after, painted, centres, strength, mode)
         changed = np.union1d(changed, rows) if len(changed) else rows
         largest = max(largest, change)
-    if after is before:
-        after = as_csr(before)  # new, as promised
+    if after is before:  # a new object: its matrix, when built, is new as promised
+        after = EditedWeights(before.base, before.rows, before.indptr, before.indices, before.data)
     title = f"Paint {mode} {joint_label(rig.skeleton, joint) if rig else f'joint {joint}'}"
     return _result(after, changed, largest, title, locks, passes)
 
@@ -224,15 +236,16 @@ class _Context:
     locks: np.ndarray  # (J,) bool
 
 
-def _paint_pass(context: _Context, before, joint: int, dabs: np.ndarray, strength, mode):
+def _paint_pass(context: _Context, before: EditedWeights, joint: int, dabs, strength, mode):
     """One joint's paint over ``dabs``: (the new weights, the (K,) changed rows, the
     largest weight change)."""
     unchanged = (before, np.zeros(0, dtype=np.int64), 0.0)
     rows, falloffs = _falloffs(context, dabs)
     if not len(rows):
         return unchanged
-    old = row_entries(before, rows)
-    weight = old.column(joint)
+    buffers = before.buffers()
+    sums, counts = native.paint_sums(joint, context.locks, buffers, rows)
+    weight = sums[:, 0]
     if mode == "add":
         painted = np.minimum(weight + strength * falloffs, 1.0)
     elif mode == "subtract":
@@ -240,31 +253,24 @@ def _paint_pass(context: _Context, before, joint: int, dabs: np.ndarray, strengt
     elif mode == "replace":
         painted = weight + falloffs * (strength - weight)
     else:
-        means = _neighbour_means(context, before, joint, rows, weight)
+        means = _neighbour_means(context, buffers, joint, rows, weight)
         painted = weight + strength * falloffs * (means - weight)
     moved = painted != weight
     if not moved.any():
         return unchanged
     if not moved.all():
-        old, weight, painted = old.subset(moved), weight[moved], painted[moved]
-    values, added = _normalised(context, old, joint, painted, weight, before.shape[1])
-    changed = values != old.data
-    differs = np.zeros(len(old.rows), dtype=bool)
-    differs[old.entry[changed]] = True
-    differs[added[0]] = True
+        rows, weight, painted = rows[moved], weight[moved], painted[moved]
+        sums, counts = sums[moved], counts[moved]
+    brush = _normalised(context, rows, joint, painted, weight, sums)
+    room = int(counts.sum()) + 2 * len(rows)  # each row gains at most the joint and an heir
+    differs, counts, indices, data, largest = native.paint_rows(
+        joint, context.locks, buffers, rows, brush, room
+    )
     if not differs.any():
         return unchanged
-    largest = max(
-        float(np.abs(values - old.data).max(initial=0.0)), float(added[2].max(initial=0.0))
-    )
-    if not differs.all():
-        values = values[differs[old.entry]]
-        renumbered = np.cumsum(differs) - 1
-        kept = differs[added[0]]
-        added = (renumbered[added[0][kept]], added[1][kept], added[2][kept])
-        old = old.subset(differs)
-    counts, indices, data = _assembled(old, values, added, before.shape[1])
-    return spliced(before, old, counts, indices, data), old.rows, largest
+    rows, counts = rows[differs], counts[differs]
+    indptr = np.concatenate([[0], np.cumsum(counts)])
+    return before.replaced(rows, indptr, indices, data), rows, largest
 
 
 def _falloffs(context: _Context, dabs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -275,41 +281,37 @@ def _falloffs(context: _Context, dabs: np.ndarray) -> tuple[np.ndarray, np.ndarr
     pairs = cKDTree(dabs).sparse_distance_matrix(
         context.tree, context.radius, output_type="ndarray"
     )
-    nearest = np.full(len(context.points), np.inf)
-    np.minimum.at(nearest, pairs["j"], pairs["v"])
-    rows = np.flatnonzero(nearest < np.inf)
+    vertices, distances = pairs["j"], pairs["v"]
+    # The vertices sorted through a bit each (a scan of N / 8 bytes, far cheaper than
+    # sorting them); the nearest distances in a scratch array only they touch.
+    within = np.zeros(len(context.points), dtype=bool)
+    within[vertices] = True
+    rows = np.flatnonzero(within)
+    nearest = np.empty(len(context.points))
+    nearest[vertices] = np.inf
+    np.minimum.at(nearest, vertices, distances)
     falloffs = falloff_curve(nearest[rows] / context.radius, context.falloff)
-    within = falloffs > 0
-    return rows[within], falloffs[within]
+    reached = falloffs > 0
+    return rows[reached], falloffs[reached]
 
 
-def _neighbour_means(context: _Context, before, joint: int, rows, weight) -> np.ndarray:
-    """(K,) mean over each row's mesh neighbours of the joint's weight before the stroke;
+def _neighbour_means(context: _Context, buffers, joint: int, rows, weight) -> np.ndarray:
+    """(K,) mean over each row's mesh neighbours of the joint's weight before the pass;
     a vertex with no neighbours gets its own ``weight`` (it does not move)."""
     adjacency = mesh_adjacency(context.rig.mesh)
     counts, neighbours = adjacency.neighbour_runs(rows)
-    # The joint's column: its entries found by a scan, their rows by the row pointers.
-    column = np.zeros(before.shape[0])
-    positions = np.flatnonzero(before.indices == joint)
-    column[np.searchsorted(before.indptr, positions, side="right") - 1] = before.data[positions]
+    values = native.paint_sums(joint, context.locks, buffers, neighbours)[0][:, 0]
     runs = np.repeat(np.arange(len(rows)), counts)
-    sums = np.bincount(runs, column[neighbours], minlength=len(rows))
+    sums = np.bincount(runs, values, minlength=len(rows))
     return np.where(counts > 0, sums / np.maximum(counts, 1), weight)
 
 
-def _normalised(context: _Context, old: RowEntries, joint: int, painted, weight, num_joints):
-    """The rows of ``old`` with the joint at ``painted`` ((K,); ``weight`` before) and
-    the row normalised as the module says: the (E,) new values of the old entries (0:
-    gone) and the entries added, (rows among the K, columns, values > 0)."""
-    count, entry = len(old.rows), old.entry
-    is_joint = old.indices == joint
-    if context.locks.any():
-        locked = context.locks[old.indices] & ~is_joint
-        others = ~locked & ~is_joint
-        lock_sum = np.bincount(entry[locked], old.data[locked], minlength=count)
-    else:  # the usual stroke: every other joint shares
-        others, lock_sum = ~is_joint, np.zeros(count)
-    other_sum = np.bincount(entry[others], old.data[others], minlength=count)
+def _normalised(context: _Context, rows, joint: int, painted, weight, sums) -> native.BrushRows:
+    """The (K,) rows with the joint at ``painted`` (``weight`` before; ``sums`` (K, 3)
+    their weights on it, on locked joints and on the others) normalised as the module
+    says: the joint's new weight, the others' scale, and the heirs taking what is left
+    where the others hold nothing."""
+    lock_sum, other_sum = sums[:, 1], sums[:, 2]
     # What keeps the sum at 1 limits a rise (never turning it into a fall by rounding).
     capped = np.minimum(painted, np.maximum(1.0 - lock_sum, 0.0))
     painted = np.where(painted > weight, np.maximum(capped, weight), capped)
@@ -317,38 +319,14 @@ def _normalised(context: _Context, old: RowEntries, joint: int, painted, weight,
     scale = np.where(other_sum > 0, rest / np.where(other_sum > 0, other_sum, 1.0), 0.0)
     # Nothing to share the rest: the nearest unlocked bone takes it, or the joint.
     orphans = np.flatnonzero((other_sum == 0) & (rest > 0))
-    heirs = _nearest_unlocked(context, old.rows[orphans], joint, num_joints)
+    heirs = _nearest_unlocked(context, rows[orphans], joint, len(context.locks))
     keep = heirs < 0
     painted[orphans[keep]] += rest[orphans[keep]]
     orphans, heirs = orphans[~keep], heirs[~keep]
-    values = np.where(others, old.data * scale[entry], old.data)
-    values[is_joint] = painted[entry[is_joint]]
-    has_joint = np.zeros(count, dtype=bool)
-    has_joint[entry[is_joint]] = True
-    missing = np.flatnonzero(~has_joint & (painted > 0))
-    added = (
-        np.concatenate([missing, orphans]),
-        np.concatenate([np.full(len(missing), joint, dtype=np.int64), heirs]),
-        np.concatenate([painted[missing], rest[orphans]]),
-    )
-    return values, added
-
-
-def _assembled(old: RowEntries, values, added, num_joints: int):
-    """The new entries of the rows of ``old``, canonical: the old ones at their
-    ``values`` (zeros dropped) with the ``added`` ones merged in by column. Returns
-    ((K,) counts, (E',) indices, (E',) data)."""
-    kept = values != 0
-    entry, indices, data = old.entry[kept], old.indices[kept], values[kept]
-    rows, columns, added_values = added
-    if len(rows):
-        keys = rows * num_joints + columns
-        order = np.argsort(keys, kind="stable")
-        at = np.searchsorted(entry * num_joints + indices, keys[order])
-        entry = np.insert(entry, at, rows[order])
-        indices = np.insert(indices, at, columns[order].astype(indices.dtype))
-        data = np.insert(data, at, added_values[order])
-    return np.bincount(entry, minlength=len(old.rows)), indices, data
+    heir_of = np.full(len(rows), -1, dtype=np.int64)
+    heir_values = np.zeros(len(rows))
+    heir_of[orphans], heir_values[orphans] = heirs, rest[orphans]
+    return native.BrushRows(painted, scale, heir_of, heir_values)
 
 
 def _nearest_unlocked(context: _Context, rows, joint: int, num_joints: int) -> np.ndarray:
@@ -381,10 +359,19 @@ def _nearest_unlocked(context: _Context, rows, joint: int, num_joints: int) -> n
 _CONVERTED: list = [None, None]
 
 
-def _csr_of(weights) -> scipy.sparse.csr_array:
-    """The weights as canonical float64 CSR: a Rig's own when they are (never changed
-    here), else a copy, kept for the next stroke while the weights live."""
+def _edited_of(weights) -> EditedWeights:
+    """The weights painted on: a Rig's own EditedWeights or canonical float64 CSR (never
+    changed here), else those of a CSR copy, kept for the next stroke while the weights
+    live."""
+    if isinstance(weights, Rig) and weights.edited_weights is not None:
+        return weights.edited_weights
     matrix = weights.weights if isinstance(weights, Rig) else weights
+    return matrix if isinstance(matrix, EditedWeights) else EditedWeights(_csr_of(matrix))
+
+
+def _csr_of(matrix) -> scipy.sparse.csr_array:
+    """``matrix`` as canonical float64 CSR: itself when it is, else a copy, kept for the
+    next stroke while the matrix lives."""
     if (
         isinstance(matrix, scipy.sparse.csr_array)
         and matrix.dtype == np.float64
