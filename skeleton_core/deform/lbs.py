@@ -33,6 +33,8 @@ class LinearBlendSkinning(Deformer):
                 f"skinning matrices must be ({w.shape[1]}, 4, 4), got {np.shape(skinning_matrices)}"
             )
         table = np.ascontiguousarray(np.swapaxes(skinning_matrices, 1, 2), dtype=np.float64)
+        if w.patch is not None and rows is None:
+            w.lay_out()  # a pass over every row is worth one layout in full
         patch = w.patch
         if patch is None:
             _skin(w, self.rest_points, table, out, rows)

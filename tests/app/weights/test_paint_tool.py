@@ -9,6 +9,8 @@ from PySide6 import QtCore
 from window_paint import FOREARM_JOINT, drag, forearm_screen_points, send
 
 from app.model.state import DisplayMode
+from skeleton_core import Rig
+from skeleton_core.weights import paint_stroke
 
 Qt = QtCore.Qt
 JOINT = FOREARM_JOINT
@@ -151,3 +153,57 @@ def test_a_quick_drag_lays_dabs_a_quarter_radius_apart_but_not_off_the_skin(
     window.undo_stack.undo()
     drag(viewport, [first, off, last], before_release=lambda: strokes.append(tool.stroke))
     np.testing.assert_allclose(np.array(strokes[1].dabs), ends)
+
+
+def _stored(rig) -> list[bytes]:
+    """The bytes of a rig's weights and of its kernels' arrays."""
+    layout = rig.skin_weights
+    arrays = [layout.table_offsets, layout.weights, layout.indptr, layout.row_sums]
+    weights = rig.weights
+    stored = [weights.indptr, weights.indices, weights.data] if hasattr(weights, "indptr") else []
+    return [np.asarray(a).tobytes() for a in [*arrays, *stored, np.asarray(weights)]]
+
+
+def test_strokes_are_the_brush_on_plain_copies_and_undo_back_bit_for_bit(make_window, models_dir):
+    """Two strokes, the second over the first (painted on weights the window keeps as
+    the first stroke's rows over the matrix before): each rig shown is ``paint_stroke``
+    of the stroke's dabs on a plain copy of the weights before it, bit for bit; two
+    undos show the rig before them, its weights, kernels' arrays and skin as they were."""
+    window = make_window(models_dir / "Model1")
+    viewport, state, tool = window.viewport, window.state, window.paint_tool
+    state.select_joint(JOINT)
+    settings = window.weights.paint
+    settings.radius_px, settings.strength = 12, 0.5
+    window.paint_action.trigger()
+    viewport.render_now()
+    first = state.rig
+    stored, skin = _stored(first), np.array(viewport.mesh.points)
+    weights = first.weights.toarray() if hasattr(first.weights, "toarray") else first.weights
+    points = forearm_screen_points(window)
+    strokes = []
+    for path, strength in ((points, 0.5), (points[::-1][1:], 0.3)):
+        settings.strength = strength
+        plain = Rig(first.skeleton, first.mesh, np.array(weights))
+        drag(viewport, path, before_release=lambda: strokes.append(tool.stroke))
+        stroke = strokes[-1]
+        expected = paint_stroke(
+            plain,
+            stroke.joint,
+            np.array(stroke.dabs),
+            radius=stroke.radius,
+            strength=strength,
+            mode=stroke.mode,
+            falloff=settings.falloff,
+            points=stroke.points,
+        )
+        shown = state.rig.weights
+        assert len(expected.changed) > 20
+        for name in ("indptr", "indices", "data"):
+            assert getattr(shown, name).tobytes() == getattr(expected.weights, name).tobytes()
+        weights = expected.weights.toarray()
+    assert window.undo_stack.count() == 2
+    window.undo_stack.undo()
+    window.undo_stack.undo()
+    assert state.rig is first
+    assert _stored(first) == stored
+    assert np.array(viewport.mesh.points).tobytes() == skin.tobytes()

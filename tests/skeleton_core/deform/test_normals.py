@@ -149,3 +149,17 @@ def test_a_posed_real_rig_matches_the_reference(models_dir):
     assert well_defined.mean() > 0.99
     assert np.abs(buffer[well_defined] - expected[well_defined]).max() < 1e-3
     np.testing.assert_allclose(np.linalg.norm(buffer[well_defined], axis=1), 1, atol=1e-5)
+
+
+def test_the_region_of_moved_vertices_is_their_faces_and_those_faces_corners():
+    """``region`` against the plain definition: every face with a corner among the
+    vertices, every corner of those faces, each once."""
+    rng = np.random.default_rng(3)
+    faces = rng.integers(0, 200, (500, 3))
+    normals = VertexNormals(faces, 200)
+    for vertices in (np.array([], dtype=np.int64), np.array([7]), rng.choice(200, 40)):
+        found_faces, corners = normals.region(vertices)
+        expected = np.flatnonzero(np.isin(faces, vertices).any(axis=1))
+        assert np.array_equal(np.sort(found_faces), expected)
+        assert len(set(found_faces.tolist())) == len(found_faces)
+        assert np.array_equal(np.sort(corners), np.unique(faces[expected]))

@@ -481,3 +481,52 @@ def test_a_stroke_on_posed_model1_paints_the_posed_skin(models_dir) -> None:
     near = np.min(np.linalg.norm(posed[:, None].astype(np.float64) - dabs, axis=2), axis=1)
     assert np.all(near[result.changed] < 0.04)  # where one sees, not where the rest skin is
     assert_matches(result, reference_stroke(rig, 13, dabs, **kwargs), np.asarray(rig.weights))
+
+
+# --- painting in the rows it reaches ----------------------------------------------------
+
+
+def _stored(rig: Rig) -> list[bytes]:
+    """The bytes of a rig's CSR weights and of its kernels' arrays."""
+    matrix, layout = rig.weights, rig.skin_weights
+    arrays = [matrix.indptr, matrix.indices, matrix.data, layout.table_offsets, layout.weights]
+    return [np.asarray(a).tobytes() for a in [*arrays, layout.indptr, layout.row_sums]]
+
+
+def test_a_stroke_and_its_rebinding_write_nothing_they_read():
+    rig = grid_rig(seed=7)
+    before = _stored(rig)
+    result = paint_stroke(rig, 2, DABS[:1], radius=0.3, strength=0.8, mode="add")
+    after = rig.with_weights(result.edited, changed_rows=result.changed)
+    assert after.edited_weights is result.edited  # not built as one matrix
+    assert after.skin_weights.patch is not None  # its changed rows kept apart
+    pose = np.zeros((rig.num_joints, 3))
+    pose[2] = [0.3, 0.2, 0.9]
+    plain = Rig(rig.skeleton, rig.mesh, result.weights.copy())
+    assert after.skin(pose).tobytes() == plain.skin(pose).tobytes()
+    assert _stored(rig) == before  # weights and kernels' arrays, bit for bit
+    assert result.edited.base is rig.weights  # shared, never written
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_painting_painted_weights_kept_apart_equals_painting_a_plain_copy(mode: str):
+    """A second stroke on a rig whose weights are a first stroke's EditedWeights (the
+    window's next stroke) against the same strokes on plain CSR copies, bit for bit,
+    with locks and mirror."""
+    rig = grid_rig(seed=11)
+    first = dict(radius=0.35, strength=0.6, mode="add")
+    second = dict(radius=0.3, strength=0.5, mode=mode, locked=(1,), mirror="x")
+    painted = paint_stroke(rig, 2, DABS, **first)
+    edited = rig.with_weights(painted.edited, changed_rows=painted.changed)
+    copy = Rig(rig.skeleton, rig.mesh, painted.weights.copy())
+    dabs = DABS + np.array([0.1, -0.2, 0.0])
+    on_edited = paint_stroke(edited, 4, dabs, **second)
+    assert edited.edited_weights is not None  # read without building the matrix
+    on_copy = paint_stroke(copy, 4, dabs, **second)
+    assert np.array_equal(on_edited.changed, on_copy.changed) and len(on_copy.changed)
+    for name in ("indptr", "indices", "data"):
+        a, b = getattr(on_edited.weights, name), getattr(on_copy.weights, name)
+        assert np.array_equal(a, b) and (name != "data" or a.tobytes() == b.tobytes())
+    assert on_edited.report == on_copy.report
+    expected = reference_stroke(copy, 4, dabs, **second)
+    assert_matches(on_edited, expected, painted.weights.toarray())
