@@ -31,7 +31,7 @@ from app.model.state import DisplayMode, ViewerState
 from app.weights.brush_resize import BrushResize
 from app.widgets.viewport import CLICK_TOLERANCE_PX, Viewport
 from skeleton_core import Rig
-from skeleton_core.model.edited_weights import differing_rows
+from skeleton_core.model.edited_weights import differing_rows, sorted_union
 from skeleton_core.weights.paint import PaintResult, paint_stroke
 
 # Between two drag events on the skin the stroke lays dabs this many radii apart at
@@ -246,7 +246,7 @@ class PaintTool(QtCore.QObject):
         if previous is None:  # the first step: the rows that differ from the rig before
             rows = result.changed
         else:  # the live rig holds the step before's weights
-            candidates = np.union1d(stroke.changed, result.changed)
+            candidates = sorted_union(stroke.changed, result.changed)
             rows = differing_rows(result.edited, previous.edited, candidates)
         stroke.changed = result.changed
         if not len(rows):

@@ -113,7 +113,8 @@ class EditedWeights:
             return EditedWeights(self.base, rows, indptr, indices, data)
         if not len(rows):
             return self
-        kept = ~np.isin(self.rows, rows, assume_unique=True)
+        at = np.minimum(np.searchsorted(rows, self.rows), len(rows) - 1)
+        kept = rows[at] != self.rows  # the rows replaced before and not now
         counts = np.concatenate([np.diff(self.indptr)[kept], np.diff(indptr)])
         every = np.concatenate([self.rows[kept], rows])
         order = np.argsort(every, kind="stable")
@@ -130,6 +131,21 @@ class EditedWeights:
         return EditedWeights(
             self.base, every[order], new_indptr, all_indices[positions], all_data[positions]
         )
+
+
+def sorted_union(first: np.ndarray, second: np.ndarray) -> np.ndarray:
+    """The union of two increasing int64 row lists, increasing: one merge of the two
+    runs (numpy's union1d hashes, several times slower on a stroke's rows)."""
+    if not len(first) or np.array_equal(first, second):
+        return second
+    if not len(second):
+        return first
+    merged = np.concatenate([first, second])
+    merged.sort(kind="stable")  # two sorted runs: merged, not sorted afresh
+    keep = np.empty(len(merged), dtype=bool)
+    keep[0] = True
+    np.not_equal(merged[1:], merged[:-1], out=keep[1:])
+    return merged[keep]
 
 
 def differing_rows(first, second, rows: np.ndarray) -> np.ndarray:

@@ -9,7 +9,7 @@ import numpy as np
 
 from .. import native
 from ..sparse import csr_parts, issparse
-from .edited_weights import EditedWeights, row_positions, spliced_entries
+from .edited_weights import EditedWeights, row_positions, sorted_union, spliced_entries
 
 # Rigs with at most this many influences per vertex (the glTF / game-engine
 # convention) get the padded fixed-width layout and its faster kernel.
@@ -234,7 +234,7 @@ class SkinWeights:
         rows = np.asarray(rows, dtype=np.int64)
         base = self
         if self.patch is not None:  # on the layout this one was made from
-            every = np.union1d(self.patch.rows, rows)
+            every = sorted_union(self.patch.rows, rows)
             if len(every) <= PATCH_FRACTION * self.shape[0]:
                 base, rows = self.patch.base, every
         part = SkinWeights(rows_of(weights, rows))

@@ -46,7 +46,7 @@ import scipy.sparse
 from scipy.spatial import cKDTree
 
 from .. import native
-from ..model.edited_weights import EditedWeights
+from ..model.edited_weights import EditedWeights, sorted_union
 from ..model.rig import Rig
 from ._common import as_csr, number, plural
 from .adjacency import mesh_adjacency
@@ -141,7 +141,7 @@ def paint_stroke(
         if locks[painted]:
             continue
         after, rows, change = _paint_pass(context, after, painted, centres, strength, mode)
-        changed = np.union1d(changed, rows) if len(changed) else rows
+        changed = sorted_union(changed, rows)
         largest = max(largest, change)
     if after is before:  # a new object: its matrix, when built, is new as promised
         after = EditedWeights(before.base, before.rows, before.indptr, before.indices, before.data)
