@@ -2579,10 +2579,18 @@ typedef struct {
     int32_t *indices;
     double *data;
     Py_ssize_t at, capacity;
-    int64_t insert[2];  /* columns to insert in increasing order, -1: none */
+    int64_t insert[2]; /* columns to insert in increasing order */
     double values[2];
     int inserts, next;
 } BrushRow;
+
+/* What the brush does to each row k (see paint_rows). */
+typedef struct {
+    Py_ssize_t joint, joints;
+    const uint8_t *locks;
+    const double *painted, *scale, *heir_values;
+    const int64_t *heirs;
+} Brush;
 
 static int brush_emit(BrushRow *b, int64_t column, double value) {
     if (b->at >= b->capacity) {
@@ -2600,6 +2608,59 @@ static int brush_inserts_before(BrushRow *b, int64_t column) {
         b->next++;
     }
     return 0;
+}
+
+/* The entries row k inserts, in column order: the joint where the row has none and
+ * painted[k] > 0, the heir where there is one. */
+static void brush_inserts(const Brush *brush, Py_ssize_t k, const EditedRow *row, BrushRow *b) {
+    int has_joint = 0;
+    for (int64_t n = 0; n < row->count; n++)
+        has_joint |= index_at(row->indices, row->wide, n) == brush->joint;
+    b->inserts = b->next = 0;
+    if (!has_joint && brush->painted[k] > 0)
+        b->insert[0] = brush->joint, b->values[0] = brush->painted[k], b->inserts = 1;
+    if (brush->heirs[k] < 0) return;
+    b->insert[b->inserts] = brush->heirs[k], b->values[b->inserts++] = brush->heir_values[k];
+    if (b->inserts == 2 && b->insert[1] < b->insert[0]) {
+        int64_t column = b->insert[0];
+        double value = b->values[0];
+        b->insert[0] = b->insert[1], b->values[0] = b->values[1];
+        b->insert[1] = column, b->values[1] = value;
+    }
+}
+
+/* Row k (row r, read as *row) rewritten into b: 1 if it differs from the old, 0 if not
+ * (its output taken back), -1 with an error set; *largest raised to its changes. */
+static int brush_row(const Brush *brush, Py_ssize_t k, int64_t r, const EditedRow *row,
+                     BrushRow *b, double *largest) {
+    int64_t heir = brush->heirs[k];
+    if (heir >= brush->joints || heir == brush->joint) {
+        PyErr_Format(PyExc_ValueError, "heir %lld outside the other joints", (long long)heir);
+        return -1;
+    }
+    Py_ssize_t start = b->at;
+    brush_inserts(brush, k, row, b);
+    int differs = b->inserts > 0;
+    for (int i = 0; i < b->inserts; i++) *largest = fmax(*largest, fabs(b->values[i]));
+    for (int64_t n = 0; n < row->count; n++) {
+        int64_t column = index_at(row->indices, row->wide, n);
+        if (column < 0 || column >= brush->joints || column == heir) {
+            PyErr_Format(PyExc_IndexError, "row %lld: column %lld outside 0..%zd or its heir's",
+                         (long long)r, (long long)column, brush->joints - 1);
+            return -1;
+        }
+        double old = row->data[n];
+        double value = column == brush->joint ? brush->painted[k]
+                       : brush->locks[column] ? old
+                                              : old * brush->scale[k];
+        *largest = fmax(*largest, fabs(value - old));
+        differs |= value != old;
+        if (brush_inserts_before(b, column)) return -1;
+        if (value != 0.0 && brush_emit(b, column, value)) return -1;
+    }
+    if (brush_inserts_before(b, INT64_MAX)) return -1;
+    if (!differs) b->at = start;
+    return differs;
 }
 
 /* paint_rows(joint, locks, <7 rows buffers>, rows, painted, scale, heirs, heir_values,
@@ -2620,19 +2681,17 @@ static PyObject *paint_rows(PyObject *self, PyObject *tuple) {
         buffers_after_first(tuple, "rrrrrrrrrrrrrwwww", a, names) < 0)
         return NULL;
     EditedRows s;
-    Py_ssize_t joint, K;
+    Brush brush = {.joints = a[0].view.len, .locks = a[0].view.buf};
+    Py_ssize_t K, capacity;
     const int64_t *rows;
-    const uint8_t *locks = a[0].view.buf;
-    if (brush_joint(tuple, &a[0], &joint) || edited_rows(a + 1, &s) ||
+    if (brush_joint(tuple, &a[0], &brush.joint) || edited_rows(a + 1, &s) ||
         optional_rows(&a[8], s.rows, &rows, &K) || expect(&a[9], 8, K) ||
         expect(&a[10], 8, K) || expect(&a[11], 8, K) || expect(&a[12], 8, K) ||
-        expect(&a[13], 8, K) || expect(&a[14], 1, K))
+        expect(&a[13], 8, K) || expect(&a[14], 1, K) || (capacity = items(&a[16], 8)) < 0 ||
+        expect(&a[15], 4, capacity))
         goto fail;
-    Py_ssize_t capacity = items(&a[16], 8);
-    if (capacity < 0 || expect(&a[15], 4, capacity)) goto fail;
-    const double *painted = a[9].view.buf, *scale = a[10].view.buf;
-    const double *heir_values = a[12].view.buf;
-    const int64_t *heirs = a[11].view.buf;
+    brush.painted = a[9].view.buf, brush.scale = a[10].view.buf;
+    brush.heirs = a[11].view.buf, brush.heir_values = a[12].view.buf;
     int64_t *counts = a[13].view.buf;
     uint8_t *changed = a[14].view.buf;
     BrushRow b = {.indices = a[15].view.buf, .data = a[16].view.buf, .capacity = capacity};
@@ -2640,53 +2699,11 @@ static PyObject *paint_rows(PyObject *self, PyObject *tuple) {
     Py_ssize_t cursor = 0;
     for (Py_ssize_t k = 0; k < K; k++) {
         EditedRow row;
-        if (edited_row(&s, rows[k], &cursor, &row)) goto fail;
-        if (heirs[k] >= a[0].view.len || heirs[k] == joint) {
-            PyErr_Format(PyExc_ValueError, "heir %lld outside the joints", (long long)heirs[k]);
-            goto fail;
-        }
         Py_ssize_t start = b.at;
-        int has_joint = 0, differs = 0;
-        for (int64_t n = 0; n < row.count; n++)
-            has_joint |= index_at(row.indices, row.wide, n) == joint;
-        b.inserts = b.next = 0;
-        if (!has_joint && painted[k] > 0) b.insert[0] = joint, b.values[0] = painted[k], b.inserts = 1;
-        if (heirs[k] >= 0) {
-            b.insert[b.inserts] = heirs[k], b.values[b.inserts++] = heir_values[k];
-            if (b.inserts == 2 && b.insert[1] < b.insert[0]) {
-                int64_t column = b.insert[0];
-                double value = b.values[0];
-                b.insert[0] = b.insert[1], b.values[0] = b.values[1];
-                b.insert[1] = column, b.values[1] = value;
-            }
-        }
-        for (int i = 0; i < b.inserts; i++) {
-            double change = fabs(b.values[i]);
-            largest = change > largest ? change : largest;
-        }
-        differs = b.inserts > 0;
-        for (int64_t n = 0; n < row.count; n++) {
-            int64_t column = index_at(row.indices, row.wide, n);
-            if (column < 0 || column >= a[0].view.len) {
-                PyErr_Format(PyExc_IndexError, "row %lld: column %lld outside 0..%zd",
-                             (long long)rows[k], (long long)column, a[0].view.len - 1);
-                goto fail;
-            }
-            if (column == heirs[k]) {
-                PyErr_Format(PyExc_ValueError, "row %lld has an entry on its heir %lld",
-                             (long long)rows[k], (long long)column);
-                goto fail;
-            }
-            double old = row.data[n];
-            double value = column == joint ? painted[k] : locks[column] ? old : old * scale[k];
-            double change = fabs(value - old);
-            largest = change > largest ? change : largest;
-            differs |= value != old;
-            if (brush_inserts_before(&b, column)) goto fail;
-            if (value != 0.0 && brush_emit(&b, column, value)) goto fail;
-        }
-        if (brush_inserts_before(&b, INT64_MAX)) goto fail;
-        if (!differs) b.at = start;
+        int differs;
+        if (edited_row(&s, rows[k], &cursor, &row) ||
+            (differs = brush_row(&brush, k, rows[k], &row, &b, &largest)) < 0)
+            goto fail;
         counts[k] = b.at - start, changed[k] = (uint8_t)differs;
     }
     RELEASE(a);
