@@ -1,5 +1,6 @@
 """Compiled kernels: forward kinematics, skinning, normals, text parsing, the
-one-pass conversions and checks that loading a big mesh needs, and clip sampling.
+one-pass conversions and checks that loading a big mesh needs, clip sampling, and the
+weight brush's passes over the rows of edited weight matrices.
 
 The loops are C with OpenMP (``_ckernels.c``, built at install). This module is
 their typed face: it states shapes and dtypes, converts inputs when needed
@@ -7,7 +8,8 @@ their typed face: it states shapes and dtypes, converts inputs when needed
 ``_ckernels`` from ever seeing a wrong dtype. Nothing outside this package
 imports ``_ckernels``. These are implementation details behind
 ``Skeleton.world_transforms``, the deformers, ``VertexNormals``, ``Mesh``, ``Rig``,
-``SkinWeights``, ``Clip`` and the format readers; each has a plain reference in the tests.
+``SkinWeights``, ``Clip``, ``EditedWeights``, ``paint_stroke`` and the format readers;
+each has a plain reference in the tests.
 """
 
 from __future__ import annotations

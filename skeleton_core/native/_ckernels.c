@@ -3,7 +3,8 @@
  * precompute, vertex normals, the text-parsing fast paths and the one-pass
  * conversions and checks that loading a big mesh needs, animation clips' sampling, and
  * the nearest segments, the segment-triangle visibility test and the sparse LDL^T
- * solves of automatic weights.
+ * solves of automatic weights, the faces around moved vertices, and the weight brush's
+ * passes over the rows of edited weight matrices.
  *
  * C11 with OpenMP (and GCC's vector extension, which clang shares), built when
  * the package is installed (setup.py). Arrays arrive as C-contiguous buffers (the
@@ -2408,9 +2409,10 @@ fail:
  * base (indptr (N+1,) and indices (nnz,), each int32 or int64, data (nnz,) float64)
  * with some rows replaced by a patch (rows (P,) int64, strictly increasing; their CSR
  * parts: indptr (P+1,) int64, indices int32, data float64). The seven buffers come in
- * that order. Each row read is found in the patch by bisection, else in the base. The
- * kernels run on one thread: the rows a stroke touches are a few hundred thousand
- * entries, read once. */
+ * that order. Each row read is found in the patch (walked in step with increasing
+ * rows), else in the base. The kernels run on one thread and keep the GIL: the rows a
+ * stroke touches are a few hundred thousand entries, read once, and a bad entry stops
+ * them with an error that names it. */
 
 #define ROWS_BUFFERS 7
 #define ROWS_NAMES                                                                        \
