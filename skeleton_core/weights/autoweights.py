@@ -85,7 +85,7 @@ def heat_bones(rig: Rig, root_bone: bool | None = None) -> HeatBones:
     bones = [j for j in range(skeleton.num_joints) if is_joint[j]]
     if not root_bone:
         bones = [j for j in bones if j != skeleton.root]
-    skin = _SkinNearJoints(rig.mesh.vertices, positions, is_joint)
+    skin = _SkinNearJoints(rig.mesh.vertices[skinned_vertices(rig)], positions, is_joint)
     starts, ends, columns = [], [], []
     for joint in bones:
         children = [c for c in skeleton.children[joint] if is_joint[c]]
