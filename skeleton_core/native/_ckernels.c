@@ -546,18 +546,20 @@ DQ_INLINE void dq_vertex(const float *rest, const uint32_t *pair_index, const ui
                          const float *weights, int64_t count, const double *aligned,
                          const double *stretch, Lanes *l, int k) {
     double x = rest[0], y = rest[1], z = rest[2];
-    vec8 sum = {0.0}; /* real part, then dual part */
-    vec4 stretched = {0.0, 0.0, 0.0, 0.0};
+    /* Two 4-wide sums, not one 8-wide: reading the lanes of an 8-wide one made the whole
+     * blend 4.5 times slower on an AMD EPYC (Model1: 705 against 155 us). */
+    vec4 real = {0.0, 0.0, 0.0, 0.0}, dual = real, stretched = real;
     double total = 0.0;
     for (int64_t n = 0; n < count; n++) {
         double w = weights[n];
-        sum += w * load8(aligned + 8 * (size_t)pair_index[n]);
+        const double *q = aligned + 8 * (size_t)pair_index[n];
+        real += w * load4(q), dual += w * load4(q + 4);
         if (stretch) stretched += w * transformed(stretch + offsets[n], x, y, z), total += w;
     }
     if (stretch && total > 0.0)
         x = stretched[0] / total, y = stretched[1] / total, z = stretched[2] / total;
-    l->x[k] = sum[0], l->y[k] = sum[1], l->z[k] = sum[2], l->w[k] = sum[3];
-    l->ex[k] = sum[4], l->ey[k] = sum[5], l->ez[k] = sum[6], l->ew[k] = sum[7];
+    l->x[k] = real[0], l->y[k] = real[1], l->z[k] = real[2], l->w[k] = real[3];
+    l->ex[k] = dual[0], l->ey[k] = dual[1], l->ez[k] = dual[2], l->ew[k] = dual[3];
     l->px[k] = x, l->py[k] = y, l->pz[k] = z;
 }
 
