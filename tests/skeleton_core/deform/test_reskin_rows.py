@@ -110,18 +110,7 @@ def test_rebinding_rows_is_a_full_bind_bit_for_bit(influences, keep):
     rows = np.arange(rig.num_vertices // 4, rig.num_vertices // 2)
     result = limit_total(rig.weights, keep, vertices=rows)
     spliced = rig.skin_weights.with_rows(result.weights, result.changed)
-    full = SkinWeights(result.weights)
-    assert (spliced.layout, spliced.nnz, spliced.max_influences) == (
-        full.layout,
-        full.nnz,
-        full.max_influences,
-    )
-    for name in ("table_offsets", "weights", "indptr", "row_sums"):
-        a, b = getattr(spliced, name), getattr(full, name)
-        if b is None:
-            assert a is None
-        else:
-            assert a.dtype == b.dtype and a.tobytes() == b.tobytes(), name
+    _same_arrays(spliced, SkinWeights(result.weights))
 
 
 @pytest.mark.parametrize("influences", [4, 6])  # the fixed and the CSR layout
